@@ -10,20 +10,61 @@ from __future__ import annotations
 from importlib import import_module
 from typing import Any
 
+from ._continuation import (
+    ContinuationOptions,
+    ContinuationPoint,
+    ContinuationResult,
+    continuation,
+)
 from ._errors import ConvergenceError, InputError, RollnipError, StoreError
+from ._lubrication import (
+    COVERS,
+    LubricationOptions,
+    LubricationProblem,
+    LubricationResult,
+    graded_nodes,
+    rigid_flow_rate_closed_form,
+    rigid_flow_rate_quadrature,
+    rigid_gap,
+    solve_lubrication,
+)
+from ._lubrication_continuation import Branch, solve_for_load, trace_lubrication
 from ._newton import NewtonOptions, NewtonResult, convergence_orders, newton
+from ._params import DimensionalCase, NipParameters
+from ._sweep import SweepResult, parse_values, run_sweep
 from ._version import __version__
 
 __all__ = [
+    "COVERS",
+    "Branch",
+    "ContinuationOptions",
+    "ContinuationPoint",
+    "ContinuationResult",
     "ConvergenceError",
+    "DimensionalCase",
     "InputError",
+    "LubricationOptions",
+    "LubricationProblem",
+    "LubricationResult",
     "NewtonOptions",
     "NewtonResult",
+    "NipParameters",
     "RollnipError",
     "StoreError",
+    "SweepResult",
     "__version__",
+    "continuation",
     "convergence_orders",
+    "graded_nodes",
     "newton",
+    "parse_values",
+    "rigid_flow_rate_closed_form",
+    "rigid_flow_rate_quadrature",
+    "rigid_gap",
+    "run_sweep",
+    "solve_for_load",
+    "solve_lubrication",
+    "trace_lubrication",
 ]
 
 # name -> private module that defines it, imported on first use (heavy dependencies).

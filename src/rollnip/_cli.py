@@ -1,0 +1,275 @@
+"""The ``rollnip`` command line: the stable scripting interface.
+
+``rollnip solve``, ``rollnip sweep`` and ``rollnip demo``. Any error a user can cause
+ends with one line on stderr naming the parameter, and exit code 2.
+Heavy packages (matplotlib, the FEM stack) are imported only by the commands that
+need them, so a lubrication job starts fast.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import click
+
+from ._errors import RollnipError
+from ._version import __version__
+
+COVER_CHOICES = ("rigid", "spring", "sls", "thin-layer", "elastic", "viscoelastic")
+MODEL_CHOICES = ("lubrication", "fem")
+
+# CLI flag -> group name
+GROUP_FLAGS = {
+    "h0": "h0", "es": "es", "ratio": "ratio", "de": "de", "thickness": "thickness",
+    "speed_ratio": "speed_ratio", "re": "re", "extent": "extent", "radius_ratio": "radius_ratio",
+}
+
+
+def group_options(func: Callable[..., Any]) -> Callable[..., Any]:
+    """The dimensionless-group flags shared by ``solve`` and ``sweep``."""
+    opts = [
+        click.option("--h0", help="H0/R: half the clearance (< 0: interference). "
+                                  "Default -2e-3."),
+        click.option("--es", help="Elasticity number Es (thin-layer: Es_G). Default 1e-4."),
+        click.option("--ratio", help="beta1/(beta0+beta1) (sls: K1/(K0+K1)). Default 0.3."),
+        click.option("--de", help="Deborah number lambda V/R ('inf': elastic). Default 1e-2."),
+        click.option("--thickness", help="Cover thickness L/R. Default 0.05."),
+        click.option("--speed-ratio", "speed_ratio", help="S = V_A/V_B. Default 1."),
+        click.option("--re", help="Reynolds number (2D model). Default 0."),
+        click.option("--extent", help="Inlet and outlet at x = -X R and +X R. Default 0.25."),
+        click.option("--radius-ratio", "radius_ratio", help="R_A/R_B. Default 1."),
+    ]
+    for opt in reversed(opts):
+        func = opt(func)
+    return func
+
+
+def model_options(func: Callable[..., Any]) -> Callable[..., Any]:
+    opts = [
+        click.argument("case", required=False, type=click.Path(dir_okay=False)),
+        click.option("--model", type=click.Choice(MODEL_CHOICES), default=None,
+                     help="lubrication (Reynolds equation) or fem (2D). Default lubrication."),
+        click.option("--cover", type=click.Choice(COVER_CHOICES), default=None,
+                     help="Cover model. Default sls."),
+        click.option("--n-cells", "n_cells", type=int, default=None,
+                     help="Lubrication grid cells (default 400)."),
+    ]
+    for opt in reversed(opts):
+        func = opt(func)
+    return func
+
+
+def _resolve(case: str | None, model: str | None, cover: str | None,
+             flags: dict[str, str | None], n_cells: int | None
+             ) -> tuple[str, str, dict[str, str | float], Any, dict[str, Any]]:
+    """Merge the case file and the flags (flags win): model, cover, group values, the
+    dimensional case if any, numerics."""
+    from ._io import groups_from_case, read_case
+
+    data = read_case(case) if case else {"model": {}, "groups": {}, "dimensional": {},
+                                         "numerics": {}}
+    model = model or data["model"].get("name", "lubrication")
+    cover = cover or data["model"].get("cover", "sls")
+    if model not in MODEL_CHOICES:
+        raise click.BadParameter(f"unknown model {model!r}", param_hint="model")
+    if cover not in COVER_CHOICES:
+        raise click.BadParameter(f"unknown cover {cover!r}", param_hint="cover")
+    groups, dim = groups_from_case(data, cover)
+    values: dict[str, str | float] = dict(groups)
+    for flag, name in GROUP_FLAGS.items():
+        if flags.get(flag) is not None:
+            values[name] = flags[flag]  # type: ignore[assignment]
+    numerics = dict(data["numerics"])
+    if n_cells is not None:
+        numerics["n_cells"] = n_cells
+    return model, cover, values, dim, numerics
+
+
+def _lubrication_options(numerics: dict[str, Any]) -> Any:
+    from ._errors import InputError
+    from ._lubrication import LubricationOptions
+
+    known = {"n_cells", "grading", "gap_shape"}
+    bad = set(numerics) - known
+    if bad:
+        raise InputError(f"numerics.{sorted(bad)[0]}",
+                         f"unknown option; known: {', '.join(sorted(known))}")
+    return LubricationOptions(**numerics)
+
+
+def _lubrication_cover(cover: str) -> str:
+    from ._errors import InputError
+
+    if cover in ("elastic", "viscoelastic"):
+        raise InputError("cover", f"the {cover} cover belongs to the 2D model (--model fem); "
+                                  "the lubrication covers are rigid, spring, sls, thin-layer")
+    return cover
+
+
+def _single(name: str, value: str | float) -> float:
+    from ._sweep import parse_values
+
+    v = parse_values(name, value)
+    if len(v) != 1:
+        from ._errors import InputError
+
+        raise InputError(name, f"takes one value here, got {len(v)} (use rollnip sweep)")
+    return v[0]
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="rollnip")
+def cli() -> None:
+    """rollnip: flow rate, pressure and cover deformation of deformable roll-coating nips.
+
+    Quantities are the dimensionless groups of the nip (lengths in R, pressure in
+    mu V/R, q* = Q/(2 V R)); a TOML case file may give them in SI units instead.
+    """
+
+
+@cli.command()
+@model_options
+@group_options
+@click.option("--load", type=float, default=None,
+              help="Prescribed load per unit width W/(mu V): solve for H0 instead.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
+@click.option("--out", type=click.Path(file_okay=False), default=None,
+              help="Directory for the result files (summary, profiles, inputs, plot).")
+@click.option("--mesh", type=click.Choice(["coarse", "default", "fine"]), default="default",
+              help="Mesh of the 2D model.")
+def solve(case: str | None, model: str | None, cover: str | None, n_cells: int | None,
+          load: float | None, as_json: bool, out: str | None, mesh: str, **flags: str | None
+          ) -> None:
+    """Solve one nip (CASE: optional TOML case file; flags override it)."""
+    model, cover, values, dim, numerics = _resolve(case, model, cover, flags, n_cells)
+    if model == "fem":
+        _solve_fem(cover, values, load, as_json, out, mesh, numerics)
+        return
+    from ._lubrication import solve_lubrication
+    from ._lubrication_continuation import solve_for_load
+    from ._params import NipParameters
+
+    cover = _lubrication_cover(cover)
+    params = NipParameters(**{k: _single(k, v) for k, v in values.items()})
+    options = _lubrication_options(numerics)
+    if load is not None:
+        res = solve_for_load(params, cover, load, options=options)
+    else:
+        res = solve_lubrication(params, cover, options)
+    if not res.converged:
+        from ._errors import ConvergenceError
+
+        raise ConvergenceError(f"Newton did not converge: {res.newton.message}")
+    summary = res.summary()
+    if out is not None:
+        _write_solve(Path(out), res, summary, cover, dim, numerics, load)
+    if as_json:
+        from ._io import to_json
+
+        click.echo(to_json(summary))
+    else:
+        _print_case(res.params, dim)
+        _print_summary(summary)
+
+
+def _write_solve(out: Path, res: Any, summary: dict[str, Any], cover: str, dim: Any,
+                 numerics: dict[str, Any], load: float | None) -> None:
+    from ._io import atomic_write_text, csv_text, to_json, write_inputs
+    from ._plotting import plot_pressure_and_gap
+
+    write_inputs(out, {"command": "solve", "model": "lubrication", "cover": cover,
+                       "groups": res.params.as_dict(), "load": load,
+                       "dimensional": dim.as_dict() if dim else None, "numerics": numerics})
+    atomic_write_text(out / "result.json", to_json(summary) + "\n")
+    atomic_write_text(out / "profile.csv", csv_text({"x": res.x, "p": res.p, "h": res.h,
+                                                     "d": res.d}))
+    plot_pressure_and_gap([res], out / "pressure_gap.png",
+                          title=f"lubrication, {cover} cover, H0/R = {res.params.h0:g}")
+
+
+def _solve_fem(cover: str, values: dict[str, str | float], load: float | None, as_json: bool,
+               out: str | None, mesh: str, numerics: dict[str, Any]) -> None:
+    from ._errors import InputError
+
+    raise InputError("model", "the 2D model (--model fem) is not available in this version; "
+                              "use --model lubrication")
+
+
+def _print_case(params: Any, dim: Any) -> None:
+    if dim is not None:
+        click.echo("inputs (SI):")
+        for k, v in dim.as_dict().items():
+            if v is not None:
+                click.echo(f"  {k:18s} {v:.6g}")
+    click.echo("groups:")
+    for k, v in params.as_dict().items():
+        click.echo(f"  {k:18s} {v:.6g}")
+
+
+def _print_summary(summary: dict[str, Any]) -> None:
+    click.echo("results:")
+    for k in ("q_star", "load", "p_max", "x_p_max", "h_min", "x_h_min", "newton_iterations"):
+        v = summary[k]
+        click.echo(f"  {k:18s} {v:.6g}" if isinstance(v, float) else f"  {k:18s} {v}")
+
+
+@cli.command()
+@model_options
+@group_options
+@click.option("--out", type=click.Path(file_okay=False), required=True,
+              help="Study directory: sweep.csv, sweep.nc, q_star.png, inputs.json.")
+@click.option("--progress/--no-progress", default=True, help="Progress bar on stderr.")
+def sweep(case: str | None, model: str | None, cover: str | None, n_cells: int | None,
+          out: str, progress: bool, **flags: str | None) -> None:
+    """Sweep groups: each flag takes a value, a list a,b,c or a range START:STOP:N."""
+    from ._errors import ConvergenceError
+    from ._params import NipParameters
+    from ._sweep import parse_values, run_sweep
+
+    model, cover, values, dim, numerics = _resolve(case, model, cover, flags, n_cells)
+    if model == "fem":
+        _solve_fem(cover, values, None, False, out, "default", numerics)
+    cover = _lubrication_cover(cover)
+    grid = {k: parse_values(k, v) for k, v in values.items()}
+    base = NipParameters(**{k: v[0] for k, v in grid.items()})
+    res = run_sweep(base, cover, grid, Path(out), options=_lubrication_options(numerics),
+                    progress=progress)
+    n = len(res.rows)
+    click.echo(f"{n} points written to {out}")
+    if not res.completed:
+        raise ConvergenceError(f"sweep stopped ({n} points kept in {out}): {res.message}")
+
+
+@cli.command()
+@click.option("--out", type=click.Path(file_okay=False), default="rollnip-demo",
+              show_default=True, help="Directory for the plot and the results.")
+def demo(out: str) -> None:
+    """The reference paper's base case: H0/R = -2e-3, Es = 1e-4, ratio 0.3, De = 1e-2."""
+    from ._demo import run_demo
+
+    run_demo(Path(out), echo=click.echo)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Entry point: run the CLI; a user error is one line on stderr and exit code 2."""
+    try:
+        cli.main(args=argv, prog_name="rollnip", standalone_mode=False)
+    except click.exceptions.Abort:
+        click.echo("rollnip: aborted", err=True)
+        sys.exit(130)
+    except click.ClickException as exc:
+        exc.show()
+        sys.exit(2)
+    except RollnipError as exc:
+        click.echo(f"rollnip: error: {exc}", err=True)
+        sys.exit(2)
+    except KeyboardInterrupt:
+        click.echo("rollnip: interrupted", err=True)
+        sys.exit(130)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

@@ -1,0 +1,268 @@
+"""Parameter continuation on plain callables: natural steps, pseudo-arclength through folds.
+
+Follows the solution branch of ``F(y, lam) = 0`` from a converged point (y0, lam0)
+and lands exactly on each requested parameter value in turn.
+
+Each step, with the unit tangent t = (t_y, t_lam) in scaled variables
+(y / y_scale, lam / lam_scale):
+
+* **natural step** when the branch is not turning (|t_lam| >= ``fold_threshold``):
+  predict along the tangent to the next target value and correct with Newton at
+  fixed lam = target;
+* otherwise, or when that fails, **pseudo-arclength steps** of length ds: predict
+  x + ds t, correct with Newton on the bordered system
+  ``[F(y, lam); t . (x - x_k) - ds] = 0``, whose Jacobian
+  ``[[F_y, F_lam], [t_y^T, t_lam]]`` stays regular at a simple fold. When a step
+  crosses the next target value, the point there is found by Newton at fixed lam
+  from the interpolated state.
+
+A step that fails (Newton, or an inadmissible state such as a closed film) is cut
+back by ``cutback`` down to ``min_step``; steps that converge easily grow by
+``growth``. Folds (sign changes of dlam/ds) are recorded. The result keeps every
+point reached, and says why it stopped, so a failing sweep loses nothing.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+
+from ._errors import InputError, RollnipError
+from ._newton import NewtonOptions, NewtonResult, default_linear_solver, newton
+
+Array = np.ndarray
+
+
+@dataclass(frozen=True)
+class ContinuationOptions:
+    """Step control of :func:`continuation` (arclength in scaled variables)."""
+
+    initial_step: float = 0.05
+    min_step: float = 1e-7
+    max_step: float = 0.25
+    growth: float = 1.6
+    cutback: float = 0.5
+    max_steps: int = 5000
+    easy_iterations: int = 4
+    fold_threshold: float = 0.2
+    newton: NewtonOptions = field(default_factory=NewtonOptions)
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.min_step <= self.initial_step <= self.max_step:
+            raise InputError("initial_step", "need 0 < min_step <= initial_step <= max_step")
+        if not 0.0 < self.cutback < 1.0:
+            raise InputError("cutback", f"must be in (0, 1), got {self.cutback}")
+        if not self.growth >= 1.0:
+            raise InputError("growth", f"must be >= 1, got {self.growth}")
+
+
+@dataclass(frozen=True)
+class ContinuationPoint:
+    lam: float
+    y: Array
+    newton: NewtonResult
+
+
+@dataclass(frozen=True)
+class ContinuationResult:
+    """Points at the requested values reached (in order), and how the run ended."""
+
+    points: tuple[ContinuationPoint, ...]
+    completed: bool
+    message: str
+    last_converged: float
+    path: tuple[float, ...]
+    folds: tuple[float, ...]
+    steps: int
+    rejected_steps: int
+
+
+@dataclass
+class _Problem:
+    F: Callable[[Array, float], Array]
+    J: Callable[[Array, float], Any]
+    F_lam: Callable[[Array, float], Array]
+    admissible: Callable[[Array, float], bool] | None
+    y_scale: float
+    lam_scale: float
+    options: ContinuationOptions
+    linear_solver: Callable[[Any, Array], Array]
+
+    def safe_F(self, y: Array, lam: float) -> Array:
+        try:
+            return self.F(y, lam)
+        except RollnipError:  # a parameter value out of range: reject the trial
+            return np.full(y.shape, np.nan)
+
+    def natural(self, y0: Array, lam: float) -> NewtonResult:
+        adm = None if self.admissible is None else (lambda y: self.admissible(y, lam))
+        return newton(lambda y: self.safe_F(y, lam), lambda y: self.J(y, lam), y0,
+                      self.options.newton, linear_solver=self.linear_solver, admissible=adm)
+
+    def arclength(self, x0: Array, t: Array, ds: float) -> NewtonResult:
+        """Correct the predictor x0 + ds t on the bordered system; x = [y, lam] unscaled."""
+        ny = x0.size - 1
+        scale = np.concatenate([np.full(ny, self.y_scale), [self.lam_scale]])
+        x_pred = x0 + ds * t * scale
+
+        def G(x: Array) -> Array:
+            r = self.safe_F(x[:ny], float(x[ny]))
+            return np.concatenate([r, [float(t @ ((x - x0) / scale)) - ds]])
+
+        def DG(x: Array) -> Any:
+            j = sp.csr_matrix(self.J(x[:ny], float(x[ny])))
+            col = self.F_lam(x[:ny], float(x[ny]))[:, None]
+            row = t / scale
+            return sp.bmat([[j, sp.csr_matrix(col)],
+                            [sp.csr_matrix(row[None, :ny]), sp.csr_matrix(row[None, ny:])]],
+                           format="csc")
+
+        adm = None if self.admissible is None else (
+            lambda x: self.admissible(x[:ny], float(x[ny])))  # type: ignore[misc]
+        return newton(G, DG, x_pred, self.options.newton, linear_solver=self.linear_solver,
+                      admissible=adm)
+
+    def unit(self, dx: Array) -> Array:
+        ny = dx.size - 1
+        v = np.concatenate([dx[:ny] / self.y_scale, [dx[ny] / self.lam_scale]])
+        return v / np.linalg.norm(v)
+
+    def tangent(self, y: Array, lam: float, direction: float) -> Array:
+        """Tangent from F_y dy = -F_lam, oriented so that lam moves along ``direction``."""
+        dy = np.asarray(self.linear_solver(self.J(y, lam), -self.F_lam(y, lam)))
+        t = self.unit(np.concatenate([dy, [1.0]]))
+        return t if t[-1] * direction >= 0 else -t
+
+
+def continuation(
+    F: Callable[[Array, float], Array],
+    J: Callable[[Array, float], Any],
+    F_lam: Callable[[Array, float], Array],
+    y0: Array,
+    lam0: float,
+    targets: Sequence[float],
+    options: ContinuationOptions | None = None,
+    *,
+    admissible: Callable[[Array, float], bool] | None = None,
+    y_scale: float | None = None,
+    linear_solver: Callable[[Any, Array], Array] = default_linear_solver,
+    on_point: Callable[[ContinuationPoint], None] | None = None,
+) -> ContinuationResult:
+    """Follow ``F(y, lam) = 0`` from the solution ``y0`` at ``lam0`` to each target in turn.
+
+    ``targets`` are visited in the order given (a monotone list for one branch).
+    ``on_point`` is called with each point as soon as it is found (to store it).
+    Never raises for a failed step: the result says where and why it stopped.
+    """
+    opts = options or ContinuationOptions()
+    targets = [float(v) for v in targets]
+    y = np.array(y0, dtype=float)
+    lam = float(lam0)
+    span = max([abs(v - lam) for v in targets] + [0.0])
+    lam_scale = span if span > 0 else max(abs(lam), 1.0)
+    ys = y_scale if y_scale is not None else max(float(np.linalg.norm(y)), 1e-12)
+    prob = _Problem(F, J, F_lam, admissible, ys, lam_scale, opts, linear_solver)
+
+    points: list[ContinuationPoint] = []
+    path = [lam]
+    folds: list[float] = []
+    steps = rejected = 0
+    ds = opts.initial_step
+
+    def record(y_new: Array, lam_new: float, res: NewtonResult) -> None:
+        pt = ContinuationPoint(lam_new, y_new.copy(), res)
+        points.append(pt)
+        if on_point is not None:
+            on_point(pt)
+
+    def finish(completed: bool, message: str) -> ContinuationResult:
+        return ContinuationResult(tuple(points), completed, message, lam, tuple(path),
+                                  tuple(folds), steps, rejected)
+
+    k = 0
+    # targets equal to the start value are the start point itself (converge it there)
+    while k < len(targets) and targets[k] == lam:
+        res = prob.natural(y, lam)
+        if not res.converged:
+            return finish(False, f"no converged solution at the start value {lam:g}: "
+                                 f"{res.message}")
+        y = res.x
+        record(y, lam, res)
+        k += 1
+    if k == len(targets):
+        return finish(True, "completed")
+    try:
+        t = prob.tangent(y, lam, math.copysign(1.0, targets[k] - lam))
+    except (RuntimeError, ValueError, np.linalg.LinAlgError) as exc:
+        return finish(False, f"no tangent at {lam:g}: {exc}")
+
+    while k < len(targets) and steps < opts.max_steps:
+        target = targets[k]
+        direction = math.copysign(1.0, target - lam)
+        dist = abs(target - lam) / lam_scale
+        # natural step straight to the target when the branch is not turning
+        if t[-1] * direction >= opts.fold_threshold and dist / abs(t[-1]) <= ds * 1.0001:
+            steps += 1
+            y_pred = y + (dist / abs(t[-1])) * t[:-1] * ys
+            res = prob.natural(y_pred, target)
+            if res.converged:
+                x_old = np.concatenate([y, [lam]])
+                y, lam = res.x, target
+                record(y, lam, res)
+                path.append(lam)
+                t = prob.unit(np.concatenate([y, [lam]]) - x_old)
+                if res.iterations <= opts.easy_iterations:
+                    ds = min(ds * opts.growth, opts.max_step)
+                k += 1
+                continue
+            rejected += 1
+            ds = max(min(ds, dist) * opts.cutback, opts.min_step)
+        # pseudo-arclength step
+        steps += 1
+        x_old = np.concatenate([y, [lam]])
+        res = prob.arclength(x_old, t, ds)
+        if not res.converged:
+            rejected += 1
+            if ds <= opts.min_step:
+                return finish(False, f"continuation stopped at {lam:g}: the step was cut to "
+                                     f"{ds:.2g} without convergence ({res.message})")
+            ds = max(ds * opts.cutback, opts.min_step)
+            continue
+        x_new = res.x
+        lam_new = float(x_new[-1])
+        t_new = prob.unit(x_new - x_old)
+        if t_new @ t < 0:  # should not happen with small steps; keep the orientation
+            t_new = -t_new
+        if t_new[-1] * t[-1] < 0:
+            folds.append(lam_new)
+        # land on every target crossed by this step
+        landed = True
+        lam_old = lam
+        while k < len(targets) and (lam_old - targets[k]) * (lam_new - targets[k]) <= 0:
+            s = (targets[k] - lam_old) / (lam_new - lam_old) if lam_new != lam_old else 1.0
+            y_guess = x_old[:-1] + s * (x_new[:-1] - x_old[:-1])
+            land = prob.natural(y_guess, targets[k])
+            if not land.converged:
+                landed = False
+                break
+            record(land.x, targets[k], land)
+            path.append(targets[k])
+            y, lam = land.x, targets[k]
+            k += 1
+        if not landed:  # stay at the last point found and retry with a shorter step
+            rejected += 1
+            ds = max(ds * opts.cutback, opts.min_step)
+            continue
+        y, lam, t = x_new[:-1], lam_new, t_new
+        path.append(lam)
+        if res.iterations <= opts.easy_iterations:
+            ds = min(ds * opts.growth, opts.max_step)
+    if k < len(targets):
+        return finish(False, f"continuation stopped at {lam:g} after {steps} steps "
+                             f"before reaching {targets[k]:g}")
+    return finish(True, "completed")

@@ -1,0 +1,72 @@
+"""``rollnip demo``: the reference paper's base case with the best model available.
+
+Base case (the paper's Figs. 7-9): H0/R = -2e-3, Es = 1e-4, ratio = 0.3, De = 1e-2,
+L/R = 0.05, S = 1. The 2D model is not wired in yet, so the best available model is
+the viscoelastic lubrication model (``sls`` cover, same groups); its two elastic
+limits, spring(Es) (De -> inf) and spring(Es/(1 - ratio)) (De -> 0), are drawn beside
+it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from ._io import atomic_write_text, csv_text, to_json, write_inputs
+from ._lubrication import LubricationResult, solve_lubrication
+from ._params import NipParameters
+
+BASE_CASE = NipParameters(h0=-2e-3, es=1e-4, ratio=0.3, de=1e-2, thickness=0.05,
+                          speed_ratio=1.0, extent=0.25)
+
+
+@dataclass(frozen=True)
+class _Labelled:
+    label: str
+    res: LubricationResult
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.res, name)
+
+
+def base_case_results() -> dict[str, LubricationResult]:
+    """The base case with the sls cover and its two elastic limits."""
+    p = BASE_CASE
+    return {
+        "sls": solve_lubrication(p, "sls"),
+        "spring, De -> inf": solve_lubrication(p, "spring"),
+        "spring, De -> 0": solve_lubrication(p.replace(es=p.es / (1.0 - p.ratio)), "spring"),
+    }
+
+
+def run_demo(out: Path, echo: Callable[[str], None] = print) -> dict[str, LubricationResult]:
+    results = base_case_results()
+    main = results["sls"]
+    echo("rollnip demo: the reference paper's base case")
+    echo("  H0/R = -2e-3, Es = 1e-4, ratio = 0.3, De = 1e-2, L/R = 0.05, S = 1")
+    echo("  model: lubrication theory, sls (standard linear solid) cover "
+         "(the 2D model is not wired in yet)")
+    echo(f"  q* = {main.q_star:.6g}   (elastic limits: De -> inf {results['spring, De -> inf'].q_star:.6g},"
+         f" De -> 0 {results['spring, De -> 0'].q_star:.6g})")
+    echo(f"  load W/(mu V) = {main.load:.6g}, p_max = {main.p_max:.6g} at x/R = "
+         f"{main.x_p_max:.4g}, minimum film h/R = {main.h_min:.4g}")
+    write_inputs(out, {"command": "demo", "model": "lubrication", "cover": "sls",
+                       "groups": BASE_CASE.as_dict()})
+    atomic_write_text(out / "result.json",
+                      to_json({k: r.summary() for k, r in results.items()}) + "\n")
+    atomic_write_text(out / "profile.csv", csv_text({"x": main.x, "p": main.p, "h": main.h,
+                                                     "d": main.d}))
+    try:
+        from ._plotting import plot_pressure_and_gap
+
+        path = plot_pressure_and_gap([_Labelled(k, r) for k, r in results.items()],
+                                     out / "pressure_gap.png",
+                                     title="base case H0/R = -2e-3, Es = 1e-4, ratio 0.3, "
+                                           "De = 1e-2")
+        echo(f"  plot: {path}")
+    except ImportError:
+        echo("  (no plot: install matplotlib, pip install 'rollnip[plot]')")
+    echo(f"  results: {out / 'result.json'}")
+    return results

@@ -1,0 +1,198 @@
+"""Input files and result files (the edges of the program).
+
+* Case files are TOML (parsed with :mod:`tomllib`, nothing hand-rolled)::
+
+      [model]
+      name = "lubrication"        # or "fem"
+      cover = "sls"
+
+      [groups]                    # dimensionless groups (rollnip.NipParameters)
+      h0 = -2e-3
+      es = 1e-4
+
+      [dimensional]               # or SI units (rollnip.DimensionalCase); not both
+      viscosity = 0.1
+      ...
+
+      [numerics]                  # model options, e.g. n_cells = 400
+
+* Every run writes ``inputs.json`` (fully resolved inputs, package version, date)
+  next to its results; files are written atomically (temporary file + rename),
+  so an interrupted run never leaves a half-written result.
+* Tables are CSV and netCDF-3 (written with :mod:`scipy.io`, readable by
+  ``xarray.open_dataset``), so a lubrication run needs no heavy import.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import json
+import math
+import os
+import tempfile
+import tomllib
+from collections.abc import Mapping, Sequence
+from dataclasses import fields
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ._errors import InputError, StoreError
+from ._params import DimensionalCase, NipParameters
+from ._version import __version__
+
+CASE_SECTIONS = ("model", "groups", "dimensional", "numerics")
+
+
+def read_case(path: str | os.PathLike[str]) -> dict[str, dict[str, Any]]:
+    """Read and check the sections of a TOML case file (values are checked later)."""
+    p = Path(path)
+    try:
+        with p.open("rb") as fh:
+            data = tomllib.load(fh)
+    except FileNotFoundError:
+        raise InputError("case", f"no such file: {p}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError("case", f"{p} is not valid TOML: {exc}") from None
+    except OSError as exc:
+        raise InputError("case", f"cannot read {p}: {exc.strerror}") from None
+    unknown = set(data) - set(CASE_SECTIONS)
+    if unknown:
+        raise InputError(f"case [{sorted(unknown)[0]}]",
+                         f"unknown section in {p}; known: {', '.join(CASE_SECTIONS)}")
+    for name, section in data.items():
+        if not isinstance(section, dict):
+            raise InputError(f"case {name}", f"must be a [{name}] table in {p}")
+    if "groups" in data and "dimensional" in data:
+        raise InputError("case [dimensional]", "give [groups] or [dimensional], not both")
+    return {k: dict(data.get(k, {})) for k in CASE_SECTIONS}
+
+
+def groups_from_case(case: Mapping[str, Mapping[str, Any]], cover: str
+                     ) -> tuple[dict[str, float], DimensionalCase | None]:
+    """Group values from a case's [groups] or [dimensional] section."""
+    if case.get("dimensional"):
+        known = {f.name for f in fields(DimensionalCase)}
+        bad = set(case["dimensional"]) - known
+        if bad:
+            raise InputError(f"dimensional.{sorted(bad)[0]}",
+                             f"unknown input; known: {', '.join(sorted(known))}")
+        try:
+            dim = DimensionalCase(**case["dimensional"])
+        except TypeError as exc:
+            raise InputError("dimensional", str(exc)) from None
+        cover_kind = {"rigid": "rigid", "spring": "spring", "sls": "sls",
+                      "thin-layer": "thin-layer"}.get(cover, "christensen")
+        return dim.to_parameters(cover_kind).as_dict(), dim
+    groups = dict(case.get("groups", {}))
+    known = {f.name for f in fields(NipParameters)}
+    bad = set(groups) - known
+    if bad:
+        raise InputError(f"groups.{sorted(bad)[0]}", f"unknown group; known: {', '.join(known)}")
+    return groups, None
+
+
+def _jsonable(v: Any) -> Any:
+    if isinstance(v, float) and not math.isfinite(v):
+        return str(v)
+    if isinstance(v, np.generic):
+        return _jsonable(v.item())
+    if isinstance(v, Mapping):
+        return {str(k): _jsonable(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_jsonable(x) for x in v]
+    return v
+
+
+def to_json(obj: Mapping[str, Any]) -> str:
+    return json.dumps(_jsonable(obj), indent=2, sort_keys=False)
+
+
+def provenance() -> dict[str, Any]:
+    return {"rollnip_version": __version__,
+            "written": datetime.now(UTC).isoformat(timespec="seconds")}
+
+
+def atomic_write_bytes(path: Path, data: bytes) -> None:
+    """Write a file so that it is either complete or absent (temp file + rename)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    atomic_write_bytes(path, text.encode())
+
+
+def write_inputs(directory: Path, inputs: Mapping[str, Any]) -> Path:
+    """``inputs.json``: the fully resolved inputs of a run and the package version."""
+    path = directory / "inputs.json"
+    atomic_write_text(path, to_json({**provenance(), **inputs}) + "\n")
+    return path
+
+
+def csv_text(columns: Mapping[str, Sequence[Any]]) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    names = list(columns)
+    w.writerow(names)
+    for row in zip(*(columns[n] for n in names), strict=True):
+        w.writerow([_csv_cell(v) for v in row])
+    return buf.getvalue()
+
+
+def _csv_cell(v: Any) -> Any:
+    if isinstance(v, (float, np.floating)):
+        return repr(float(v))
+    return v
+
+
+def write_netcdf(path: Path, dim: str, columns: Mapping[str, Sequence[Any]],
+                 attrs: Mapping[str, Any]) -> None:
+    """A netCDF-3 file of 1D variables along ``dim`` (numeric columns only)."""
+    from scipy.io import netcdf_file
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
+    n = len(next(iter(columns.values()))) if columns else 0
+    try:
+        with netcdf_file(tmp, "w", version=2) as nc:
+            for k, v in attrs.items():
+                setattr(nc, k, str(v) if not isinstance(v, (int, float)) else v)
+            nc.createDimension(dim, n)
+            for name, values in columns.items():
+                arr = np.asarray(values)
+                if arr.dtype == bool:
+                    arr = arr.astype(np.int8)
+                if arr.dtype.kind not in "fiu":
+                    continue
+                var = nc.createVariable(name, "f8" if arr.dtype.kind == "f" else "i4", (dim,))
+                var[:] = arr
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def read_json(path: Path) -> dict[str, Any]:
+    try:
+        return dict(json.loads(path.read_text()))
+    except FileNotFoundError:
+        raise StoreError(f"{path}: no such file") from None
+    except (json.JSONDecodeError, UnicodeDecodeError, TypeError, ValueError) as exc:
+        raise StoreError(f"{path} is corrupt (not a JSON object): {exc}") from None

@@ -1,0 +1,478 @@
+"""Lubrication (Reynolds equation) models of a fully submerged forward-roll nip.
+
+Equations (PHYSICS.md section 4), lengths scaled by R = R_B, pressure by mu V/R:
+
+    q = U h - (h^3 / 12) dp/dx  (constant),   U = (1 + S)/2,   p(-X) = p(+X) = 0,
+    h(x) = 2 H0 + r_A (1 - sqrt(1 - (x/r_A)^2)) + (1 - sqrt(1 - x^2)) + d(x),
+
+q* = q / 2, r_A = R_A/R_B, and d the cover's deflection (gap opening positive):
+
+* ``rigid``       d = 0
+* ``spring``      d = Es p                                  (Coyle's Winkler cover)
+* ``sls``         d = Es p + ratio dh,  De d(dh)/dx = d - dh,  dh(-X) = 0
+                  (radially oriented standard linear solid; material moves at V_B = 1)
+* ``thin-layer``  d = -(1/3) (L/R)^3 Es_G p''  (bonded incompressible layer, Es_G = mu V/(G R))
+
+Discretisation. Nodes x_0 < ... < x_N graded towards the nip (x = c sinh(beta s)).
+Unknowns: the interior nodal pressures, q, and the cover's internal variables z
+(``sls``: dh at every node). The deflection is linear in them,
+``d = Dp p + Dz z``, and so are the cover's own equations ``Gz z + Gd d = 0``.
+The flux equation is integrated exactly over each cell,
+
+    p_{i+1} - p_i = int_{x_i}^{x_{i+1}} 12 (U h^-2 - q h^-3) dx,
+
+by 3-point Gauss with d linear over the cell: a conservative scheme (one q through
+every cell), exact up to quadrature for rigid rolls and second order with a
+deformable cover. The dashpot ODE uses the exact exponential update for d linear
+over a cell, so the limits De -> 0 and De -> inf hold at the discrete level.
+The Jacobian is exact and sparse. Newton's step is halved while the film would not
+stay positive at every node and Gauss point.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg  # noqa: F401  (sp.linalg)
+
+from ._errors import ConvergenceError, InputError
+from ._newton import NewtonOptions, NewtonResult, newton
+from ._params import NipParameters
+
+Cover = Literal["rigid", "spring", "sls", "thin-layer"]
+COVERS: tuple[str, ...] = ("rigid", "spring", "sls", "thin-layer")
+GapShape = Literal["circle", "parabola"]
+
+_GAUSS_XI = np.array([0.5 - math.sqrt(15.0) / 10.0, 0.5, 0.5 + math.sqrt(15.0) / 10.0])
+_GAUSS_W = np.array([5.0, 8.0, 5.0]) / 18.0
+
+
+@dataclass(frozen=True)
+class LubricationOptions:
+    """Discretisation and solver options of the lubrication models."""
+
+    n_cells: int = 400
+    grading: float = 0.03          # c of x = c sinh(beta s): cells are finest over |x| < c
+    gap_shape: GapShape = "circle"
+    newton: NewtonOptions = field(default_factory=lambda: NewtonOptions(atol=1e-13, rtol=1e-11))
+
+    def __post_init__(self) -> None:
+        if self.n_cells < 8:
+            raise InputError("n_cells", f"must be >= 8, got {self.n_cells}")
+        if not self.grading > 0.0:
+            raise InputError("grading", f"must be > 0, got {self.grading}")
+        if self.gap_shape not in ("circle", "parabola"):
+            raise InputError("gap_shape", f"must be 'circle' or 'parabola', got {self.gap_shape!r}")
+
+
+def graded_nodes(extent: float, n_cells: int, grading: float) -> np.ndarray:
+    """Nodes on [-extent, extent], x = c sinh(beta s), s uniform; uniform if c >= extent."""
+    s = np.linspace(-1.0, 1.0, n_cells + 1)
+    if grading >= extent:
+        return extent * s
+    beta = math.asinh(extent / grading)
+    x = grading * np.sinh(beta * s)
+    x[0], x[-1] = -extent, extent
+    return x
+
+
+def rigid_gap(x: np.ndarray, h0: float, radius_ratio: float = 1.0,
+              shape: GapShape = "circle") -> np.ndarray:
+    """Gap between the undeformed rolls, 2 H0 + sag of A + sag of B (scaled by R_B)."""
+    x2 = x * x
+    if shape == "parabola":
+        return 2.0 * h0 + 0.5 * x2 * (1.0 + 1.0 / radius_ratio)
+    ra = radius_ratio
+    # 1 - sqrt(1 - t^2) written without cancellation
+    return (2.0 * h0 + x2 / (ra * (1.0 + np.sqrt(1.0 - x2 / (ra * ra))))
+            + x2 / (1.0 + np.sqrt(1.0 - x2)))
+
+
+def rigid_flow_rate_closed_form(h0: float, xi: float, speed_ratio: float = 1.0) -> float:
+    """q* of rigid rolls with the parabolic gap h = 2 H0 + x^2 on |x| <= xi sqrt(2 H0)."""
+    i2 = xi / (2.0 * (1.0 + xi**2)) + math.atan(xi) / 2.0
+    i3 = (xi / (4.0 * (1.0 + xi**2) ** 2) + 3.0 * xi / (8.0 * (1.0 + xi**2))
+          + 3.0 * math.atan(xi) / 8.0)
+    return (1.0 + speed_ratio) / 2.0 * h0 * i2 / i3
+
+
+def rigid_flow_rate_quadrature(params: NipParameters, shape: GapShape = "circle") -> float:
+    """q* of rigid rolls by adaptive quadrature: q = U int h^-2 dx / int h^-3 dx."""
+    from scipy.integrate import quad
+
+    if params.h0 <= 0.0:
+        raise InputError("h0", "rigid rolls need a positive gap")
+
+    def h(x: float) -> float:
+        return float(rigid_gap(np.array([x]), params.h0, params.radius_ratio, shape)[0])
+
+    pts = [0.0]
+    i2 = quad(lambda x: h(x) ** -2, -params.extent, params.extent, points=pts, limit=200,
+              epsabs=0.0, epsrel=1e-12)[0]
+    i3 = quad(lambda x: h(x) ** -3, -params.extent, params.extent, points=pts, limit=200,
+              epsabs=0.0, epsrel=1e-12)[0]
+    return 0.5 * (1.0 + params.speed_ratio) / 2.0 * i2 / i3
+
+
+@dataclass(frozen=True)
+class LubricationResult:
+    """A solved lubrication nip. Lengths in R, pressure in mu V/R, load in mu V."""
+
+    params: NipParameters
+    cover: str
+    x: np.ndarray
+    p: np.ndarray
+    h: np.ndarray
+    d: np.ndarray
+    q_star: float
+    load: float
+    p_max: float
+    x_p_max: float
+    h_min: float
+    x_h_min: float
+    newton: NewtonResult
+    state: np.ndarray = field(repr=False)
+
+    @property
+    def converged(self) -> bool:
+        return self.newton.converged
+
+    def summary(self) -> dict[str, Any]:
+        """The scalar results (the CLI's JSON keys)."""
+        return {
+            "model": "lubrication",
+            "cover": self.cover,
+            "q_star": self.q_star,
+            "load": self.load,
+            "p_max": self.p_max,
+            "x_p_max": self.x_p_max,
+            "h_min": self.h_min,
+            "film_min": self.h_min,
+            "x_h_min": self.x_h_min,
+            "h0": self.params.h0,
+            "converged": self.converged,
+            "newton_iterations": self.newton.iterations,
+            "residual_norm": self.newton.residual_norm,
+            "n_cells": int(self.x.size - 1),
+        }
+
+
+class LubricationProblem:
+    """The discrete equations of one cover model on one grid, for any set of groups.
+
+    ``residual(y, params)`` and ``jacobian(y, params)`` act on the unknown vector
+    ``y = [p_1 .. p_{N-1}, q, z]``; ``d_residual_d_h0`` is the exact derivative with
+    respect to H0 (continuation and prescribed load).
+    """
+
+    def __init__(self, cover: str, extent: float, options: LubricationOptions | None = None,
+                 scale_h0: float = 1e-3) -> None:
+        if cover not in COVERS:
+            raise InputError("cover", f"unknown lubrication cover {cover!r}; "
+                                      f"choose one of {', '.join(COVERS)}")
+        self.cover = cover
+        self.options = options or LubricationOptions()
+        self.extent = extent
+        x = graded_nodes(extent, self.options.n_cells, self.options.grading)
+        self.x = x
+        n = x.size - 1
+        self.n = n
+        self.dx = np.diff(x)
+        # Gauss points (cell, point)
+        self.xg = x[:-1, None] + self.dx[:, None] * _GAUSS_XI[None, :]
+        # fixed row scaling: h_s^2 / (12 dx), h_s a positive reference gap per cell
+        xc = 0.5 * (x[:-1] + x[1:])
+        hs = max(abs(2.0 * scale_h0), 1e-6) + xc**2
+        self.hs2 = hs**2
+        self.nz = n + 1 if cover == "sls" else 0
+        self.size = (n - 1) + 1 + self.nz
+        # p_full = P y (end pressures are zero)
+        self.P = sp.csr_matrix((np.ones(n - 1), (np.arange(1, n), np.arange(n - 1))),
+                               shape=(n + 1, self.size))
+        self.Z = sp.csr_matrix((np.ones(self.nz), (np.arange(self.nz), n + np.arange(self.nz))),
+                               shape=(self.nz, self.size))
+        # D: p_{i+1} - p_i, scaled by h_s^2/(12 dx)
+        rows = np.repeat(np.arange(n), 2)
+        cols = np.stack([np.arange(n), np.arange(1, n + 1)], axis=1).ravel()
+        s = self.hs2 / (12.0 * self.dx)
+        self.Dd = sp.csr_matrix((np.stack([-s, s], axis=1).ravel(), (rows, cols)),
+                                shape=(n, n + 1))
+        # second-difference operator (zero rows at the ends)
+        hm, hp = self.dx[:-1], self.dx[1:]
+        i = np.arange(1, n)
+        self._cache: dict[tuple[float, ...], tuple[Any, ...]] = {}
+        self.L2 = sp.csr_matrix(
+            (np.concatenate([2 / (hm * (hm + hp)), -2 / (hm * hp), 2 / (hp * (hm + hp))]),
+             (np.tile(i, 3), np.concatenate([i - 1, i, i + 1]))), shape=(n + 1, n + 1))
+
+    # ----------------------------------------------------------------- cover
+    def cover_operators(self, params: NipParameters) -> tuple[Any, Any, Any, Any]:
+        """Linear cover model: d = Dp p_full + Dz z, and Gz z + Gd d = 0."""
+        return self._cached(params)[:4]
+
+    def _cached(self, params: NipParameters) -> tuple[Any, ...]:
+        """The cover operators and the constant parts of the Jacobian, per cover groups."""
+        key = (params.es, params.ratio, params.de, params.thickness)
+        hit = self._cache.get(key)
+        if hit is not None:
+            return hit
+        if len(self._cache) > 64:
+            self._cache.clear()
+        n = self.n
+        if self.cover == "rigid":
+            dp = sp.csr_matrix((n + 1, n + 1))
+        elif self.cover in ("spring", "sls"):
+            dp = params.es * sp.identity(n + 1, format="csr")
+        else:  # thin-layer
+            dp = (-(params.thickness**3) * params.es / 3.0) * self.L2
+        if self.cover != "sls":
+            dz: Any = sp.csr_matrix((n + 1, 0))
+            gz: Any = sp.csr_matrix((0, 0))
+            gd: Any = sp.csr_matrix((0, n + 1))
+        else:
+            dz = params.ratio * sp.identity(n + 1, format="csr")
+            r = self.dx / params.de
+            a = np.exp(-r)
+            w = np.where(r > 1e-8, -np.expm1(-r) / np.maximum(r, 1e-300), 1.0 - 0.5 * r)
+            i = np.arange(n)
+            gz = sp.csr_matrix((np.concatenate([np.ones(n + 1), -a]),
+                                (np.concatenate([np.arange(n + 1), i + 1]),
+                                 np.concatenate([np.arange(n + 1), i]))), shape=(n + 1, n + 1))
+            gd = sp.csr_matrix((np.concatenate([-(w - a), -(1.0 - w)]),
+                                (np.concatenate([i + 1, i + 1]), np.concatenate([i, i + 1]))),
+                               shape=(n + 1, n + 1))
+        dd_dy = sp.csr_matrix(dp @ self.P + (dz @ self.Z if self.nz else 0))
+        left, right = dd_dy[:-1].tocoo(), dd_dy[1:].tocoo()
+        const = (self.Dd @ self.P).tocoo()
+        bottom = sp.csr_matrix(gz @ self.Z + gd @ dd_dy) if self.nz else None
+        hit = (dp, dz, gz, gd, dd_dy, left, right, const, bottom)
+        self._cache[key] = hit
+        return hit
+
+    # ------------------------------------------------------------- unknowns
+    def split(self, y: np.ndarray) -> tuple[np.ndarray, float, np.ndarray]:
+        n = self.n
+        p = np.zeros(n + 1)
+        p[1:n] = y[: n - 1]
+        return p, float(y[n - 1]), y[n:]
+
+    def deflection(self, y: np.ndarray, params: NipParameters,
+                   ops: tuple[Any, Any, Any, Any] | None = None) -> np.ndarray:
+        dp, dz, _, _ = ops or self.cover_operators(params)
+        p, _, z = self.split(y)
+        return np.asarray(dp @ p + (dz @ z if self.nz else 0.0))
+
+    def film(self, y: np.ndarray, params: NipParameters,
+             ops: tuple[Any, Any, Any, Any] | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Film thickness at the nodes and at the Gauss points (cell, point)."""
+        d = self.deflection(y, params, ops)
+        shape = self.options.gap_shape
+        h_nodes = rigid_gap(self.x, params.h0, params.radius_ratio, shape) + d
+        dg = d[:-1, None] * (1.0 - _GAUSS_XI) + d[1:, None] * _GAUSS_XI
+        h_gauss = rigid_gap(self.xg, params.h0, params.radius_ratio, shape) + dg
+        return h_nodes, h_gauss
+
+    def admissible(self, params: NipParameters) -> Any:
+        ops = self.cover_operators(params)
+
+        def ok(y: np.ndarray) -> bool:
+            h_nodes, h_gauss = self.film(y, params, ops)
+            return bool(np.all(h_nodes > 0.0) and np.all(h_gauss > 0.0))
+
+        return ok
+
+    # ------------------------------------------------------------ equations
+    def residual(self, y: np.ndarray, params: NipParameters) -> np.ndarray:
+        ops = self.cover_operators(params)
+        p, q, z = self.split(y)
+        _, hg = self.film(y, params, ops)
+        u = 0.5 * (1.0 + params.speed_ratio)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            inv = 1.0 / hg
+            integral = (self.hs2[:, None] * _GAUSS_W * (u * inv**2 - q * inv**3)).sum(axis=1)
+        flux = self.Dd @ p - integral
+        if not self.nz:
+            return np.asarray(flux)
+        _, dz, gz, gd = ops
+        d = self.deflection(y, params, ops)
+        return np.concatenate([flux, gz @ z + gd @ d])
+
+    def _film_sensitivities(self, y: np.ndarray, params: NipParameters,
+                            ops: tuple[Any, ...]) -> tuple[None, np.ndarray, np.ndarray]:
+        """d(flux rows)/dq, and d(flux rows)/d(film) at the Gauss points (cell, point)."""
+        _, q, _ = self.split(y)
+        _, hg = self.film(y, params, ops)
+        u = 0.5 * (1.0 + params.speed_ratio)
+        inv = 1.0 / hg
+        dfdh = self.hs2[:, None] * _GAUSS_W * (2.0 * u * inv**3 - 3.0 * q * inv**4)
+        dq = (self.hs2[:, None] * _GAUSS_W * inv**3).sum(axis=1)
+        return None, dq, dfdh
+
+    def jacobian(self, y: np.ndarray, params: NipParameters) -> sp.csc_matrix:
+        *ops, _, left, right, const, bottom = self._cached(params)
+        _, dq, dfdh = self._film_sensitivities(y, params, tuple(ops))
+        wl = (dfdh * (1.0 - _GAUSS_XI)).sum(axis=1)
+        wr = (dfdh * _GAUSS_XI).sum(axis=1)
+        n = self.n
+        rows = np.concatenate([const.row, left.row, right.row, np.arange(n)])
+        cols = np.concatenate([const.col, left.col, right.col, np.full(n, n - 1)])
+        data = np.concatenate([const.data, wl[left.row] * left.data, wr[right.row] * right.data,
+                               dq])
+        if bottom is not None:
+            b = bottom.tocoo()
+            rows = np.concatenate([rows, n + b.row])
+            cols = np.concatenate([cols, b.col])
+            data = np.concatenate([data, b.data])
+        return sp.csc_matrix((data, (rows, cols)), shape=(self.size, self.size))
+
+    def d_residual_d_h0(self, y: np.ndarray, params: NipParameters) -> np.ndarray:
+        ops = self.cover_operators(params)
+        _, _, dfdh = self._film_sensitivities(y, params, ops)
+        col = 2.0 * dfdh.sum(axis=1)  # dh/dH0 = 2 at every point
+        return np.concatenate([col, np.zeros(self.nz)])
+
+    def d_residual_d(self, name: str, y: np.ndarray, params: NipParameters) -> np.ndarray:
+        """Derivative of the residual with respect to one group (exact for h0, else
+        central differences on the cheap residual)."""
+        if name == "h0":
+            return self.d_residual_d_h0(y, params)
+        v = getattr(params, name)
+        eps = 1e-6 * max(abs(v), 1e-12) if name != "speed_ratio" else 1e-6
+        rp = self.residual(y, params.replace(**{name: v + eps}))
+        rm = self.residual(y, params.replace(**{name: max(v - eps, 0.0)}))
+        return (rp - rm) / (v + eps - max(v - eps, 0.0))
+
+    # -------------------------------------------------------------- guesses
+    def rigid_state(self, params: NipParameters) -> np.ndarray:
+        """Exact discrete rigid-roll solution at a positive gap (the equations are linear),
+        with the cover's internal variables completed from it."""
+        if params.h0 <= 0.0:
+            raise InputError("h0", "rigid rolls need a positive gap (H0/R > 0)")
+        rigid = LubricationProblem("rigid", self.extent, self.options)
+        zero = np.zeros(rigid.size)
+        rigid_params = params.replace(es=0.0)
+        y_rigid = -sp.linalg.spsolve(rigid.jacobian(zero, rigid_params),
+                                     rigid.residual(zero, rigid_params))
+        y = np.zeros(self.size)
+        y[: rigid.size] = y_rigid
+        return self._complete_internal(y, params)
+
+    def _complete_internal(self, y: np.ndarray, params: NipParameters) -> np.ndarray:
+        """Given p and q, solve the cover's own linear equations for z."""
+        if not self.nz:
+            return y
+        dp, dz, gz, gd = self.cover_operators(params)
+        p, _, _ = self.split(y)
+        # (Gz + Gd Dz) z = -Gd Dp p
+        z = sp.linalg.spsolve(sp.csc_matrix(gz + gd @ dz), -(gd @ (dp @ p)))
+        out = y.copy()
+        out[self.n:] = z
+        return out
+
+    # -------------------------------------------------------------- results
+    def result(self, y: np.ndarray, params: NipParameters, newton_result: NewtonResult
+               ) -> LubricationResult:
+        ops = self.cover_operators(params)
+        p, q, _ = self.split(y)
+        d = self.deflection(y, params, ops)
+        h_nodes, h_gauss = self.film(y, params, ops)
+        k = int(np.argmax(p))
+        x_pk, p_pk = _parabolic_peak(self.x, p, k)
+        kg = np.unravel_index(int(np.argmin(h_gauss)), h_gauss.shape)
+        if h_nodes.min() <= h_gauss[kg]:
+            kn = int(np.argmin(h_nodes))
+            h_min, x_h_min = float(h_nodes[kn]), float(self.x[kn])
+        else:
+            h_min, x_h_min = float(h_gauss[kg]), float(self.xg[kg])
+        load = float(np.sum(0.5 * (p[1:] + p[:-1]) * self.dx))
+        return LubricationResult(params=params, cover=self.cover, x=self.x.copy(), p=p, h=h_nodes,
+                                 d=d, q_star=0.5 * q, load=load, p_max=p_pk, x_p_max=x_pk,
+                                 h_min=h_min, x_h_min=x_h_min, newton=newton_result,
+                                 state=y.copy())
+
+
+def _parabolic_peak(x: np.ndarray, f: np.ndarray, k: int) -> tuple[float, float]:
+    """Position and value of the maximum of the parabola through nodes k-1, k, k+1."""
+    if k == 0 or k == x.size - 1:
+        return float(x[k]), float(f[k])
+    x0, x1, x2 = x[k - 1: k + 2]
+    f0, f1, f2 = f[k - 1: k + 2]
+    # Newton divided differences
+    a1 = (f1 - f0) / (x1 - x0)
+    a2 = ((f2 - f1) / (x2 - x1) - a1) / (x2 - x0)
+    if a2 >= 0.0:
+        return float(x1), float(f1)
+    xs = 0.5 * (x0 + x1) - a1 / (2.0 * a2)
+    xs = min(max(xs, x0), x2)
+    return float(xs), float(f0 + a1 * (xs - x0) + a2 * (xs - x0) * (xs - x1))
+
+
+def check_cover_can_absorb(params: NipParameters, cover: str) -> None:
+    """An interference the cover cannot take: its surface would reach the core."""
+    if cover == "rigid":
+        if params.h0 <= 0.0:
+            raise InputError("h0", f"rigid rolls cannot interfere: H0/R = {params.h0:g} "
+                                   "must be > 0 (choose a deformable cover)")
+        return
+    if params.es == 0.0 and params.h0 <= 0.0:
+        raise InputError("es", "a cover with Es = 0 is rigid and cannot take an interference "
+                               f"(H0/R = {params.h0:g})")
+    if -2.0 * params.h0 >= params.thickness:
+        raise InputError("h0", f"the interference 2 H0/R = {-2 * params.h0:g} is not less than "
+                               f"the cover thickness L/R = {params.thickness:g}: the cover would "
+                               "pass through the core")
+
+
+def check_result_is_physical(res: LubricationResult) -> None:
+    if res.cover != "rigid" and float(np.max(res.d)) >= res.params.thickness:
+        raise InputError("h0", f"the cover deflection {float(np.max(res.d)):.3g} R reaches the "
+                               f"cover thickness L/R = {res.params.thickness:g}: the cover would "
+                               "pass through the core at this load")
+
+
+def solve_state(problem: LubricationProblem, params: NipParameters, y0: np.ndarray
+                ) -> NewtonResult:
+    """Newton on the problem at fixed groups from ``y0``."""
+    return newton(lambda y: problem.residual(y, params), lambda y: problem.jacobian(y, params),
+                  y0, problem.options.newton, admissible=problem.admissible(params))
+
+
+def solve_lubrication(params: NipParameters, cover: str = "sls",
+                      options: LubricationOptions | None = None,
+                      guess: LubricationResult | None = None) -> LubricationResult:
+    """Solve one nip with a lubrication model.
+
+    From ``guess`` if given; otherwise from the rigid solution at a positive gap, and,
+    where Newton cannot start there (interference, a soft cover), by continuation from
+    rigid rolls at a positive gap. Raises :class:`InputError` for an interference the
+    cover cannot take and :class:`ConvergenceError` if no solution is found.
+    """
+    check_cover_can_absorb(params, cover)
+    problem = LubricationProblem(cover, params.extent, options, scale_h0=params.h0)
+    if guess is not None and guess.state.size == problem.size:
+        res = solve_state(problem, params, guess.state)
+        if res.converged:
+            out = problem.result(res.x, params, res)
+            check_result_is_physical(out)
+            return out
+    if params.h0 > 0.0:
+        res = solve_state(problem, params, problem.rigid_state(params))
+        if res.converged:
+            out = problem.result(res.x, params, res)
+            check_result_is_physical(out)
+            return out
+    # continuation from a nearly rigid cover at a positive gap: in log(Es) up to Es, then in H0
+    from ._lubrication_continuation import trace_lubrication
+
+    start = params.replace(h0=max(params.h0, 2e-3), es=params.es * 1e-6)
+    branch = trace_lubrication(start, cover, "es", [params.es], options=options,
+                               raise_on_failure=True)
+    if start.h0 != params.h0:
+        branch = trace_lubrication(params.replace(h0=start.h0), cover, "h0", [params.h0],
+                                   options=options, guess=branch.results[-1],
+                                   raise_on_failure=True)
+    return branch.results[-1]

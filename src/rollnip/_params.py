@@ -1,0 +1,186 @@
+"""Dimensionless groups of a forward-roll nip, and their dimensional origin.
+
+Scales (PHYSICS.md section 1): length R = R_B (radius of the covered roll B),
+velocity V = V_B, liquid stress mu V / R. The groups:
+
+=============  =====================================================
+``h0``         H0/R; the undeformed surfaces are 2 H0 apart (H0 < 0: interference)
+``es``         elasticity number, Es = mu V / (stiffness R) for the 2D cover
+               (stiffness beta0 + beta1); for the ``spring`` and ``sls`` covers
+               Es = mu V / ((K0 + K1) R^2), K per unit area; for ``thin-layer``
+               Es_G = mu V / (G R), G the layer's shear modulus
+``ratio``      beta1/(beta0 + beta1) (or K1/(K0 + K1)): share of the stiffness that relaxes
+``de``         Deborah number lambda V / R (``inf``: elastic cover)
+``thickness``  cover thickness L/R
+``speed_ratio``  S = V_A / V_B (forward mode, S >= 0)
+``re``         Reynolds number rho V R / mu (used by the 2D model only)
+``radius_ratio``  R_A / R_B
+``extent``     the synthetic inlet and outlet sit at x = -extent R and +extent R
+=============  =====================================================
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields, replace
+from typing import Any
+
+from ._errors import InputError
+
+GROUP_NAMES = ("h0", "es", "ratio", "de", "thickness", "speed_ratio", "re", "radius_ratio",
+               "extent")
+
+
+def _finite(name: str, value: float) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InputError(name, f"must be a number, got {value!r}") from None
+    if math.isnan(v):
+        raise InputError(name, "must be a number, got NaN")
+    return v
+
+
+@dataclass(frozen=True)
+class NipParameters:
+    """The dimensionless groups of one nip (validated at construction).
+
+    Defaults are the reference paper's base case.
+    """
+
+    h0: float = -2e-3
+    es: float = 1e-4
+    ratio: float = 0.3
+    de: float = 1e-2
+    thickness: float = 0.05
+    speed_ratio: float = 1.0
+    re: float = 0.0
+    radius_ratio: float = 1.0
+    extent: float = 0.25
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            object.__setattr__(self, f.name, _finite(f.name, getattr(self, f.name)))
+        if math.isinf(self.h0) or abs(self.h0) >= 0.5:
+            raise InputError("h0", f"H0/R must be a small finite number (|H0/R| < 0.5), "
+                                   f"got {self.h0}")
+        if not 0.0 <= self.es < math.inf:
+            raise InputError("es", f"the elasticity number must be >= 0 and finite, got {self.es}")
+        if not 0.0 <= self.ratio < 1.0:
+            raise InputError("ratio", f"beta1/(beta0+beta1) must be in [0, 1), got {self.ratio}")
+        if not self.de > 0.0:
+            raise InputError("de", f"the Deborah number must be > 0 (inf for an elastic cover), "
+                                   f"got {self.de}")
+        if not 0.0 < self.thickness < 1.0:
+            raise InputError("thickness", f"L/R must be in (0, 1), got {self.thickness}")
+        if not 0.0 <= self.speed_ratio < math.inf:
+            raise InputError("speed_ratio", f"S = V_A/V_B must be >= 0 (forward roll), "
+                                            f"got {self.speed_ratio}")
+        if not 0.0 <= self.re < math.inf:
+            raise InputError("re", f"the Reynolds number must be >= 0, got {self.re}")
+        if not 0.0 < self.radius_ratio < math.inf:
+            raise InputError("radius_ratio", f"R_A/R_B must be > 0, got {self.radius_ratio}")
+        if not 0.0 < self.extent < min(1.0, self.radius_ratio):
+            raise InputError("extent", f"must be in (0, min(1, R_A/R_B)), got {self.extent}")
+
+    def replace(self, **changes: float) -> NipParameters:
+        """A copy with some groups changed (validated again)."""
+        unknown = set(changes) - set(GROUP_NAMES)
+        if unknown:
+            raise InputError(sorted(unknown)[0], f"is not a group; known: {', '.join(GROUP_NAMES)}")
+        return replace(self, **changes)
+
+    def as_dict(self) -> dict[str, float]:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class DimensionalCase:
+    """A nip in SI units; :meth:`to_parameters` turns it into the groups.
+
+    Cover stiffness, by the model that uses it:
+
+    * ``shear_modulus`` G [Pa]: the small-strain, short-time shear modulus of the
+      rubber (Christensen's beta0 + beta1/2). With ``ratio`` it gives
+      beta0 + beta1 = G / (1 - ratio/2), hence Es of the 2D model, and Es_G = mu V/(G R)
+      of the thin incompressible layer.
+    * ``spring_stiffness`` K [Pa/m]: Winkler stiffness per unit area (K0 + K1) of the
+      ``spring`` and ``sls`` covers. An incompressible bonded layer has none
+      (PHYSICS.md section 3), so it is not derived from G.
+
+    ``gap`` is the clearance 2 H0 between the undeformed rolls [m]; negative for an
+    interference.
+    """
+
+    viscosity: float            # mu [Pa s]
+    speed_b: float              # V_B [m/s], covered roll
+    radius_b: float             # R_B [m], covered roll
+    gap: float                  # 2 H0 [m]
+    cover_thickness: float      # L [m]
+    speed_a: float | None = None     # V_A [m/s]; default V_B
+    radius_a: float | None = None    # R_A [m]; default R_B
+    shear_modulus: float | None = None      # G [Pa]
+    spring_stiffness: float | None = None   # K0 + K1 [Pa/m]
+    ratio: float = 0.0
+    relaxation_time: float = math.inf       # lambda [s]
+    density: float = 1000.0                 # rho [kg/m^3]
+    extent: float = 0.25                    # inlet/outlet at -/+ extent R_B
+
+    def __post_init__(self) -> None:
+        positive = ("viscosity", "speed_b", "radius_b", "cover_thickness", "density",
+                    "relaxation_time")
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if v is None:
+                continue
+            v = _finite(f.name, v)
+            object.__setattr__(self, f.name, v)
+            if f.name in positive and not v > 0.0:
+                raise InputError(f.name, f"must be > 0, got {v}")
+        for name in ("speed_a", "radius_a", "shear_modulus", "spring_stiffness"):
+            v = getattr(self, name)
+            if v is not None and not v > 0.0:
+                raise InputError(name, f"must be > 0, got {v}")
+        if self.cover_thickness >= self.radius_b:
+            raise InputError("cover_thickness", "must be smaller than the roll radius radius_b")
+
+    def to_parameters(self, cover: str = "christensen") -> NipParameters:
+        """The groups for a cover model: ``christensen`` (2D), ``thin-layer``,
+        ``spring``, ``sls`` or ``rigid``."""
+        mu, v, r = self.viscosity, self.speed_b, self.radius_b
+        if cover == "rigid":
+            es = 0.0
+        elif cover in ("spring", "sls"):
+            if self.spring_stiffness is None:
+                raise InputError("spring_stiffness",
+                                 f"the {cover} cover needs a Winkler stiffness per unit area "
+                                 "K [Pa/m]; an incompressible rubber layer has none, so it is "
+                                 "not derived from the shear modulus (or use cover thin-layer)")
+            es = mu * v / (self.spring_stiffness * r * r)
+        elif cover in ("thin-layer", "christensen", "elastic", "viscoelastic"):
+            if self.shear_modulus is None:
+                raise InputError("shear_modulus", f"the {cover} cover needs the rubber's "
+                                                  "shear modulus G [Pa]")
+            stiffness = (self.shear_modulus if cover == "thin-layer"
+                         else self.shear_modulus / (1.0 - self.ratio / 2.0))
+            es = mu * v / (stiffness * r)
+        else:
+            raise InputError("cover", f"unknown cover {cover!r}")
+        return NipParameters(
+            h0=self.gap / 2.0 / r,
+            es=es,
+            ratio=self.ratio,
+            de=self.relaxation_time * v / r,
+            thickness=self.cover_thickness / r,
+            speed_ratio=(self.speed_a if self.speed_a is not None else v) / v,
+            re=self.density * v * r / mu,
+            radius_ratio=(self.radius_a if self.radius_a is not None else r) / r,
+            extent=self.extent,
+        )
+
+    def flow_rate(self, q_star: float) -> float:
+        """Volume flow per unit width Q [m^2/s] from q* = Q / (2 V R)."""
+        return 2.0 * q_star * self.speed_b * self.radius_b
+
+    def as_dict(self) -> dict[str, Any]:
+        return asdict(self)
