@@ -80,6 +80,7 @@ class ContinuationResult:
     folds: tuple[float, ...]
     steps: int
     rejected_steps: int
+    last_y: Array = field(repr=False, default_factory=lambda: np.empty(0))
 
 
 @dataclass
@@ -100,7 +101,8 @@ class _Problem:
             return np.full(y.shape, np.nan)
 
     def natural(self, y0: Array, lam: float) -> NewtonResult:
-        adm = None if self.admissible is None else (lambda y: self.admissible(y, lam))
+        check = self.admissible
+        adm = None if check is None else (lambda y: check(y, lam))
         return newton(lambda y: self.safe_F(y, lam), lambda y: self.J(y, lam), y0,
                       self.options.newton, linear_solver=self.linear_solver, admissible=adm)
 
@@ -122,8 +124,8 @@ class _Problem:
                             [sp.csr_matrix(row[None, :ny]), sp.csr_matrix(row[None, ny:])]],
                            format="csc")
 
-        adm = None if self.admissible is None else (
-            lambda x: self.admissible(x[:ny], float(x[ny])))  # type: ignore[misc]
+        check = self.admissible
+        adm = None if check is None else (lambda x: check(x[:ny], float(x[ny])))
         return newton(G, DG, x_pred, self.options.newton, linear_solver=self.linear_solver,
                       admissible=adm)
 
@@ -182,7 +184,7 @@ def continuation(
 
     def finish(completed: bool, message: str) -> ContinuationResult:
         return ContinuationResult(tuple(points), completed, message, lam, tuple(path),
-                                  tuple(folds), steps, rejected)
+                                  tuple(folds), steps, rejected, y.copy())
 
     k = 0
     # targets equal to the start value are the start point itself (converge it there)
@@ -215,7 +217,8 @@ def continuation(
                 y, lam = res.x, target
                 record(y, lam, res)
                 path.append(lam)
-                t = prob.unit(np.concatenate([y, [lam]]) - x_old)
+                t = _toward_next(prob.unit(np.concatenate([y, [lam]]) - x_old), targets, k + 1,
+                                 lam)
                 if res.iterations <= opts.easy_iterations:
                     ds = min(ds * opts.growth, opts.max_step)
                 k += 1
@@ -242,7 +245,7 @@ def continuation(
             folds.append(lam_new)
         # land on every target crossed by this step
         landed = True
-        lam_old = lam
+        lam_old, k_before = lam, k
         while k < len(targets) and (lam_old - targets[k]) * (lam_new - targets[k]) <= 0:
             s = (targets[k] - lam_old) / (lam_new - lam_old) if lam_new != lam_old else 1.0
             y_guess = x_old[:-1] + s * (x_new[:-1] - x_old[:-1])
@@ -259,6 +262,8 @@ def continuation(
             ds = max(ds * opts.cutback, opts.min_step)
             continue
         y, lam, t = x_new[:-1], lam_new, t_new
+        if k > k_before:  # this step landed on a target: head for the next one
+            t = _toward_next(t, targets, k, lam)
         path.append(lam)
         if res.iterations <= opts.easy_iterations:
             ds = min(ds * opts.growth, opts.max_step)
@@ -266,3 +271,11 @@ def continuation(
         return finish(False, f"continuation stopped at {lam:g} after {steps} steps "
                              f"before reaching {targets[k]:g}")
     return finish(True, "completed")
+
+
+def _toward_next(t: Array, targets: list[float], k: int, lam: float) -> Array:
+    """After landing on a target, point the tangent towards the next one (a target
+    list may turn back, e.g. [1e-5, 1e-4] from 3e-5)."""
+    if k < len(targets) and t[-1] * (targets[k] - lam) < 0:
+        return -t
+    return t

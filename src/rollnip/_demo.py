@@ -48,8 +48,9 @@ def run_demo(out: Path, echo: Callable[[str], None] = print) -> dict[str, Lubric
     echo("  H0/R = -2e-3, Es = 1e-4, ratio = 0.3, De = 1e-2, L/R = 0.05, S = 1")
     echo("  model: lubrication theory, sls (standard linear solid) cover "
          "(the 2D model is not wired in yet)")
-    echo(f"  q* = {main.q_star:.6g}   (elastic limits: De -> inf {results['spring, De -> inf'].q_star:.6g},"
-         f" De -> 0 {results['spring, De -> 0'].q_star:.6g})")
+    stiff, soft = results["spring, De -> inf"].q_star, results["spring, De -> 0"].q_star
+    echo(f"  q* = {main.q_star:.6g}   (elastic limits: De -> inf {stiff:.6g}, "
+         f"De -> 0 {soft:.6g})")
     echo(f"  load W/(mu V) = {main.load:.6g}, p_max = {main.p_max:.6g} at x/R = "
          f"{main.x_p_max:.4g}, minimum film h/R = {main.h_min:.4g}")
     write_inputs(out, {"command": "demo", "model": "lubrication", "cover": "sls",

@@ -144,7 +144,7 @@ def write_inputs(directory: Path, inputs: Mapping[str, Any]) -> Path:
     return path
 
 
-def csv_text(columns: Mapping[str, Sequence[Any]]) -> str:
+def csv_text(columns: Mapping[str, Sequence[Any] | np.ndarray]) -> str:
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     names = list(columns)

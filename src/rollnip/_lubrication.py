@@ -58,7 +58,8 @@ class LubricationOptions:
     n_cells: int = 400
     grading: float = 0.03          # c of x = c sinh(beta s): cells are finest over |x| < c
     gap_shape: GapShape = "circle"
-    newton: NewtonOptions = field(default_factory=lambda: NewtonOptions(atol=1e-13, rtol=1e-11))
+    newton: NewtonOptions = field(
+        default_factory=lambda: NewtonOptions(atol=1e-13, rtol=1e-11, step_tol=1e-11))
 
     def __post_init__(self) -> None:
         if self.n_cells < 8:
@@ -158,6 +159,10 @@ class LubricationResult:
             "newton_iterations": self.newton.iterations,
             "residual_norm": self.newton.residual_norm,
             "n_cells": int(self.x.size - 1),
+            # the thin-layer model needs the nip (half-width ~ sqrt(2 |H0| R)) wide
+            # compared with the cover thickness L
+            "nip_half_width_over_thickness": math.sqrt(2.0 * abs(self.params.h0))
+            / self.params.thickness,
         }
 
 
@@ -469,7 +474,13 @@ def solve_lubrication(params: NipParameters, cover: str = "sls",
     from ._lubrication_continuation import trace_lubrication
 
     start = params.replace(h0=max(params.h0, 2e-3), es=params.es * 1e-6)
+    start_problem = LubricationProblem(cover, start.extent, options, scale_h0=start.h0)
+    first = solve_state(start_problem, start, start_problem.rigid_state(start))
+    if not first.converged:
+        raise ConvergenceError(f"{cover} cover: no solution even for a nearly rigid cover at "
+                               f"H0/R = {start.h0:g} ({first.message})")
     branch = trace_lubrication(start, cover, "es", [params.es], options=options,
+                               guess=start_problem.result(first.x, start, first),
                                raise_on_failure=True)
     if start.h0 != params.h0:
         branch = trace_lubrication(params.replace(h0=start.h0), cover, "h0", [params.h0],

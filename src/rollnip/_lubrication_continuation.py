@@ -10,7 +10,7 @@ the load of a solved nip to the requested one.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import scipy.sparse as sp
@@ -54,7 +54,8 @@ def _continuation_options(options: LubricationOptions | None,
     if continuation_options is not None:
         return continuation_options
     lub = options or LubricationOptions()
-    return ContinuationOptions(newton=lub.newton)
+    # a corrector that needs many iterations means the step was too long: cut it early
+    return ContinuationOptions(newton=replace(lub.newton, max_iterations=15))
 
 
 def trace_lubrication(
@@ -141,9 +142,12 @@ def trace_lubrication(
 
 def _film_hint(problem: LubricationProblem) -> str:
     if problem.cover == "thin-layer":
-        return ("; the thin-layer cover's sub-ambient pressure lobe pulls the cover into the "
-                "gap and the film closes: no solution of the thin-layer model exists beyond "
-                "this point (see docs/architecture.md, 'thin-layer fold')")
+        return ("; the thin-layer model is outside its range here (the pressure varies on "
+                "a scale not long compared with L: its sub-ambient lobe pulls the cover into "
+                "the gap, the film narrows to a feature the grid does not resolve and the "
+                "branch breaks into grid-scale folds); a finer grid (--n-cells) follows it "
+                "further, but use a model valid for narrow nips (see docs/architecture.md, "
+                "'thin-layer folds')")
     return ""
 
 
@@ -199,9 +203,15 @@ def solve_for_load(params: NipParameters, cover: str, load: float, *,
                         _continuation_options(options, continuation_options),
                         admissible=admissible, y_scale=float(np.linalg.norm(start.state)))
     if not cres.completed:
-        raise ConvergenceError(f"no nip found that carries load W/(mu V) = {load:g}: "
-                               f"{cres.message} (last converged load {cres.last_converged:g})",
-                               cres.last_converged)
+        last_h0 = float(cres.last_y[-1])
+        hint = ""
+        if -2.0 * last_h0 > 0.5 * params.thickness:
+            hint = (f"; the interference 2 H0/R = {-2 * last_h0:.3g} is already a large part of "
+                    f"the cover thickness L/R = {params.thickness:g}: the cover cannot take "
+                    "this load")
+        raise ConvergenceError(f"load: no nip found that carries W/(mu V) = {load:g}; the "
+                               f"continuation in W stopped at W/(mu V) = "
+                               f"{cres.last_converged:g}{hint}", cres.last_converged)
     pt = cres.points[-1]
     y, p = unpack(pt.y)
     res = problem.result(y, p, pt.newton)

@@ -11,8 +11,9 @@ with a pluggable linear solver, then takes the largest step
   (a plain backtracking rule; near the root t = 1 is always accepted, so
   the quadratic rate is kept).
 
-Convergence: ``||F|| <= atol + rtol * ||F(x0)||`` or a step with
-``||dx|| <= step_tol * (1 + ||x||)`` that also reduced the residual.
+Convergence: ``||F|| <= atol + rtol * ||F(x0)||``, or a Newton step with
+``||dx|| <= step_tol * (1 + ||x||)`` (the update has reached round-off; taken
+whether or not it still lowers the residual).
 The result records every residual and step norm and where the time went.
 """
 
@@ -141,6 +142,18 @@ def newton(
                                 tuple(damping), "singular Jacobian (non-finite Newton step)",
                                 timings)
         t = 1.0
+        if norm(dx) <= opts.step_tol * (1.0 + norm(x)):
+            # the update is at round-off level: take it and stop (the residual may no
+            # longer decrease monotonically there)
+            x_try = x + dx
+            r_try = timed_residual(x_try)
+            n_try = norm(r_try)
+            if np.isfinite(n_try) and (admissible is None or admissible(x_try)):
+                res_norms.append(n_try)
+                step_norms.append(norm(dx))
+                damping.append(1.0)
+                return NewtonResult(x_try, True, it, tuple(res_norms), tuple(step_norms),
+                                    tuple(damping), "converged (step below tolerance)", timings)
         while True:
             x_try = x + t * dx
             ok = admissible is None or admissible(x_try)
@@ -162,7 +175,7 @@ def newton(
         res_norms.append(rnorm)
         step_norms.append(dnorm)
         damping.append(t)
-        if rnorm <= target or (t == 1.0 and dnorm <= opts.step_tol * (1.0 + norm(x))):
+        if rnorm <= target:
             return NewtonResult(x, True, it, tuple(res_norms), tuple(step_norms), tuple(damping),
                                 "converged", timings)
     return NewtonResult(x, False, opts.max_iterations, tuple(res_norms), tuple(step_norms),

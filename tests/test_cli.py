@@ -1,0 +1,178 @@
+"""The command line: JSON output, TOML cases, sweeps, and one-line errors with exit code 2."""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rollnip import NipParameters, solve_lubrication
+from rollnip._cli import main
+
+
+def run(args: list[str], capsys) -> tuple[int, str, str]:
+    try:
+        main(args)
+        code = 0
+    except SystemExit as exc:
+        code = int(exc.code or 0)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_solve_json_has_the_documented_keys_and_matches_the_library(capsys):
+    code, out, _ = run(["solve", "--model", "lubrication", "--cover", "sls", "--h0", "-2e-3",
+                        "--es", "1e-4", "--ratio", "0.3", "--de", "1e-2", "--thickness", "0.05",
+                        "--speed-ratio", "1", "--extent", "0.25", "--json"], capsys)
+    assert code == 0
+    data = json.loads(out)
+    for key in ("q_star", "load", "p_max", "x_p_max", "h_min", "h0", "converged",
+                "newton_iterations"):
+        assert key in data
+    assert data["converged"] is True
+    assert data["q_star"] == pytest.approx(solve_lubrication(NipParameters(), "sls").q_star)
+
+
+def test_solve_with_prescribed_load_returns_that_load(capsys):
+    code, out, _ = run(["solve", "--cover", "spring", "--load", "80", "--json"], capsys)
+    assert code == 0
+    assert json.loads(out)["load"] == pytest.approx(80.0, rel=1e-8)
+
+
+def test_solve_reads_a_toml_case_and_flags_override_it(tmp_path: Path, capsys):
+    case = tmp_path / "case.toml"
+    case.write_text('[model]\nname = "lubrication"\ncover = "rigid"\n'
+                    "[groups]\nh0 = 1e-3\nextent = 0.2\n[numerics]\nn_cells = 200\n")
+    code, out, _ = run(["solve", str(case), "--json"], capsys)
+    assert code == 0
+    a = json.loads(out)
+    assert a["h0"] == 1e-3 and a["n_cells"] == 200
+    code, out, _ = run(["solve", str(case), "--h0", "2e-3", "--json"], capsys)
+    assert json.loads(out)["h0"] == 2e-3
+
+
+def test_dimensional_case_prints_both_si_inputs_and_groups(tmp_path: Path, capsys):
+    case = tmp_path / "dim.toml"
+    case.write_text('[model]\ncover = "spring"\n[dimensional]\nviscosity = 0.05\nspeed_b = 1.0\n'
+                    "radius_b = 0.1\ngap = -2e-4\ncover_thickness = 0.005\n"
+                    "spring_stiffness = 5e9\n")
+    code, out, _ = run(["solve", str(case)], capsys)
+    assert code == 0, out
+    assert "inputs (SI):" in out and "groups:" in out
+    # Es = mu V / (K R^2) = 0.05 / (5e9 * 0.01) = 1e-9; H0/R = -1e-4 / 0.1
+    assert "1e-09" in out and "-0.001" in out
+
+
+def test_solve_writes_results_and_resolved_inputs(tmp_path: Path, capsys):
+    code, _, _ = run(["solve", "--cover", "sls", "--out", str(tmp_path / "r")], capsys)
+    assert code == 0
+    inputs = json.loads((tmp_path / "r" / "inputs.json").read_text())
+    assert inputs["rollnip_version"] and inputs["groups"]["h0"] == -2e-3
+    assert (tmp_path / "r" / "pressure_gap.png").stat().st_size > 1000
+    assert json.loads((tmp_path / "r" / "result.json").read_text())["converged"]
+
+
+def test_sweep_writes_csv_netcdf_and_plot(tmp_path: Path, capsys):
+    out = tmp_path / "study"
+    code, stdout, _ = run(["sweep", "--cover", "sls", "--h0", "4e-3:-4e-3:9", "--out", str(out),
+                           "--no-progress"], capsys)
+    assert code == 0, stdout
+    with (out / "sweep.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 9
+    h0 = np.array([float(r["h0"]) for r in rows])
+    q = np.array([float(r["q_star"]) for r in rows])
+    np.testing.assert_allclose(h0, np.linspace(4e-3, -4e-3, 9))
+    assert np.all(np.diff(q) < 0)  # q* falls as the rolls are pressed together
+    from scipy.io import netcdf_file
+
+    with netcdf_file(out / "sweep.nc", "r", mmap=False) as nc:
+        np.testing.assert_allclose(nc.variables["q_star"][:], q)
+    assert (out / "q_star.png").stat().st_size > 1000
+    assert json.loads((out / "inputs.json").read_text())["grid"]["h0"][0] == 4e-3
+
+
+def test_sweep_over_a_grid_of_two_groups(tmp_path: Path, capsys):
+    out = tmp_path / "grid"
+    code, _, _ = run(["sweep", "--cover", "sls", "--h0", "1e-3:-1e-3:3", "--de", "1e-3,1e-1",
+                      "--out", str(out), "--no-progress"], capsys)
+    assert code == 0
+    with (out / "sweep.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 6
+    assert {float(r["de"]) for r in rows} == {1e-3, 1e-1}
+
+
+def test_failing_sweep_keeps_every_point_it_finished(tmp_path: Path, capsys):
+    out = tmp_path / "fails"
+    # the thin-layer cover at a large Es_G has no solution beyond small gaps
+    code, _, err = run(["sweep", "--cover", "thin-layer", "--es", "1e-6", "--h0",
+                        "5e-3:1e-4:25", "--out", str(out), "--no-progress"], capsys)
+    assert code == 2
+    assert err.startswith("rollnip: error: ") and err.count("\n") == 1
+    assert "points kept" in err
+    with (out / "sweep.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert 0 < len(rows) < 25
+    assert all(r["converged"] == "True" for r in rows)
+
+
+@pytest.mark.parametrize("args, parameter", [
+    (["solve", "--es", "-1e-4"], "es"),
+    (["solve", "--ratio", "1.2"], "ratio"),
+    (["solve", "--de", "0"], "de"),
+    (["solve", "--thickness", "0"], "thickness"),
+    (["solve", "--extent", "2"], "extent"),
+    (["solve", "--h0", "abc"], "h0"),
+    (["solve", "--cover", "sls", "--h0", "-0.03"], "h0"),  # 2 H0 exceeds L/R = 0.05
+    (["solve", "--cover", "rigid", "--h0", "-1e-3"], "h0"),
+    (["solve", "--cover", "elastic"], "cover"),
+    (["solve", "--h0", "1e-3,2e-3"], "h0"),
+    (["sweep", "--h0", "1:2", "--out", "x"], "h0"),
+])
+def test_bad_input_ends_with_one_line_naming_the_parameter_and_exit_code_2(args, parameter,
+                                                                         capsys):
+    code, out, err = run(args, capsys)
+    assert code == 2
+    assert out == ""
+    assert err.count("\n") == 1, err
+    assert err.startswith(f"rollnip: error: {parameter}:"), err
+
+
+@pytest.mark.parametrize("content, fragment", [
+    ("[groups\nh0 = 1", "not valid TOML"),
+    ("[groups]\nh00 = 1e-3\n", "groups.h00"),
+    ("[mystery]\n", "unknown section"),
+])
+def test_unreadable_toml_case_is_a_one_line_error(tmp_path: Path, capsys, content, fragment):
+    case = tmp_path / "bad.toml"
+    case.write_text(content)
+    code, _, err = run(["solve", str(case)], capsys)
+    assert code == 2 and fragment in err and err.count("\n") == 1
+
+
+def test_missing_case_file_is_a_one_line_error(capsys):
+    code, _, err = run(["solve", "/nonexistent/case.toml"], capsys)
+    assert code == 2 and "no such file" in err
+
+
+def test_a_case_that_does_not_converge_is_a_one_line_error(capsys):
+    code, _, err = run(["solve", "--cover", "thin-layer", "--es", "1e-4", "--h0", "2e-3"],
+                       capsys)
+    assert code == 2
+    assert err.startswith("rollnip: error: ") and err.count("\n") == 1
+    assert "thin-layer" in err and "last converged" in err
+
+
+def test_installed_command_prints_no_traceback():
+    proc = subprocess.run([sys.executable, "-m", "rollnip", "solve", "--es", "-1"],
+                          capture_output=True, text=True, check=False)
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr
+    assert proc.stderr.strip() == ("rollnip: error: es: the elasticity number must be >= 0 "
+                                   "and finite, got -1.0")

@@ -1,0 +1,93 @@
+"""Continuation on plain callables: landing on targets, through folds, cut-back, load."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from rollnip import (
+    ContinuationOptions,
+    ConvergenceError,
+    NipParameters,
+    continuation,
+    solve_for_load,
+    solve_lubrication,
+    trace_lubrication,
+)
+
+
+def _cubic():
+    # lam = y^3 - y: an S-shaped branch with folds at y = -+1/sqrt(3)
+    F = lambda y, lam: np.array([y[0] ** 3 - y[0] - lam])  # noqa: E731
+    J = lambda y, lam: sp.csr_matrix([[3 * y[0] ** 2 - 1]])  # noqa: E731
+    F_lam = lambda y, lam: np.array([-1.0])  # noqa: E731
+    return F, J, F_lam
+
+
+def test_continuation_passes_both_folds_of_an_s_curve():
+    F, J, F_lam = _cubic()
+    y0 = np.array([-2.0])
+    targets = [-3.0, 0.0, 0.3, 2.0, 6.0]
+    res = continuation(F, J, F_lam, y0, -6.0, targets)
+    assert res.completed, res.message
+    assert [p.lam for p in res.points] == targets
+    assert len(res.folds) == 2
+    # the points at lam = 2 and 6 are on the upper branch, y > 1/sqrt(3)
+    assert res.points[-1].y[0] == pytest.approx(2.0, abs=1e-10)
+    assert res.points[-2].y[0] > 1 / np.sqrt(3)
+    for p in res.points:
+        assert abs(F(p.y, p.lam)[0]) < 1e-10
+
+
+def test_continuation_stops_cleanly_where_no_solution_exists():
+    # y^2 = lam has no real solution for lam < 0; the branch folds back at lam = 0
+    F = lambda y, lam: np.array([y[0] ** 2 - lam])  # noqa: E731
+    J = lambda y, lam: sp.csr_matrix([[2 * y[0]]])  # noqa: E731
+    F_lam = lambda y, lam: np.array([-1.0])  # noqa: E731
+    opts = ContinuationOptions(max_steps=200)
+    res = continuation(F, J, F_lam, np.array([1.0]), 1.0, [0.5, -0.5], opts)
+    assert not res.completed
+    assert [p.lam for p in res.points] == [0.5]
+    assert res.folds  # it found the fold and turned
+    assert "before reaching -0.5" in res.message
+
+
+def test_continuation_in_h0_matches_independent_solves():
+    base = NipParameters(h0=4e-3, es=1e-4, ratio=0.3, de=1e-2)
+    values = [4e-3, 1e-3, -1e-3, -4e-3]
+    branch = trace_lubrication(base, "sls", "h0", values)
+    assert branch.completed
+    for res in branch.results:
+        direct = solve_lubrication(res.params, "sls")
+        assert res.q_star == pytest.approx(direct.q_star, rel=1e-9)
+
+
+@pytest.mark.parametrize("parameter, values", [("es", [1e-5, 1e-4]), ("de", [1e-3, 1e-1]),
+                                               ("ratio", [0.1, 0.5])])
+def test_continuation_in_other_groups_matches_independent_solves(parameter, values):
+    base = NipParameters(h0=-2e-3, es=3e-5, ratio=0.3, de=1e-2)
+    branch = trace_lubrication(base, "sls", parameter, values)
+    assert branch.completed
+    for res, v in zip(branch.results, values, strict=True):
+        assert getattr(res.params, parameter) == pytest.approx(v)
+        assert res.q_star == pytest.approx(solve_lubrication(res.params, "sls").q_star, rel=1e-8)
+
+
+@pytest.mark.parametrize("cover", ["spring", "sls"])
+def test_prescribed_load_finds_the_gap_that_carries_it(cover):
+    base = NipParameters(h0=-2e-3, es=1e-4, ratio=0.3, de=1e-2)
+    res = solve_for_load(base, cover, 100.0)
+    assert res.load == pytest.approx(100.0, rel=1e-9)
+    direct = solve_lubrication(res.params, cover)
+    assert direct.load == pytest.approx(100.0, rel=1e-7)
+    assert direct.q_star == pytest.approx(res.q_star, rel=1e-8)
+    # a larger load needs the rolls pressed harder together
+    assert res.params.h0 < solve_for_load(base, cover, 40.0).params.h0
+
+
+def test_a_load_the_cover_cannot_take_is_reported_with_the_last_converged_load():
+    base = NipParameters(h0=-2e-3, es=1e-4, ratio=0.3, de=1e-2)
+    with pytest.raises(ConvergenceError, match="load: .*cannot take this load") as info:
+        solve_for_load(base, "sls", 1e4)
+    assert info.value.last_converged is not None and info.value.last_converged > 67

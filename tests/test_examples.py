@@ -1,0 +1,38 @@
+"""The examples compute at import; their numbers are checked here."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+
+
+def load(name: str):
+    spec = importlib.util.spec_from_file_location(name, EXAMPLES / f"{name}.py")
+    assert spec and spec.loader
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_viscoelastic_example_runs_between_its_elastic_limits():
+    ex = load("viscoelastic_cover_vs_de")
+    assert len(ex.q_star) == len(ex.DE)
+    assert np.all(np.diff(ex.q_star) < 0)  # q* falls as De grows
+    # the ends approach the two elastic limits
+    assert abs(ex.q_star[0] / ex.q_relaxed - 1) < 5e-3
+    assert abs(ex.q_star[-1] / ex.q_elastic - 1) < 5e-3
+
+
+def test_demo_prints_q_star_and_writes_the_plot(tmp_path: Path):
+    from rollnip._demo import run_demo
+
+    lines: list[str] = []
+    results = run_demo(tmp_path, echo=lines.append)
+    assert any("q* = " in line for line in lines)
+    assert (tmp_path / "pressure_gap.png").stat().st_size > 1000
+    q = results["sls"].q_star
+    assert results["spring, De -> inf"].q_star < q < results["spring, De -> 0"].q_star
