@@ -166,7 +166,7 @@ def test_a_case_that_does_not_converge_is_a_one_line_error(capsys):
                        capsys)
     assert code == 2
     assert err.startswith("rollnip: error: ") and err.count("\n") == 1
-    assert "thin-layer" in err and "last converged" in err
+    assert "thin-layer" in err and "oscillates from node to node" in err
 
 
 def test_installed_command_prints_no_traceback():

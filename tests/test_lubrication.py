@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from rollnip import (
+    ConvergenceError,
     LubricationOptions,
     LubricationProblem,
     NipParameters,
@@ -171,3 +172,21 @@ def test_result_reports_load_peak_and_minimum_film_consistently():
     for key in ("q_star", "load", "p_max", "x_p_max", "h_min", "h0", "converged",
                 "newton_iterations"):
         assert key in s
+
+
+def test_thin_layer_is_smooth_and_grid_converged_where_the_nip_is_wide():
+    params = NipParameters(h0=1.8e-3, es=1e-6)  # nip half-width 1.2 L
+    q = []
+    for n in (200, 400, 800):
+        res = solve_lubrication(params, "thin-layer", LubricationOptions(n_cells=n))
+        assert res.resolved
+        q.append(res.q_star)
+    assert abs(q[2] / q[1] - 1) < 1e-5 and abs(q[1] / q[0] - 1) < 1e-4
+
+
+@pytest.mark.parametrize("n_cells", [200, 800])
+def test_thin_layer_reports_node_to_node_oscillation_instead_of_a_q_star(n_cells):
+    # below H0/R ~ 1.2e-3 the deflection oscillates from node to node on every grid
+    with pytest.raises(ConvergenceError, match="oscillates from node to node"):
+        solve_lubrication(NipParameters(h0=9e-4, es=1e-6), "thin-layer",
+                          LubricationOptions(n_cells=n_cells))

@@ -68,7 +68,16 @@ __all__ = [
 ]
 
 # name -> private module that defines it, imported on first use (heavy dependencies).
-_LAZY: dict[str, str] = {}
+_LAZY: dict[str, str] = {
+    name: ".cover"
+    for name in ("PronySeries", "PronyFit", "fit_prony", "prony_from_toml", "shore_a_to_modulus",
+                 "cover_mesh", "CoverMesh", "RollingCoverProblem", "RollingCoverResult",
+                 "solve_rolling_cover")
+}
+
+
+def __dir__() -> list[str]:
+    return sorted(set(__all__) | set(_LAZY))
 
 
 def __getattr__(name: str) -> Any:

@@ -142,6 +142,30 @@ class LubricationResult:
     def converged(self) -> bool:
         return self.newton.converged
 
+    @property
+    def deflection_oscillation(self) -> tuple[float, float]:
+        """(share of nodes where the second difference of d changes sign, its largest
+        size relative to max |d|), over the loaded part of the nip. A smooth deflection
+        gives (~0.01, O(dx^2)); the thin layer's node-to-node oscillation below
+        H0/R ~ 1.2e-3 (Es_G = 1e-6, L/R = 0.05) gives (0.3-0.8, O(1)) on every grid."""
+        d, p = self.d, self.p
+        if not np.any(d):
+            return 0.0, 0.0
+        s2 = d[:-2] - 2.0 * d[1:-1] + d[2:]
+        loaded = np.abs(p[1:-1]) > 1e-2 * np.abs(p).max()
+        s2 = s2[loaded]
+        if s2.size < 3:
+            return 0.0, 0.0
+        sign = np.sign(s2)
+        return (float(np.mean(sign[1:] != sign[:-1])),
+                float(np.abs(s2).max() / np.abs(d).max()))
+
+    @property
+    def resolved(self) -> bool:
+        """False where the deflection oscillates from node to node (no trustworthy q*)."""
+        alternation, size = self.deflection_oscillation
+        return not (alternation > 0.25 and size > 0.1)
+
     def summary(self) -> dict[str, Any]:
         """The scalar results (the CLI's JSON keys)."""
         return {
@@ -163,6 +187,7 @@ class LubricationResult:
             # compared with the cover thickness L
             "nip_half_width_over_thickness": math.sqrt(2.0 * abs(self.params.h0))
             / self.params.thickness,
+            "resolved": self.resolved,
         }
 
 
@@ -433,6 +458,16 @@ def check_cover_can_absorb(params: NipParameters, cover: str) -> None:
 
 
 def check_result_is_physical(res: LubricationResult) -> None:
+    """Refuse a solution the model cannot stand behind (raises, naming the cause)."""
+    if not res.resolved:
+        alternation, size = res.deflection_oscillation
+        raise ConvergenceError(
+            f"{res.cover} cover at H0/R = {res.params.h0:g}: the cover deflection oscillates "
+            f"from node to node (sign of d'' alternates at {alternation:.0%} of the loaded "
+            f"nodes, size {size:.2g} of max |d|), so q* is not trustworthy; the nip "
+            f"half-width sqrt(2|H0|R) is {res.summary()['nip_half_width_over_thickness']:.2g} "
+            "L here and the thin-layer model needs a nip wide compared with L "
+            "(docs/architecture.md, 'thin-layer folds')", res.params.h0)
     if res.cover != "rigid" and float(np.max(res.d)) >= res.params.thickness:
         raise InputError("h0", f"the cover deflection {float(np.max(res.d)):.3g} R reaches the "
                                f"cover thickness L/R = {res.params.thickness:g}: the cover would "

@@ -142,11 +142,8 @@ def trace_lubrication(
 
 def _film_hint(problem: LubricationProblem) -> str:
     if problem.cover == "thin-layer":
-        return ("; the thin-layer model is outside its range here (the pressure varies on "
-                "a scale not long compared with L: its sub-ambient lobe pulls the cover into "
-                "the gap, the film narrows to a feature the grid does not resolve and the "
-                "branch breaks into grid-scale folds); a finer grid (--n-cells) follows it "
-                "further, but use a model valid for narrow nips (see docs/architecture.md, "
+        return ("; the thin-layer model is outside its range at such gaps (it needs a nip "
+                "wide compared with the cover thickness L; see docs/architecture.md, "
                 "'thin-layer folds')")
     return ""
 

@@ -91,20 +91,31 @@ def newton(
     linear_solver: LinearSolver = default_linear_solver,
     admissible: Callable[[Array], bool] | None = None,
     norm: Callable[[Array], float] | None = None,
+    residual_and_jacobian: Callable[[Array], tuple[Array, Any]] | None = None,
 ) -> NewtonResult:
     """Solve ``residual(x) = 0`` from ``x0`` by damped Newton iterations.
 
     ``admissible(x)`` may reject trial states (the step is halved); a state
     whose residual is not finite is rejected the same way. Never raises on
     non-convergence: the result says ``converged=False`` with a message.
+    ``residual_and_jacobian(x)``, if given, evaluates both at once (automatic
+    differentiation produces them together); it is used at every trial point and
+    the Jacobian of the accepted point is kept for the next iteration, so each
+    accepted step costs one evaluation instead of two.
     """
     opts = options or NewtonOptions()
     norm = norm or (lambda v: float(np.linalg.norm(v)))
     timings = {"residual": 0.0, "jacobian": 0.0, "solve": 0.0}
 
+    kept: list[Any] = [None]  # the Jacobian at the current point, when evaluated with r
+
     def timed_residual(x: Array) -> Array:
         t0 = time.perf_counter()
-        r = np.asarray(residual(x), dtype=float)
+        if residual_and_jacobian is not None:
+            r, kept[0] = residual_and_jacobian(x)
+            r = np.asarray(r, dtype=float)
+        else:
+            r = np.asarray(residual(x), dtype=float)
         timings["residual"] += time.perf_counter() - t0
         return r
 
@@ -126,7 +137,8 @@ def newton(
 
     for it in range(1, opts.max_iterations + 1):
         t0 = time.perf_counter()
-        jac = jacobian(x)
+        jac = kept[0] if kept[0] is not None else jacobian(x)
+        kept[0] = None
         t1 = time.perf_counter()
         try:
             dx = np.asarray(linear_solver(jac, -r), dtype=float)
