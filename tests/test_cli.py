@@ -118,8 +118,11 @@ def test_failing_sweep_keeps_every_point_it_finished(tmp_path: Path, capsys):
     assert "points kept" in err
     with (out / "sweep.csv").open() as fh:
         rows = list(csv.DictReader(fh))
-    assert 0 < len(rows) < 25
-    assert all(r["converged"] == "True" for r in rows)
+    assert len(rows) == 25
+    done = [r for r in rows if r["status"] == "done"]
+    assert 0 < len(done) < 25
+    assert all(float(r["converged"]) == 1.0 for r in done)
+    assert all(r["reason"] for r in rows if r["status"] == "failed")
 
 
 @pytest.mark.parametrize("args, parameter", [

@@ -31,7 +31,14 @@ from ._lubrication import (
 from ._lubrication_continuation import Branch, solve_for_load, trace_lubrication
 from ._newton import NewtonOptions, NewtonResult, convergence_orders, newton
 from ._params import DimensionalCase, NipParameters
-from ._sweep import SweepResult, parse_values, run_sweep
+from ._study import (
+    StudyResult,
+    StudySpec,
+    StudyStore,
+    open_study,
+    parse_values,
+    run_study,
+)
 from ._version import __version__
 
 __all__ = [
@@ -51,7 +58,9 @@ __all__ = [
     "NipParameters",
     "RollnipError",
     "StoreError",
-    "SweepResult",
+    "StudyResult",
+    "StudySpec",
+    "StudyStore",
     "__version__",
     "continuation",
     "convergence_orders",
@@ -61,7 +70,8 @@ __all__ = [
     "rigid_flow_rate_closed_form",
     "rigid_flow_rate_quadrature",
     "rigid_gap",
-    "run_sweep",
+    "open_study",
+    "run_study",
     "solve_for_load",
     "solve_lubrication",
     "trace_lubrication",

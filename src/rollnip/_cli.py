@@ -79,6 +79,7 @@ def _resolve(case: str | None, model: str | None, cover: str | None,
         raise click.BadParameter(f"unknown cover {cover!r}", param_hint="cover")
     groups, dim = groups_from_case(data, cover)
     values: dict[str, str | float] = dict(groups)
+    values.update(data.get("grid", {}))
     for flag, name in GROUP_FLAGS.items():
         if flags.get(flag) is not None:
             values[name] = flags[flag]  # type: ignore[assignment]
@@ -110,7 +111,7 @@ def _lubrication_cover(cover: str) -> str:
 
 
 def _single(name: str, value: str | float) -> float:
-    from ._sweep import parse_values
+    from ._study import parse_values
 
     v = parse_values(name, value)
     if len(v) != 1:
@@ -220,27 +221,64 @@ def _print_summary(summary: dict[str, Any]) -> None:
 @model_options
 @group_options
 @click.option("--out", type=click.Path(file_okay=False), required=True,
-              help="Study directory: sweep.csv, sweep.nc, q_star.png, inputs.json.")
+              help="Study directory (a rerun resumes it): points/, sweep.nc, sweep.csv, PNGs.")
+@click.option("--workers", type=int, default=None,
+              help="Start a local Dask cluster of N workers (default: local processes).")
+@click.option("--scheduler", default=None, help="Run on an existing Dask cluster: tcp://HOST:PORT.")
+@click.option("--engine", type=click.Choice(["serial", "processes", "dask"]), default=None,
+              help="serial, processes (default) or dask (implied by --workers/--scheduler).")
+@click.option("--retry-failed", is_flag=True, help="Solve again the points that failed before.")
 @click.option("--progress/--no-progress", default=True, help="Progress bar on stderr.")
 def sweep(case: str | None, model: str | None, cover: str | None, n_cells: int | None,
-          out: str, progress: bool, **flags: str | None) -> None:
-    """Sweep groups: each flag takes a value, a list a,b,c or a range START:STOP:N."""
-    from ._errors import ConvergenceError
+          out: str, workers: int | None, scheduler: str | None, engine: str | None,
+          retry_failed: bool, progress: bool, **flags: str | None) -> None:
+    """Sweep a grid of groups: each flag takes a value, a list a,b,c or a range START:STOP:N.
+
+    The grid is the product; branches along H0 (or the first swept group) are solved by
+    continuation, in parallel. CASE may be a TOML study file with a [grid] table.
+    """
+    from ._errors import ConvergenceError, InputError
     from ._params import NipParameters
-    from ._sweep import parse_values, run_sweep
+    from ._study import StudySpec, parse_values, run_study
 
     model, cover, values, dim, numerics = _resolve(case, model, cover, flags, n_cells)
     if model == "fem":
         _solve_fem(cover, values, None, False, out, "default", numerics)
     cover = _lubrication_cover(cover)
+    _lubrication_options(numerics)  # check the numerics before any work
     grid = {k: parse_values(k, v) for k, v in values.items()}
     base = NipParameters(**{k: v[0] for k, v in grid.items()})
-    res = run_sweep(base, cover, grid, Path(out), options=_lubrication_options(numerics),
-                    progress=progress)
-    n = len(res.rows)
-    click.echo(f"{n} points written to {out}")
-    if not res.completed:
-        raise ConvergenceError(f"sweep stopped ({n} points kept in {out}): {res.message}")
+    spec = StudySpec(cover=cover, grid={k: tuple(v) for k, v in grid.items() if len(v) > 1
+                                        or k == "h0"}, base=base, model=model,
+                     numerics=numerics)
+    if engine is None:
+        engine = "dask" if (workers is not None or scheduler) else "processes"
+    if engine != "dask" and scheduler:
+        raise InputError("scheduler", "needs --engine dask (or leave --engine out)")
+    res = run_study(spec, Path(out), engine=engine, workers=workers, scheduler=scheduler,
+                    retry_failed=retry_failed, progress=progress)
+    click.echo(f"{res.done} of {res.total} points done ({res.computed} computed now, "
+               f"{res.skipped} already stored) in {res.wall_time:.2f} s; study in {out}")
+    if res.failed:
+        first = min(res.failures)
+        raise ConvergenceError(f"{res.failed} points failed ({res.done} points kept in {out}); "
+                               f"first failure, point {first}: {res.failures[first]}")
+
+
+@cli.command()
+@click.argument("study", type=click.Path(file_okay=False))
+def plot(study: str) -> None:
+    """Draw q*, load and peak pressure (curves or maps) of a stored study."""
+    from ._study import StudyStore, write_tables
+
+    files = write_tables(StudyStore(study), plot=True)
+    if not files:
+        from ._errors import StoreError
+
+        raise StoreError(f"{study} holds no finished point yet")
+    for key, path in files.items():
+        if key.startswith("plot_"):
+            click.echo(str(path))
 
 
 @cli.command()

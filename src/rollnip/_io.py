@@ -16,6 +16,9 @@
 
       [numerics]                  # model options, e.g. n_cells = 400
 
+      [grid]                      # studies (rollnip sweep): group = "START:STOP:N",
+      h0 = "4e-3:-4e-3:41"        # "a,b,c", a number or a list
+
 * Every run writes ``inputs.json`` (fully resolved inputs, package version, date)
   next to its results; files are written atomically (temporary file + rename),
   so an interrupted run never leaves a half-written result.
@@ -45,7 +48,7 @@ from ._errors import InputError, StoreError
 from ._params import DimensionalCase, NipParameters
 from ._version import __version__
 
-CASE_SECTIONS = ("model", "groups", "dimensional", "numerics")
+CASE_SECTIONS = ("model", "groups", "dimensional", "numerics", "grid")
 
 
 def read_case(path: str | os.PathLike[str]) -> dict[str, dict[str, Any]]:
@@ -67,9 +70,13 @@ def read_case(path: str | os.PathLike[str]) -> dict[str, dict[str, Any]]:
     for name, section in data.items():
         if not isinstance(section, dict):
             raise InputError(f"case {name}", f"must be a [{name}] table in {p}")
+    for name, value in data.get("grid", {}).items():
+        if isinstance(value, list):
+            data["grid"][name] = ",".join(repr(float(v)) for v in value)
     if "groups" in data and "dimensional" in data:
         raise InputError("case [dimensional]", "give [groups] or [dimensional], not both")
     return {k: dict(data.get(k, {})) for k in CASE_SECTIONS}
+
 
 
 def groups_from_case(case: Mapping[str, Mapping[str, Any]], cover: str
@@ -196,3 +203,39 @@ def read_json(path: Path) -> dict[str, Any]:
         raise StoreError(f"{path}: no such file") from None
     except (json.JSONDecodeError, UnicodeDecodeError, TypeError, ValueError) as exc:
         raise StoreError(f"{path} is corrupt (not a JSON object): {exc}") from None
+
+
+def write_netcdf_grid(path: Path, dims: Sequence[str], coords: Mapping[str, Sequence[float]],
+                      data: Mapping[str, np.ndarray], attrs: Mapping[str, Any]) -> None:
+    """A netCDF-3 file of variables on a grid: ``dims`` with coordinate variables, and
+    a trailing ``node`` dimension for profiles. Written atomically."""
+    from scipy.io import netcdf_file
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
+    ndim = len(dims)
+    try:
+        with netcdf_file(tmp, "w", version=2) as nc:
+            for k, v in attrs.items():
+                setattr(nc, k, v if isinstance(v, (int, float)) else str(v))
+            for name in dims:
+                nc.createDimension(name, len(coords[name]))
+                var = nc.createVariable(name, "f8", (name,))
+                var[:] = np.asarray(coords[name], dtype=float)
+            for name, arr in data.items():
+                a = np.asarray(arr)
+                extra = a.shape[ndim:]
+                vdims = tuple(dims)
+                if extra:
+                    if "node" not in nc.dimensions:
+                        nc.createDimension("node", extra[0])
+                    vdims = vdims + ("node",)
+                kind = "b" if a.dtype == np.int8 else "f8"
+                var = nc.createVariable(name, kind, vdims)
+                var[...] = a
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
