@@ -271,7 +271,7 @@ def plot(study: str) -> None:
     """Draw q*, load and peak pressure (curves or maps) of a stored study."""
     from ._study import StudyStore, write_tables
 
-    files = write_tables(StudyStore(study), plot=True)
+    files = write_tables(StudyStore(study), plot=True, quantities=("q_star", "load", "p_max"))
     if not files:
         from ._errors import StoreError
 

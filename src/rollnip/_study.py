@@ -585,8 +585,10 @@ def collect(store: StudyStore) -> tuple[StudySpec, dict[str, np.ndarray], dict[i
     return spec, {"status": status, **scalars, **profiles}, reasons
 
 
-def write_tables(store: StudyStore, plot: bool = True) -> dict[str, Path]:
-    """``sweep.nc``, ``sweep.csv`` (and ``q_star.png``) from the point files."""
+def write_tables(store: StudyStore, plot: bool = True,
+                 quantities: tuple[str, ...] = ("q_star",)) -> dict[str, Path]:
+    """``sweep.nc``, ``sweep.csv`` (and a plot per quantity, e.g. ``q_star.png``) from
+    the point files."""
     spec, data, reasons = collect(store)
     files: dict[str, Path] = {}
     if not np.any(data["status"]):
@@ -614,7 +616,7 @@ def write_tables(store: StudyStore, plot: bool = True) -> dict[str, Path]:
         try:
             from ._study_plots import plot_study
 
-            files.update(plot_study(spec, data, d))
+            files.update(plot_study(spec, data, d, quantities))
         except RollnipError:
             pass
     return files

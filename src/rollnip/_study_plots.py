@@ -15,14 +15,15 @@ LABELS = {"h0": "$H_0/R$", "es": "Es", "de": "De", "ratio": r"$\beta_1/(\beta_0+
 QUANTITIES = {"q_star": "q*", "load": r"load $W/(\mu V)$", "p_max": r"peak pressure $pR/(\mu V)$"}
 
 
-def plot_study(spec: Any, data: dict[str, np.ndarray], directory: Path) -> dict[str, Path]:
+def plot_study(spec: Any, data: dict[str, np.ndarray], directory: Path,
+               quantities: tuple[str, ...] = tuple(QUANTITIES)) -> dict[str, Path]:
     """``q_star.png`` (and ``load.png``, ``p_max.png``): curves of each quantity along the
     branch axis, one per combination of the other swept groups; with exactly two swept
     groups of 4 or more values each, a map instead."""
     swept = [n for n in spec.dims if len(spec.grid[n]) > 1]
     out: dict[str, Path] = {}
-    for key, label in QUANTITIES.items():
-        values = data[key]
+    for key in quantities:
+        label, values = QUANTITIES[key], data[key]
         if len(swept) == 2 and all(len(spec.grid[n]) >= 4 for n in swept):
             out[key] = _map(spec, swept, values, label, directory / f"{key}.png")
         else:
