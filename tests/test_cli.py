@@ -179,3 +179,23 @@ def test_installed_command_prints_no_traceback():
     assert "Traceback" not in proc.stderr
     assert proc.stderr.strip() == ("rollnip: error: es: the elasticity number must be >= 0 "
                                    "and finite, got -1.0")
+
+
+def test_fem_rigid_solve_json_matches_lubrication_within_half_a_percent(capsys):
+    pytest.importorskip("jax")
+    from rollnip import rigid_flow_rate_quadrature
+
+    code, out, _ = run(["solve", "--model", "fem", "--cover", "rigid", "--h0", "1e-3",
+                        "--extent", "0.25", "--mesh", "coarse", "--json"], capsys)
+    assert code == 0
+    data = json.loads(out)
+    for key in ("q_star", "load", "p_max", "x_p_max", "h_min", "h0", "converged",
+                "newton_iterations"):
+        assert key in data
+    lub = rigid_flow_rate_quadrature(NipParameters(h0=1e-3, es=0.0, extent=0.25))
+    assert abs(data["q_star"] / lub - 1) < 5e-3
+
+
+def test_fem_with_a_deformable_cover_is_a_clear_error_until_it_lands(capsys):
+    code, _, err = run(["solve", "--model", "fem", "--cover", "elastic"], capsys)
+    assert code == 2 and err.startswith("rollnip: error: cover:")

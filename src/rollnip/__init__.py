@@ -84,6 +84,7 @@ _LAZY: dict[str, str] = {
                  "cover_mesh", "CoverMesh", "RollingCoverProblem", "RollingCoverResult",
                  "solve_rolling_cover")
 }
+_LAZY.update({name: ".fem" for name in ("solve_rigid_fem", "FemResult")})
 
 
 def __dir__() -> list[str]:

@@ -193,10 +193,45 @@ def _write_solve(out: Path, res: Any, summary: dict[str, Any], cover: str, dim: 
 
 def _solve_fem(cover: str, values: dict[str, str | float], load: float | None, as_json: bool,
                out: str | None, mesh: str, numerics: dict[str, Any]) -> None:
+    """The 2D model. Rigid rolls for now; the deformable covers arrive with the coupled
+    nip (issue 5)."""
     from ._errors import InputError
+    from ._params import NipParameters
 
-    raise InputError("model", "the 2D model (--model fem) is not available in this version; "
-                              "use --model lubrication")
+    if cover != "rigid":
+        raise InputError("cover", f"the 2D model with the {cover} cover is not available in "
+                                  "this version; use --cover rigid, or --model lubrication")
+    if load is not None:
+        raise InputError("load", "a prescribed load needs a deformable cover (2D model: not "
+                                 "available yet); use --model lubrication")
+    if numerics:
+        raise InputError(f"numerics.{sorted(numerics)[0]}", "the 2D model takes --mesh only")
+    params = NipParameters(**{k: _single(k, v) for k, v in values.items()})
+    if params.h0 <= 0.0:
+        raise InputError("h0", f"rigid rolls cannot interfere: H0/R = {params.h0:g} must be > 0")
+    from .fem import solve_rigid_fem
+
+    res = solve_rigid_fem(params.h0, params.extent, re=params.re,
+                          speed_ratio=params.speed_ratio, radius_a=params.radius_ratio,
+                          mesh=mesh)
+    summary = res.summary()
+    if out is not None:
+        from ._io import atomic_write_text, csv_text, to_json, write_inputs
+
+        directory = Path(out)
+        write_inputs(directory, {"command": "solve", "model": "fem", "cover": cover,
+                                 "groups": params.as_dict(), "mesh": mesh})
+        atomic_write_text(directory / "result.json", to_json(summary) + "\n")
+        atomic_write_text(directory / "pressure_a.csv",
+                          csv_text({"x": res.x_wall, "p": res.p_wall}))
+        res.write_vtu(str(directory / "flow.vtu"))
+    if as_json:
+        from ._io import to_json
+
+        click.echo(to_json(summary))
+    else:
+        _print_case(params, None)
+        _print_summary(summary)
 
 
 def _print_case(params: Any, dim: Any) -> None:
@@ -243,7 +278,10 @@ def sweep(case: str | None, model: str | None, cover: str | None, n_cells: int |
 
     model, cover, values, dim, numerics = _resolve(case, model, cover, flags, n_cells)
     if model == "fem":
-        _solve_fem(cover, values, None, False, out, "default", numerics)
+        from ._errors import InputError as _InputError
+
+        raise _InputError("model", "studies of the 2D model are not available yet; "
+                                   "use --model lubrication")
     cover = _lubrication_cover(cover)
     _lubrication_options(numerics)  # check the numerics before any work
     grid = {k: parse_values(k, v) for k, v in values.items()}

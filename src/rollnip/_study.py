@@ -489,7 +489,9 @@ def _execute(spec: StudySpec, tasks: list[tuple[list[int], Any]], store: StudySt
         from concurrent.futures import ProcessPoolExecutor, as_completed
 
         n = workers or os.cpu_count() or 1
-        ctx = mp.get_context("fork" if sys.platform.startswith("linux") else "spawn")
+        # fork is fast, but not after JAX (multithreaded) was imported in this process
+        fork_ok = sys.platform.startswith("linux") and "jax" not in sys.modules
+        ctx = mp.get_context("fork" if fork_ok else "spawn")
         with ProcessPoolExecutor(max_workers=min(n, len(tasks)), mp_context=ctx) as pool:
             futures = [pool.submit(solve_branch, spec_dict, todo, start, directory, run_id)
                        for todo, start in tasks]

@@ -1,0 +1,662 @@
+r"""Steady rolling of the viscoelastic cover on its stress-free reference sector.
+
+PHYSICS.md section 3. Lengths in R_B, stresses in ``beta0 + sum beta_k``,
+times in R_B/V (relaxation times are Deborah numbers ``De_k``). Roll B's
+centre is the origin of the cover's frame (the coupled model shifts it to
+``(0, -H0 - 1)``); the nip is at the top, the surface moves in +x there.
+
+Reference sector (annulus geometry): ``X = R (sin phi, cos phi)``,
+``1 - L <= R <= 1``, ``phi`` from ``phi_in < 0`` (entry) to ``phi_out > 0``;
+``phi`` increases in the direction of rotation (clockwise), and the rigid
+material velocity is ``W = R e_t`` with ``e_t = (cos phi, -sin phi)``
+(|Omega| = 1, V = 1 at R = 1). The *strip* geometry is the flat-layer limit
+(``X = (s, Y)``, ``1 - L <= Y <= 1``, ``W = e_x``), used for the exact
+thin-layer and Fourier solutions.
+
+Unknowns (Q2 / P1-disc with history at the quadrature points):
+
+* ``u`` at the Q2 nodes; ``Fh = I + grad_X u``; ``u = 0`` on the bonded core
+  ``R = 1 - L`` and on the sector ends.
+* ``pi`` (P1-disc, physical ``{1, x, y}`` basis of :mod:`rollnip.fem._element`).
+* ``Hh_k`` in the local basis ``(e_t, e_R)``, 3 components ``(tt, tR, RR)``
+  per mode. The 3x3 Gauss points at the same radial Gauss coordinate form
+  rows along the reference circles; along each row, in the direction of
+  motion, the exact update links successive points::
+
+      Hh_q = a Hh_prev + (w - a) Eh_prev + (1 - w) Eh_q,  dt = s_q - s_prev
+
+  with ``Eh_prev = Hh_prev = 0`` at the entry line (relaxed, undeformed);
+  ``s`` is the reference surface coordinate interpolated like the geometry
+  (time = angle, |Omega| = 1). Unknowns are the histories at each element's
+  outflow column (its 3 last Gauss points, 9 K values); inside an element
+  the histories are marched from the upstream element's outflow column, and
+  the outflow equation ``H_out - H_3rd_point = 0`` closes the chain. Every
+  equation couples an element with its upstream neighbour only, so the
+  exact Jacobian (``jacfwd`` per element) stays sparse; eliminating all
+  histories would make it dense along each circle, keeping all 9 per element
+  as unknowns triples their number (measured with benchmarks/bench_cover.py:
+  outflow-column unknowns give 3.8x fewer Jacobian non-zeros and 3.7x
+  faster Newton steps at 100 elements, K = 3; 2.4x and 2.5x at 400
+  elements, K = 1).
+
+Equations: ``int P : grad(N) dX = int t . N dS`` with
+``P = Fh S - pi cof(Fh)``, ``S = beta0 I + sum_k beta_k (Eh - Hh_k)``
+(Cartesian components of Hh, turned from the local basis at X);
+``-int (det Fh - 1) psi dX = 0``. Surface load on ``R = 1``: a follower
+pressure ``p(s)`` on the deformed surface (``t da = -p n da``) and a dead
+shear ``tau(s)`` along the reference tangent per unit reference length; ``s``
+is the reference arc length from the nip (``s = phi`` on the annulus,
+``x = sin s``). p > 0 pushes the surface in.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from .._errors import InputError
+from .._newton import NewtonOptions, NewtonResult, newton
+from ..fem._assembly import ElementKernel, assemble_vector, build_scatter
+from ..fem._element import (
+    Q2,
+    gauss_legendre,
+    lagrange_1d,
+    map_to_physical,
+    pressure_basis_physical,
+)
+from ..fem._mesh import element_connectivity, mesh_is_valid, nip_stations
+from . import _jax  # noqa: F401
+from ._christensen import green_strain, history_coefficients, piola_stress
+from ._materials import PronySeries
+
+Array = Any
+LoadFunction = Callable[[np.ndarray], np.ndarray]
+
+__all__ = [
+    "element_surface_kinematics",
+    "rigid_velocity",
+    "CoverMesh",
+    "RollingCoverProblem",
+    "RollingCoverResult",
+    "cover_mesh",
+    "solve_rolling_cover",
+]
+
+GEOMETRIES = ("annulus", "strip")
+
+
+# --------------------------------------------------------------------------- mesh
+
+
+@dataclass(frozen=True)
+class CoverMesh:
+    """Structured Q2 mesh of the reference sector.
+
+    Node ``(it, ir)`` (``it`` along the motion, ``ir`` from the core out) is
+    ``it (2 n_r + 1) + ir``; element ``(et, er)`` is ``et n_r + er``; local
+    node ``i + 3 j`` is ``(2 et + i, 2 er + j)``: xi along the motion, eta
+    outward, top edge (nodes 6, 7, 8) on the surface. Same layout as the
+    liquid mesh of :mod:`rollnip.fem._mesh` (whose bottom edge is roll B).
+    """
+
+    geometry: str
+    thickness: float
+    stations: np.ndarray  # (2 n_t + 1,) surface coordinate s of the node columns
+    radii: np.ndarray  # (2 n_r + 1,) R (annulus) or Y (strip) of the node rows
+    nodes: np.ndarray  # (n_nodes, 2) reference positions
+    elements: np.ndarray  # (n_t n_r, 9)
+    n_t: int
+    n_r: int
+
+    def __post_init__(self) -> None:
+        if self.geometry not in GEOMETRIES:
+            raise InputError("geometry", f"one of {GEOMETRIES}, got {self.geometry!r}")
+        if not 0.0 < self.thickness < 1.0:
+            raise InputError("thickness", f"L/R must be in (0, 1), got {self.thickness}")
+        if self.nodes.shape != ((2 * self.n_t + 1) * (2 * self.n_r + 1), 2):
+            raise InputError("nodes", "node array does not match n_t, n_r")
+        if not mesh_is_valid(self.nodes, self.elements):
+            raise InputError("nodes", "the reference mesh has inverted elements")
+
+    @property
+    def n_nodes(self) -> int:
+        return int(self.nodes.shape[0])
+
+    @property
+    def n_elements(self) -> int:
+        return int(self.elements.shape[0])
+
+    def node_index(self, it: Any, ir: Any) -> Any:
+        return np.asarray(it) * (2 * self.n_r + 1) + np.asarray(ir)
+
+    @property
+    def surface_nodes(self) -> np.ndarray:
+        """Surface nodes ``(2 n_t + 1,)`` in the direction of motion (the interface)."""
+        return self.node_index(np.arange(2 * self.n_t + 1), 2 * self.n_r)
+
+    @property
+    def core_nodes(self) -> np.ndarray:
+        return self.node_index(np.arange(2 * self.n_t + 1), 0)
+
+    @property
+    def end_nodes(self) -> np.ndarray:
+        ir = np.arange(2 * self.n_r + 1)
+        return np.concatenate([self.node_index(0, ir), self.node_index(2 * self.n_t, ir)])
+
+    @property
+    def surface_elements(self) -> np.ndarray:
+        """Elements with their top edge on the surface, in the direction of motion."""
+        return np.arange(self.n_t) * self.n_r + (self.n_r - 1)
+
+    @property
+    def x_stations(self) -> np.ndarray:
+        """Lab x of the surface nodes (``sin s`` on the annulus): the liquid's stations."""
+        return np.sin(self.stations) if self.geometry == "annulus" else self.stations.copy()
+
+    def local_basis(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Surface coordinate ``s`` (phi or x) and basis ``Q = [e_t | e_R]`` at points X."""
+        X = np.asarray(X, dtype=float)
+        if self.geometry == "strip":
+            Q = np.broadcast_to(np.eye(2), X.shape[:-1] + (2, 2)).copy()
+            return X[..., 0].copy(), Q
+        phi = np.arctan2(X[..., 0], X[..., 1])
+        c, s = np.cos(phi), np.sin(phi)
+        Q = np.stack([np.stack([c, s], -1), np.stack([-s, c], -1)], -2)
+        return phi, Q
+
+
+def cover_mesh(thickness: float = 0.05, n_t: int = 100, n_r: int = 4, *,
+               extent: float | tuple[float, float] = 0.5, nip_length: float | None = None,
+               x_stations: np.ndarray | None = None, geometry: str = "annulus",
+               radial_ratio: float = 1.0) -> CoverMesh:
+    """Build the reference sector mesh.
+
+    Surface stations: ``x_stations`` (lab x of the ``2 n_t + 1`` surface
+    nodes, e.g. the liquid mesh's stations, so the interface nodes match),
+    or :func:`rollnip.fem._mesh.nip_stations` over ``extent`` graded by
+    ``nip_length`` (uniform if None). On the annulus node columns lie at
+    ``phi = arcsin(x)`` on radial lines. Radial rows: ``2 n_r + 1`` levels,
+    element thickness growing by ``radial_ratio`` towards the core
+    (< 1: finer at the core; 1: uniform).
+    """
+    if geometry not in GEOMETRIES:
+        raise InputError("geometry", f"one of {GEOMETRIES}, got {geometry!r}")
+    if n_r < 1:
+        raise InputError("n_r", f"need at least one element across the cover, got {n_r}")
+    if not radial_ratio > 0:
+        raise InputError("radial_ratio", f"must be > 0, got {radial_ratio}")
+    if x_stations is None:
+        x = nip_stations(n_t, extent, nip_length)
+    else:
+        x = np.asarray(x_stations, dtype=float)
+        if x.ndim != 1 or x.size < 3 or x.size % 2 == 0 or np.any(np.diff(x) <= 0):
+            raise InputError("x_stations", "need an odd number >= 3 of increasing stations")
+        n_t = (x.size - 1) // 2
+    if geometry == "annulus":
+        if np.any(np.abs(x) >= 1.0):
+            raise InputError("extent", "annulus stations need |x| < R_B")
+        s = np.arcsin(x)
+    else:
+        s = x
+    # element thicknesses h_e ~ radial_ratio^(n_r - 1 - e) from core (e = 0) to surface
+    h = radial_ratio ** np.arange(n_r - 1, -1, -1, dtype=float)
+    edges = np.concatenate([[0.0], np.cumsum(h)]) / h.sum()
+    lev = np.empty(2 * n_r + 1)
+    lev[0::2] = edges
+    lev[1::2] = 0.5 * (edges[:-1] + edges[1:])
+    radii = 1.0 - thickness + thickness * lev
+    S, Rr = np.meshgrid(s, radii, indexing="ij")
+    if geometry == "annulus":
+        nodes = np.column_stack([(Rr * np.sin(S)).ravel(), (Rr * np.cos(S)).ravel()])
+    else:
+        nodes = np.column_stack([S.ravel(), Rr.ravel()])
+    return CoverMesh(geometry, float(thickness), s, radii, nodes,
+                     element_connectivity(n_t, n_r), n_t, n_r)
+
+
+# --------------------------------------------------------------------------- element
+
+_G1, _W1 = gauss_legendre(3)
+_N1, _DN1 = lagrange_1d(_G1)  # (3 gauss, 3 nodes) on the top edge
+_TOP = np.array([6, 7, 8])
+_PREV = np.array([0, 0, 1, 0, 3, 4, 0, 6, 7])  # previous Gauss point in the row (i > 0)
+_FIRST = np.array([True, False, False] * 3)  # i == 0: previous point is upstream
+_LAST = np.array([2, 5, 8])  # i == 2 points: the upstream neighbour's row ends
+_SHAPE = Q2.shape
+_DSHAPE = Q2.dshape
+_WQ = Q2.weights
+
+
+def _kinematics(u: Array, X: Array) -> tuple[Array, Array, Array, Array]:
+    xq, _, det, grad = map_to_physical(X, _SHAPE, _DSHAPE, jnp)
+    F = jnp.eye(2) + jnp.einsum("ai,qaj->qij", u, grad)
+    return xq, det, grad, F
+
+
+def _sym3(T: Array) -> Array:
+    return jnp.stack([T[..., 0, 0], T[..., 0, 1], T[..., 1, 1]], -1)
+
+
+def _mat3(v: Array) -> Array:
+    return jnp.stack([jnp.stack([v[..., 0], v[..., 1]], -1),
+                      jnp.stack([v[..., 1], v[..., 2]], -1)], -2)
+
+
+def _n_modes(nd: int) -> int:
+    return (nd - 39) // 18
+
+
+def _unpack(z: Array) -> tuple[Array, Array, Array, Array, Array]:
+    K = _n_modes(z.shape[0])
+    u = z[:18].reshape(9, 2)
+    pc = z[18:21]
+    o = 21 + 9 * K
+    uup = z[o:o + 18].reshape(9, 2)
+    Hup = z[o + 18:].reshape(3, K, 3)
+    return u, pc, z[21:o].reshape(3, K, 3), uup, Hup
+
+
+def _element_history(u: Array, X: Array, Q: Array, uup: Array, Xup: Array, Qup: Array,
+                     Hup: Array, dt: Array, entry: Array, lams: Array
+                     ) -> tuple[Array, Array, Array, Array, Array]:
+    """Kinematics and the histories at the 9 Gauss points, marched along the 3 rows.
+
+    The march starts from the upstream element's outflow column (``Hup`` and
+    its strain; the relaxed, undeformed entry state if ``entry``) and applies
+    the exact update point by point: ``H = a H_prev + (w - a) E_prev + (1 - w) E``.
+    """
+    xq, det, grad, F = _kinematics(u, X)
+    Ep = _sym3(jnp.swapaxes(Q, -1, -2) @ green_strain(F) @ Q)  # (9, 3) local components
+    _, _, _, Fup = _kinematics(uup, Xup)
+    Qu = Qup[_LAST]
+    Eup = _sym3(jnp.swapaxes(Qu, -1, -2) @ green_strain(Fup[_LAST]) @ Qu)  # (3, 3)
+    keep = 1.0 - entry
+    a, b, c = (v.reshape(3, 3, -1) for v in history_coefficients(dt[:, None], lams))
+    Er = Ep.reshape(3, 3, 3)  # [row j, point i, component]
+    H_prev, E_prev = keep * Hup, keep * Eup
+    rows = []
+    for i in range(3):
+        H_prev = (a[:, i, :, None] * H_prev + b[:, i, :, None] * E_prev[:, None, :]
+                  + c[:, i, :, None] * Er[:, i, None, :])
+        E_prev = Er[:, i]
+        rows.append(H_prev)
+    H9 = jnp.stack(rows, axis=1).reshape(9, -1, 3)  # q = 3 j + i
+    return xq, det, grad, F, H9
+
+
+def _element_residual(z: Array, X: Array, Xup: Array, Q: Array, Qup: Array, dt: Array,
+                      entry: Array, p_edge: Array, t_edge: Array, params: Any) -> Array:
+    """Residual of one element: momentum (18), incompressibility (3), outflow history (9 K)."""
+    u, pc, H_out, uup, Hup = _unpack(z)
+    xq, det, grad, F, H9 = _element_history(u, X, Q, uup, Xup, Qup, Hup, dt, entry,
+                                            params["lams"])
+    r_h = H_out - H9[_LAST]
+
+    Hc = Q[:, None] @ _mat3(H9) @ jnp.swapaxes(Q, -1, -2)[:, None]  # (9, K, 2, 2) Cartesian
+    psi = pressure_basis_physical(xq, X, jnp)  # (9, 3)
+    pq = psi @ pc
+    P = piola_stress(F, pq, Hc, params["beta0"], params["betas"])
+    wdet = _WQ * det
+    r_u = jnp.einsum("q,qij,qaj->ai", wdet, P, grad)
+    detF = F[:, 0, 0] * F[:, 1, 1] - F[:, 0, 1] * F[:, 1, 0]
+    r_p = -jnp.einsum("q,q,qm->m", wdet, detF - 1.0, psi)
+
+    # surface load on the top edge (zero data for interior elements)
+    xt = X[_TOP] + u[_TOP]
+    tang = _DN1 @ xt  # (3 gauss, 2) deformed dx/dxi
+    nda = jnp.stack([-tang[:, 1], tang[:, 0]], -1)  # outward normal times da/dxi
+    tref = _DN1 @ X[_TOP]
+    scale = params["load"]
+    f_top = scale * (jnp.einsum("g,g,gn,gi->ni", _W1, p_edge, _N1, nda)
+                     - jnp.einsum("g,g,gn,gi->ni", _W1, t_edge, _N1, tref))
+    r_u = r_u.at[_TOP].add(f_top)
+    return jnp.concatenate([r_u.ravel(), r_p, r_h.ravel()])
+
+
+def _element_fields(z: Array, X: Array, Xup: Array, Q: Array, Qup: Array, dt: Array,
+                    entry: Array, params: Any) -> tuple[Array, Array, Array]:
+    """Deformation gradient, Cauchy stress and local histories at the 9 Gauss points."""
+    u, pc, _, uup, Hup = _unpack(z)
+    xq, _, _, F, H9 = _element_history(u, X, Q, uup, Xup, Qup, Hup, dt, entry, params["lams"])
+    Hc = Q[:, None] @ _mat3(H9) @ jnp.swapaxes(Q, -1, -2)[:, None]
+    pq = pressure_basis_physical(xq, X, jnp) @ pc
+    P = piola_stress(F, pq, Hc, params["beta0"], params["betas"])
+    detF = F[:, 0, 0] * F[:, 1, 1] - F[:, 0, 1] * F[:, 1, 0]
+    return F, P @ jnp.swapaxes(F, -1, -2) / detF[:, None, None], H9
+
+
+_FIELDS = jax.jit(lambda z, dofs, *data: jax.vmap(_element_fields, (0,) * 7 + (None,))(
+    z[dofs], *data))
+
+
+_KERNEL = ElementKernel(_element_residual, 8)
+
+
+def rigid_velocity(X: Array, geometry: str) -> Array:
+    """Rigid material velocity W at reference points X (traceable; V = 1 at R = 1)."""
+    if geometry == "strip":
+        return jnp.stack([jnp.ones_like(X[..., 0]), jnp.zeros_like(X[..., 1])], -1)
+    return jnp.stack([X[..., 1], -X[..., 0]], -1)  # Omega = -1 about e_z
+
+
+def element_surface_kinematics(u_e: Array, X_e: Array, s_e: Array, xi: np.ndarray
+                               ) -> dict[str, Array]:
+    """Surface kinematics of one surface element at top-edge points ``xi`` (traceable).
+
+    ``u_e, X_e (9, 2)`` nodal displacements and reference positions, ``s_e
+    (3,)`` the surface coordinate of the top nodes 6, 7, 8 (``stations``),
+    ``xi (n,)`` reference coordinates along the top edge (eta = 1). Returns
+    reference points ``X``, deformed points ``x = X + u``, the deformed
+    tangent ``dx/dxi`` and the material velocity ``v = Fh . W_h``, each
+    ``(n, 2)``. ``W_h = (dX/dxi) / (ds/dxi)`` is the rigid velocity of the
+    discrete geometry (material moves along the isoparametric rows with
+    ``ds/dt = 1``); it differs from ``Omega e_z x X`` by the O(h^2) geometric
+    error of the Q2 circle, and with it ``v = (dx/dxi) / (ds/dxi)`` is exactly
+    tangent to the discrete deformed surface (no flux through it); ``|v|``
+    is the surface stretch times ``|W_h|``.
+    """
+    N1, dN1 = lagrange_1d(np.asarray(xi, dtype=float))
+    top = X_e[_TOP]
+    X = jnp.asarray(N1) @ top
+    x = X + jnp.asarray(N1) @ u_e[_TOP]
+    tangent = jnp.asarray(dN1) @ (top + u_e[_TOP])
+    ds = jnp.asarray(dN1) @ s_e
+    return {"X": X, "x": x, "tangent": tangent, "velocity": tangent / ds[:, None],
+            "rigid_velocity": (jnp.asarray(dN1) @ top) / ds[:, None]}
+
+
+# --------------------------------------------------------------------------- problem
+
+
+@dataclass(frozen=True)
+class RollingCoverResult:
+    """Solution of the rolling cover: fields, surface quantities and the Newton history.
+
+    Surface arrays follow :attr:`CoverMesh.surface_nodes` (direction of
+    motion). ``surface_normal_displacement`` is ``u . e_R`` (outward
+    positive: the gap opening is its negative), ``surface_tangential_displacement``
+    ``u . e_t``. Stresses in units of ``beta0 + sum beta_k``.
+    """
+
+    mesh: CoverMesh
+    material: PronySeries
+    displacement: np.ndarray  # (n_nodes, 2)
+    pi: np.ndarray  # (ne, 3) P1-disc coefficients of pi (value at the centre first)
+    history: np.ndarray  # (ne, 9, K, 3) local (tt, tR, RR) components at the Gauss points
+    stress: np.ndarray  # (ne, 9, 2, 2) Cauchy stress at the Gauss points (Cartesian)
+    stress_local: np.ndarray  # (ne, 9, 2, 2) the same in the local basis (e_t, e_R) at X
+    gauss_points: np.ndarray  # (ne, 9, 2) reference positions
+    surface_s: np.ndarray
+    surface_x: np.ndarray  # deformed surface positions (2 n_t + 1, 2)
+    surface_normal_displacement: np.ndarray
+    surface_tangential_displacement: np.ndarray
+    surface_velocity: np.ndarray  # (2 n_t + 1, 2): Fh . W, element-averaged at the nodes
+    max_strain: float  # max |principal stretch - 1| over the Gauss points
+    newton: NewtonResult
+    load_steps: tuple[NewtonResult, ...] = field(default=())
+
+    @property
+    def converged(self) -> bool:
+        return self.newton.converged
+
+
+def _as_material(material: PronySeries) -> PronySeries:
+    if not isinstance(material, PronySeries):
+        raise InputError("material", "expected a PronySeries (dimensionless: see "
+                         "PronySeries.dimensionless)")
+    return material
+
+
+class RollingCoverProblem:
+    """Discrete rolling-cover equations on a mesh: residual, exact sparse Jacobian, unpacking.
+
+    Unknown vector (free dofs only) of the full vector ``z``::
+
+        z = [u (2 per node, node-major) | pi (3 per element) | H_out (ne, 3, K, 3)]
+
+    (``H_out``: local history components at each element's outflow Gauss
+    column), with the Dirichlet dofs (core, sector ends, or ``fixed``) removed.
+    ``fixed`` maps full-vector dof indices to prescribed values and replaces
+    the default supports when given (patch tests). Loads are evaluated once
+    at the surface Gauss points; ``load`` scales them (continuation).
+    """
+
+    def __init__(self, mesh: CoverMesh, material: PronySeries,
+                 pressure: LoadFunction | None = None, shear: LoadFunction | None = None,
+                 *, fixed: dict[int, float] | None = None) -> None:
+        self.mesh = mesh
+        self.material = _as_material(material)
+        K = material.n_modes
+        ne = mesh.n_elements
+        self.n_modes = K
+        self.n_u = 2 * mesh.n_nodes
+        self.n_p = 3 * ne
+        self.n_h = 9 * K * ne
+        self.n_full = self.n_u + self.n_p + self.n_h
+
+        X = mesh.nodes[mesh.elements]  # (ne, 9, 2)
+        self.X = X
+        xq = np.einsum("qa,eai->eqi", _SHAPE, X)
+        self.gauss_points = xq
+        _, Q = mesh.local_basis(xq)
+        self.Q = Q
+        # reference surface coordinate (= time along the rows, |Omega| = 1), interpolated
+        # like the geometry so that it is consistent with the discrete rows
+        it = 2 * (np.arange(ne) // mesh.n_r)[:, None] + np.arange(3)
+        s_nodes = np.tile(mesh.stations[it], (1, 3))  # (ne, 9) in local node order
+        self.s_nodes = s_nodes
+        sq = np.einsum("qa,ea->eq", _SHAPE, s_nodes)
+        et = np.arange(ne) // mesh.n_r
+        er = np.arange(ne) % mesh.n_r
+        up = np.where(et > 0, (et - 1) * mesh.n_r + er, np.arange(ne))
+        self.up = up
+        entry = (et == 0).astype(float)
+        s_prev = np.empty_like(sq)
+        s_prev[:, ~_FIRST] = sq[:, _PREV[~_FIRST]]
+        s_up = sq[up][:, _LAST]
+        s_prev[:, _FIRST] = np.where(entry[:, None] > 0, mesh.stations[0], s_up)
+        dt = sq - s_prev  # |Omega| = V/R_B = 1: time = angle (annulus) or distance (strip)
+        if np.any(dt <= 0):
+            raise InputError("nodes", "Gauss points are not ordered along the motion")
+        self.dt = dt
+        self.entry = entry
+
+        # dofs
+        node_dofs = np.stack([2 * mesh.elements, 2 * mesh.elements + 1], -1).reshape(ne, 18)
+        p_dofs = self.n_u + 3 * np.arange(ne)[:, None] + np.arange(3)
+        h_dofs = (self.n_u + self.n_p + np.arange(self.n_h)).reshape(ne, 9 * K)
+        h_up = h_dofs[up]
+        self.dofs = np.concatenate([node_dofs, p_dofs, h_dofs, node_dofs[up], h_up], axis=1)
+        self.row_dofs_full = np.concatenate([node_dofs, p_dofs, h_dofs], axis=1)
+
+        if fixed is None:
+            sup = np.unique(np.concatenate([mesh.core_nodes, mesh.end_nodes]))
+            fixed = {int(d): 0.0 for n in sup for d in (2 * n, 2 * n + 1)}
+        self.fixed_dofs = np.array(sorted(fixed), dtype=np.int64)
+        if self.fixed_dofs.size and (self.fixed_dofs[0] < 0
+                                     or self.fixed_dofs[-1] >= self.n_full):
+            raise InputError("fixed", f"prescribed dofs must be in [0, {self.n_full})")
+        self.fixed_values = np.array([fixed[int(d)] for d in self.fixed_dofs], dtype=float)
+        free_map = np.full(self.n_full, -1, dtype=np.int64)
+        free = np.setdiff1d(np.arange(self.n_full), self.fixed_dofs)
+        free_map[free] = np.arange(free.size)
+        self.free = free
+        self.free_map = free_map
+        self.n_free = int(free.size)
+        self.rows = free_map[self.row_dofs_full]
+        self.cols = free_map[self.dofs]
+        self.scatter = build_scatter(self.rows, self.cols, (self.n_free, self.n_free))
+
+        # surface loads at the top-edge Gauss points of surface elements
+        p_edge = np.zeros((ne, 3))
+        t_edge = np.zeros((ne, 3))
+        se = mesh.surface_elements
+        st = np.einsum("gn,en->eg", _N1, s_nodes[se][:, _TOP])  # s at the edge Gauss points
+        if pressure is not None:
+            p_edge[se] = np.broadcast_to(np.asarray(pressure(st), dtype=float), st.shape)
+        if shear is not None:
+            t_edge[se] = np.broadcast_to(np.asarray(shear(st), dtype=float), st.shape)
+        self.p_edge = p_edge
+        self.t_edge = t_edge
+        self._data = tuple(jnp.asarray(a) for a in (X, X[up], Q, Q[up], dt, entry, p_edge,
+                                                     t_edge))
+        self._jdofs = jnp.asarray(self.dofs)
+        self.load = 1.0
+
+    # ----------------------------------------------------------------- vectors
+
+    def params(self, load: float | None = None) -> dict[str, Any]:
+        m = self.material
+        return {"beta0": jnp.asarray(m.beta0), "betas": jnp.asarray(m.betas, dtype=float),
+                "lams": jnp.asarray(m.times, dtype=float),
+                "load": jnp.asarray(self.load if load is None else load, dtype=float)}
+
+    def full(self, x: np.ndarray) -> np.ndarray:
+        """Full vector z from the free unknowns x (prescribed values filled in)."""
+        z = np.zeros(self.n_full)
+        z[self.free] = x
+        z[self.fixed_dofs] = self.fixed_values
+        return z
+
+    def residual(self, x: np.ndarray) -> np.ndarray:
+        r_e = _KERNEL.residual(self.full(x), self._jdofs, *self._data, params=self.params())
+        return assemble_vector(r_e, self.rows, self.n_free)
+
+    def jacobian(self, x: np.ndarray) -> Any:
+        _, k_e = _KERNEL.residual_and_jacobian(self.full(x), self._jdofs, *self._data,
+                                               params=self.params())
+        return self.scatter.assemble(k_e)
+
+    def residual_and_jacobian(self, x: np.ndarray) -> tuple[np.ndarray, Any]:
+        """Residual and exact Jacobian (CSR, free dofs) in one kernel call."""
+        r_e, k_e = self.element_arrays(x)
+        return assemble_vector(r_e, self.rows, self.n_free), self.scatter.assemble(k_e)
+
+    def element_arrays(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Element residuals ``(ne, nr)`` and Jacobians ``(ne, nr, nd)`` with :attr:`rows`,
+        :attr:`cols` (free numbering, -1 = prescribed): for assembling the cover
+        block into a coupled system at an offset."""
+        return _KERNEL.residual_and_jacobian(self.full(x), self._jdofs, *self._data,
+                                             params=self.params())
+
+    @property
+    def surface_u_dofs(self) -> np.ndarray:
+        """Full-vector dofs ``(2 n_t + 1, 2)`` of the surface nodes (direction of motion)."""
+        sn = self.mesh.surface_nodes
+        return np.stack([2 * sn, 2 * sn + 1], -1)
+
+    @property
+    def surface_element_data(self) -> dict[str, np.ndarray]:
+        """What an interface kernel needs per surface element (direction of motion).
+
+        ``u_dofs (n_t, 18)`` full-vector u dofs of the 9 nodes (node-major, x then
+        y; ``free_map[u_dofs]`` gives free numbers, -1 where prescribed), ``X
+        (n_t, 9, 2)`` reference nodes, ``s (n_t, 3)`` surface coordinates of the
+        top nodes 6, 7, 8 (the arguments of :func:`element_surface_kinematics`).
+        """
+        se = self.mesh.surface_elements
+        el = self.mesh.elements[se]
+        u_dofs = np.stack([2 * el, 2 * el + 1], -1).reshape(se.size, 18)
+        return {"u_dofs": u_dofs, "X": self.X[se], "s": self.s_nodes[se][:, 6:9]}
+
+    def surface_kinematics(self, x: np.ndarray, xi: np.ndarray | None = None
+                           ) -> dict[str, np.ndarray]:
+        """:func:`element_surface_kinematics` on every surface element: arrays ``(n_t, n, 2)``.
+
+        ``xi`` defaults to the 3 Gauss points of the edge.
+        """
+        import jax
+
+        xi = _G1 if xi is None else np.asarray(xi, dtype=float)
+        se = self.mesh.surface_elements
+        u = self.displacement(x)[self.mesh.elements[se]]
+        f = jax.vmap(lambda ue, Xe, se_: element_surface_kinematics(ue, Xe, se_, xi))
+        out = f(jnp.asarray(u), jnp.asarray(self.X[se]), jnp.asarray(self.s_nodes[se][:, 6:9]))
+        return {k: np.asarray(v) for k, v in out.items()}
+
+    def displacement(self, x: np.ndarray) -> np.ndarray:
+        return self.full(x)[: self.n_u].reshape(-1, 2)
+
+    def admissible(self, x: np.ndarray) -> bool:
+        return mesh_is_valid(self.mesh.nodes + self.displacement(x), self.mesh.elements)
+
+    def initial_guess(self) -> np.ndarray:
+        """The unloaded state: u = 0, H = 0, pi = beta0 (so that sigma = 0 exactly)."""
+        z = np.zeros(self.n_full)
+        z[self.n_u: self.n_u + self.n_p: 3] = self.material.beta0
+        z[self.fixed_dofs] = self.fixed_values
+        return z[self.free]
+
+    # ----------------------------------------------------------------- results
+
+    def result(self, x: np.ndarray, newton_result: NewtonResult,
+               steps: tuple[NewtonResult, ...] = ()) -> RollingCoverResult:
+        mesh = self.mesh
+        z = self.full(x)
+        u = z[: self.n_u].reshape(-1, 2)
+        pc = z[self.n_u: self.n_u + self.n_p].reshape(-1, 3)
+        F, sigma, H = (np.asarray(v) for v in _FIELDS(jnp.asarray(z), self._jdofs,
+                                                      *self._data[:6], self.params()))
+        C = np.swapaxes(F, -1, -2) @ F
+        stretch = np.sqrt(np.linalg.eigvalsh(C))
+        max_strain = float(np.max(np.abs(stretch - 1.0)))
+
+        sn = mesh.surface_nodes
+        Xs = mesh.nodes[sn]
+        _, Qs = mesh.local_basis(Xs)
+        us = u[sn]
+        un = np.einsum("ni,ni->n", us, Qs[:, :, 1])
+        ut = np.einsum("ni,ni->n", us, Qs[:, :, 0])
+        vel = self._surface_velocity(x)
+        sigma_local = np.swapaxes(self.Q, -1, -2) @ sigma @ self.Q
+        return RollingCoverResult(mesh, self.material, u, pc, H, sigma, sigma_local,
+                                  self.gauss_points,
+                                  mesh.stations.copy(), Xs + us, un, ut, vel, max_strain,
+                                  newton_result, steps)
+
+    def _surface_velocity(self, x: np.ndarray) -> np.ndarray:
+        """``Fh . W_h`` at the surface nodes, averaged over the (one or two) adjacent elements."""
+        n_t = self.mesh.n_t
+        v = self.surface_kinematics(x, np.array([-1.0, 0.0, 1.0]))["velocity"]  # (n_t, 3, 2)
+        out = np.zeros((2 * n_t + 1, 2))
+        cnt = np.zeros(2 * n_t + 1)
+        idx = 2 * np.arange(n_t)[:, None] + np.arange(3)
+        np.add.at(out, idx, v)
+        np.add.at(cnt, idx, 1.0)
+        return out / cnt[:, None]
+
+
+def solve_rolling_cover(mesh: CoverMesh, material: PronySeries,
+                        pressure: LoadFunction | None = None,
+                        shear: LoadFunction | None = None, *, load_steps: int = 1,
+                        options: NewtonOptions | None = None,
+                        x0: np.ndarray | None = None) -> RollingCoverResult:
+    """Steady rolling cover under a prescribed surface pressure (and shear) profile.
+
+    ``material`` is dimensionless (moduli over ``beta0 + sum beta_k``, times
+    as ``De_k``; see :meth:`PronySeries.dimensionless`), ``pressure(s)`` and
+    ``shear(s)`` in the same stress unit as functions of the reference arc
+    length ``s`` from the nip (arrays in, arrays out). ``load_steps`` > 1
+    ramps the load linearly (Newton from the previous step). Never raises on
+    non-convergence: check ``result.converged``.
+    """
+    if load_steps < 1:
+        raise InputError("load_steps", f"must be >= 1, got {load_steps}")
+    prob = RollingCoverProblem(mesh, material, pressure, shear)
+    x = prob.initial_guess() if x0 is None else np.asarray(x0, dtype=float)
+    steps: list[NewtonResult] = []
+    res: NewtonResult | None = None
+    for i in range(1, load_steps + 1):
+        prob.load = i / load_steps
+        res = newton(prob.residual, prob.jacobian, x, options, admissible=prob.admissible)
+        steps.append(res)
+        if not res.converged:
+            break
+        x = res.x
+    assert res is not None
+    return prob.result(res.x, res, tuple(steps))

@@ -1,0 +1,243 @@
+"""Generic vectorized finite-element assembly with JAX element kernels.
+
+Data flow of one Newton step (any model: liquid, cover, coupled)::
+
+    u (global)  --gather u[dofs] in jit-->  u_e (ne, nd)
+    element_residual(u_e, *data_e, params) --vmap--> r_e (ne, nr)
+    jacfwd(element_residual)               --vmap--> K_e (ne, nr, nd)
+    r = bincount(row_dofs, r_e)             K = CSR(data = bincount(positions, K_e))
+
+* :class:`ElementKernel` wraps a user element residual
+  ``fn(u_e, *data_e, params) -> r_e`` (plain ``jax.numpy`` on one element;
+  ``data_e`` per-element arrays such as nodal coordinates, ``params`` a pytree
+  shared by all elements). It jit-compiles the vmapped residual, the exact
+  element Jacobian by ``jacfwd`` and the Jacobian with respect to any data
+  argument (shape derivatives). Mesh and index arrays are jit *arguments*, never
+  closed-over constants (baked-in constants make XLA compile for tens of
+  seconds); batches are padded to bucket sizes (:func:`padded_size`, at most
+  25% extra) so one compile serves meshes of nearby sizes, and compiled
+  kernels are reused across processes from the persistent cache.
+* :class:`ScatterMap` is built once per sparsity pattern: COO entries of all
+  element matrices -> CSR positions via ``np.unique``; each assembly is then
+  one ``np.bincount`` into the CSR data array. Entries whose row or column dof
+  is negative are dropped (Dirichlet rows, dofs owned elsewhere); extra COO
+  entries (e.g. identity rows of Dirichlet dofs) are part of the pattern.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import scipy.sparse as sp
+
+from . import _jax  # noqa: F401
+
+Array = Any
+
+
+@dataclass(frozen=True)
+class ScatterMap:
+    """Precomputed map from element-matrix entries to CSR data positions."""
+
+    shape: tuple[int, int]
+    indptr: np.ndarray
+    indices: np.ndarray
+    positions: np.ndarray  # (ne*nr*nc + n_extra,), nnz for dropped entries
+    n_element_entries: int
+
+    @property
+    def nnz(self) -> int:
+        return int(self.indices.size)
+
+    def assemble(self, element_matrices: Array | Sequence[Array],
+                 extra_values: Array | None = None) -> sp.csr_matrix:
+        """CSR matrix from element matrices ``(ne, nr, nc)`` (+ the extra COO values).
+
+        ``element_matrices`` may be a sequence of blocks (e.g. volume and edge
+        elements, in the order of the rows given to :func:`build_scatter`); they
+        are scattered block by block, without concatenating them first.
+        """
+        blocks = ([element_matrices] if not isinstance(element_matrices, list | tuple)
+                  else list(element_matrices))
+        parts = [np.asarray(b, dtype=float).reshape(-1) for b in blocks]
+        if extra_values is not None:
+            parts.append(np.asarray(extra_values, dtype=float).reshape(-1))
+        if sum(p.size for p in parts[: len(blocks)]) != self.n_element_entries:
+            raise ValueError(f"expected {self.n_element_entries} element entries")
+        if sum(p.size for p in parts) != self.positions.size:
+            raise ValueError("extra values do not match the extra entries of the scatter map")
+        # the largest block by bincount, the small ones added in place
+        k = int(np.argmax([p.size for p in parts]))
+        offsets = np.concatenate([[0], np.cumsum([p.size for p in parts])])
+        data = np.bincount(self.positions[offsets[k]:offsets[k + 1]], weights=parts[k],
+                           minlength=self.nnz + 1)
+        for i, p in enumerate(parts):
+            if i != k and p.size:
+                np.add.at(data, self.positions[offsets[i]:offsets[i + 1]], p)
+        return sp.csr_matrix((data[: self.nnz], self.indices, self.indptr), shape=self.shape)
+
+
+def build_scatter(row_dofs: np.ndarray, col_dofs: np.ndarray, shape: tuple[int, int],
+                  extra_rows: np.ndarray | None = None,
+                  extra_cols: np.ndarray | None = None) -> ScatterMap:
+    """Scatter map for element matrices with rows ``row_dofs (ne, nr)``, cols ``col_dofs (ne, nc)``.
+
+    Negative dofs are dropped. ``extra_rows/extra_cols`` add COO entries after
+    the element entries (their values are passed to :meth:`ScatterMap.assemble`).
+    """
+    row_dofs = np.asarray(row_dofs, dtype=np.int64)
+    col_dofs = np.asarray(col_dofs, dtype=np.int64)
+    ne, nr = row_dofs.shape
+    nc = col_dofs.shape[1]
+    r = np.broadcast_to(row_dofs[:, :, None], (ne, nr, nc)).reshape(-1)
+    c = np.broadcast_to(col_dofs[:, None, :], (ne, nr, nc)).reshape(-1)
+    if extra_rows is not None:
+        r = np.concatenate([r, np.asarray(extra_rows, dtype=np.int64)])
+        c = np.concatenate([c, np.asarray(extra_cols, dtype=np.int64)])
+    keep = (r >= 0) & (c >= 0)
+    key = r[keep] * np.int64(shape[1]) + c[keep]
+    ukey, inverse = np.unique(key, return_inverse=True)
+    urow = ukey // shape[1]
+    indices = (ukey % shape[1]).astype(np.int32 if shape[1] < 2**31 else np.int64)
+    indptr = np.zeros(shape[0] + 1, dtype=indices.dtype)
+    np.cumsum(np.bincount(urow, minlength=shape[0]), out=indptr[1:])
+    positions = np.full(r.size, ukey.size, dtype=np.int64)
+    positions[keep] = inverse.reshape(-1)
+    return ScatterMap((int(shape[0]), int(shape[1])), indptr, indices, positions, ne * nr * nc)
+
+
+def assemble_vector(element_vectors: Array, row_dofs: np.ndarray, n: int) -> np.ndarray:
+    """Global vector from element vectors ``(ne, nr)``; negative dofs are dropped."""
+    vals = np.asarray(element_vectors, dtype=float).reshape(-1)
+    rows = np.asarray(row_dofs).reshape(-1)
+    keep = rows >= 0
+    return np.bincount(rows[keep], weights=vals[keep], minlength=n)
+
+
+ElementResidual = Callable[..., Array]
+
+
+#: element chunk of the compiled kernels (see ElementKernel._gathered)
+CHUNK = 128
+
+
+def padded_size(n: int) -> int:
+    """Smallest ``m 2^k >= n`` with ``m`` in 4..7 (at least 16), then a multiple of CHUNK.
+
+    Element batches are padded to these sizes (with copies of the first element,
+    results discarded), so meshes of nearby sizes share one compiled kernel;
+    above 512 elements the padding is at most 25%.
+    """
+    if n <= 16:
+        return 16
+    k = max(int(n).bit_length() - 3, 0)
+    m = int(-(-n // 2**k) * 2**k)
+    return m if m <= CHUNK else int(-(-m // CHUNK) * CHUNK)
+
+
+class ElementKernel:
+    """Jit-compiled, element-batched residual and exact Jacobians of an element residual.
+
+    ``fn(u_e, *data_e, params) -> r_e`` on one element: ``u_e (nd,)`` the element
+    unknowns, ``data_e`` ``n_data`` per-element arrays (batched over elements),
+    ``params`` a pytree shared by every element. The global methods gather
+    ``u_e = u[dofs]`` inside the compiled function (``dofs (ne, nd)``, all >= 0).
+    ``value_and_jacobian(u_e, *data_e, params) -> (r_e, K_e)`` optionally
+    replaces the ``jacfwd`` Jacobian by a hand-coded one (it must be checked
+    against :meth:`residual_and_jacobian_ad`, which stays available).
+    """
+
+    def __init__(self, fn: ElementResidual, n_data: int,
+                 value_and_jacobian: Callable[..., tuple[Array, Array]] | None = None) -> None:
+        self.fn = fn
+        self.n_data = n_data
+        axes = (0,) * (1 + n_data) + (None,)
+
+        def value_and_jac(*args: Any) -> tuple[Array, Array]:
+            jac, val = jax.jacfwd(lambda u: (fn(u, *args[1:]),) * 2, has_aux=True)(args[0])
+            return val, jac
+
+        self._res = jax.vmap(fn, in_axes=axes)
+        self._vj_ad = jax.vmap(value_and_jac, in_axes=axes)
+        self._vj = (self._vj_ad if value_and_jacobian is None
+                    else jax.vmap(value_and_jacobian, in_axes=axes))
+        self._jit_vj_ad = jax.jit(self._gathered(self._vj_ad))
+        self._dres: dict[int, Callable[..., Any]] = {}
+        self._jit_res = jax.jit(self._gathered(self._res))
+        self._jit_vj = jax.jit(self._gathered(self._vj))
+
+    @staticmethod
+    def _gathered(f: Callable[..., Any]) -> Callable[..., Any]:
+        """``u, dofs, *data, params -> f(u[dofs], *data, params)`` in chunks of CHUNK elements.
+
+        Batches larger than CHUNK run as ``lax.map`` over chunks of a vmapped
+        kernel: the intermediates of a chunk stay in cache (3x faster than one
+        vmap over 13k elements, measured).
+        """
+        def g(u: Array, dofs: Array, *rest: Any) -> Any:
+            data, params = rest[:-1], rest[-1]
+            ne = dofs.shape[0]
+            if ne <= CHUNK or ne % CHUNK:
+                return f(u[dofs], *data, params)
+            n = ne // CHUNK
+
+            def split(a: Array) -> Array:
+                return a.reshape((n, CHUNK) + a.shape[1:])
+            out = jax.lax.map(lambda a: f(u[a[0]], *a[1:], params),
+                              (split(dofs), *map(split, data)))
+            return jax.tree_util.tree_map(lambda o: o.reshape((ne,) + o.shape[2:]), out)
+        return g
+
+    @staticmethod
+    def _padded(dofs: Array, data: tuple[Array, ...]) -> tuple[int, Array, tuple[Array, ...]]:
+        """Pad the element batch to a bucket size (one compile serves many meshes)."""
+        ne = int(np.shape(dofs)[0])
+        nb = padded_size(ne)
+        if nb == ne:
+            return ne, dofs, data
+        pad = nb - ne
+        dofs = np.concatenate([np.asarray(dofs), np.zeros((pad,) + np.shape(dofs)[1:],
+                                                          dtype=np.asarray(dofs).dtype)])
+        data = tuple(np.concatenate([np.asarray(d), np.repeat(np.asarray(d)[:1], pad, axis=0)])
+                     for d in data)
+        return ne, dofs, data
+
+    def residual(self, u: Array, dofs: Array, *data: Array, params: Any = None) -> np.ndarray:
+        """Element residuals ``(ne, nr)`` at global ``u``."""
+        ne, dofs, data = self._padded(dofs, data)
+        return np.asarray(self._jit_res(jnp.asarray(u), dofs, *data, params))[:ne]
+
+    def residual_and_jacobian(self, u: Array, dofs: Array, *data: Array,
+                              params: Any = None) -> tuple[np.ndarray, np.ndarray]:
+        """Element residuals ``(ne, nr)`` and exact Jacobians ``(ne, nr, nd)`` (``jacfwd``)."""
+        ne, dofs, data = self._padded(dofs, data)
+        r, k = self._jit_vj(jnp.asarray(u), dofs, *data, params)
+        return np.asarray(r)[:ne], np.asarray(k)[:ne]
+
+    def residual_and_jacobian_ad(self, u: Array, dofs: Array, *data: Array,
+                                 params: Any = None) -> tuple[np.ndarray, np.ndarray]:
+        """As :meth:`residual_and_jacobian` but always by ``jacfwd`` (checks hand-coded ones)."""
+        ne, dofs, data = self._padded(dofs, data)
+        r, k = self._jit_vj_ad(jnp.asarray(u), dofs, *data, params)
+        return np.asarray(r)[:ne], np.asarray(k)[:ne]
+
+    def data_jacobian(self, argnum: int, u: Array, dofs: Array, *data: Array,
+                      params: Any = None) -> np.ndarray:
+        """Jacobians ``(ne, nr, *data_e.shape)`` w.r.t. data argument ``argnum`` (0-based).
+
+        E.g. ``argnum=0`` with nodal coordinates as the first data array gives
+        the shape derivatives ``d r_e / d x_e``.
+        """
+        f = self._dres.get(argnum)
+        if f is None:
+            axes = (0,) * (1 + self.n_data) + (None,)
+            df = jax.vmap(jax.jacfwd(self.fn, argnums=1 + argnum), in_axes=axes)
+            f = jax.jit(self._gathered(df))
+            self._dres[argnum] = f
+        ne, dofs, data = self._padded(dofs, data)
+        return np.asarray(f(jnp.asarray(u), dofs, *data, params))[:ne]

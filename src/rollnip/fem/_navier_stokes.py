@@ -1,0 +1,506 @@
+r"""Steady Navier-Stokes in the nip gap: Q2 velocity, P1-disc pressure, Newton.
+
+Dimensionless (lengths R, velocity V = V_B, stress mu V / R, Re = rho V R / mu)::
+
+    Re v . grad(v) = div(T) + f,   T = -p I + grad(v) + grad(v)^T,   div(v) = 0
+
+Weak form on the (moving) mapped mesh, for all test functions ``w`` (Q2, zero on
+the rolls) and ``q`` (P1-disc)::
+
+    int Re (grad(v) v) . w + (grad v + grad v^T) : grad w - p div w - f . w
+        - int_{in,out} (T n) . w ds = 0,          - int q div v = 0.
+
+Boundary conditions:
+
+* rolls: no slip, ``v`` given at the roll A and roll B nodes (Dirichlet rows
+  ``v - g = 0``). For rigid rolls ``g`` is the rigid rotation, which the
+  isoparametric Q2 interpolation reproduces *exactly* on the discrete walls
+  (it is linear in x), so no liquid leaks through them; roll B's nodal
+  velocity is an input so the coupled model can pass the cover's.
+* inlet/outlet, ``outflow="traction_free"`` (default, PHYSICS.md section 2):
+  ``T n = -p_amb n``, the natural condition of the symmetric-stress form;
+  ``p_amb = 0`` at both ends (fully submerged rolls). It also sets the shear
+  stress to zero there, a thin boundary layer in the sheared film far from the
+  nip: q* changes by 5e-5 (relative) against the alternative at H0/R = 1e-3,
+  extent 0.25, 7e-6 at extent 0.5.
+  ``outflow="fully_developed"``: the "do-nothing" condition
+  ``grad(v) n - p n = -p_amb n`` (``p = p_amb``, ``dv/dn = 0``), i.e. the boundary
+  term ``T n = grad(v)^T n - p_amb n``, which fully developed
+  Couette-Poiseuille flow satisfies exactly. With the symmetric form this term
+  is not adjoint-consistent (div v_h = 0 only weakly): measured on the
+  manufactured solution the velocity L2 rate drops from 3.0 to 2.2 (H1 and
+  pressure stay at 2), which is why it is not the default.
+
+The wall reactions (rows of the Dirichlet dofs before they are replaced) are
+the true liquid traction ``T n`` in the default form, which the coupled model
+needs on the cover.
+
+The pressure is P1 in physical coordinates (:mod:`._element`); element
+residuals and their exact Jacobians come from JAX (:mod:`._assembly`). The
+unknowns are numbered along the strip (station by station, the pressures of an
+element column after its middle node column), so the Jacobian is a narrow band.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import jax.numpy as jnp
+import numpy as np
+import scipy.sparse as sp
+
+from .._errors import InputError
+from . import _jax  # noqa: F401
+from ._assembly import ElementKernel, assemble_vector, build_scatter
+from ._element import (
+    EDGE_NODES,
+    Q2,
+    gauss_legendre,
+    map_to_physical,
+    pressure_basis_physical,
+    shape_q2,
+    shape_q2_grad,
+)
+from ._mesh import GapMesh
+
+Outflow = Literal["fully_developed", "traction_free"]
+N_DOF_E = 21  # 9 nodes x 2 velocity components + 3 pressure coefficients
+
+
+# --------------------------------------------------------------------- element kernels
+def _kinematics(ue: Any, xe: Any, shape: Any, dshape: Any) -> tuple[Any, ...]:
+    v = ue[:18].reshape(9, 2)
+    xq, jac, det, grad = map_to_physical(xe, shape, dshape, jnp)
+    g = jnp.einsum("ai,qaj->qij", v, grad)  # g[q, i, j] = dv_i/dx_j
+    return v, xq, jac, det, grad, g
+
+
+def ns_element_residual(ue: Any, xe: Any, fq: Any, params: dict[str, Any]) -> Any:
+    """Residual (21,) of one element: ``ue = [v_0x, v_0y, ..., v_8x, v_8y, p_0, p_1, p_2]``.
+
+    ``xe (9, 2)`` nodes, ``fq (9, 2)`` body force at the 3x3 Gauss points,
+    ``params["re"]`` the Reynolds number.
+    """
+    v, xq, _, det, grad, g = _kinematics(ue, xe, Q2.shape, Q2.dshape)
+    psi = pressure_basis_physical(xq, xe, jnp)  # (nq, 3)
+    p = psi @ ue[18:]
+    vq = Q2.shape @ v
+    conv = jnp.einsum("qij,qj->qi", g, vq)
+    wdet = Q2.weights * det
+    sym = g + jnp.swapaxes(g, 1, 2)
+    force = params["re"] * conv - fq
+    r_v = (jnp.einsum("q,qi,qa->ai", wdet, force, Q2.shape)
+           + jnp.einsum("q,qij,qaj->ai", wdet, sym, grad)
+           - jnp.einsum("q,q,qai->ai", wdet, p, grad))
+    div = g[:, 0, 0] + g[:, 1, 1]
+    r_p = -jnp.einsum("q,qk,q->k", wdet, psi, div)
+    return jnp.concatenate([r_v.reshape(-1), r_p])
+
+
+def ns_element_residual_and_jacobian(ue: Any, xe: Any, fq: Any,
+                                     params: dict[str, Any]) -> tuple[Any, Any]:
+    """Residual (21,) and its exact Jacobian (21, 21) of one element, hand-coded.
+
+    Same equations as :func:`ns_element_residual`; 1.6-2x faster than ``jacfwd``
+    on CPU (21 vs 35 ms for 3200 elements), checked against it in the tests::
+
+        K_vv[ai, bj] = int d_ij grad N_a . grad N_b + dN_a/dx_j dN_b/dx_i
+                       + Re N_a (d_ij v . grad N_b + dv_i/dx_j N_b)
+        K_vp[ai, k]  = -int psi_k dN_a/dx_i = K_pv[k, ai]
+    """
+    v, xq, _, det, grad, g = _kinematics(ue, xe, Q2.shape, Q2.dshape)
+    psi = pressure_basis_physical(xq, xe, jnp)
+    p = psi @ ue[18:]
+    n = Q2.shape
+    vq = n @ v
+    conv = jnp.einsum("qij,qj->qi", g, vq)
+    wdet = Q2.weights * det
+    sym = g + jnp.swapaxes(g, 1, 2)
+    re = params["re"]
+    force = re * conv - fq
+    r_v = (jnp.einsum("q,qi,qa->ai", wdet, force, n)
+           + jnp.einsum("q,qij,qaj->ai", wdet, sym, grad)
+           - jnp.einsum("q,q,qai->ai", wdet, p, grad))
+    div = g[:, 0, 0] + g[:, 1, 1]
+    r_p = -jnp.einsum("q,qk,q->k", wdet, psi, div)
+    wg = wdet[:, None, None] * grad  # (q, a, k)
+    lap = jnp.einsum("qak,qbk->ab", wg, grad)
+    cross = jnp.einsum("qaj,qbi->aibj", wg, grad)
+    wn = wdet[:, None] * n  # (q, a)
+    adv = jnp.einsum("qa,qb->ab", wn, jnp.einsum("qj,qbj->qb", vq, grad))
+    react = jnp.einsum("qa,qij,qb->aibj", wn, g, n)
+    eye = jnp.eye(2, dtype=lap.dtype)
+    k_vv = (jnp.einsum("ab,ij->aibj", lap + re * adv, eye) + cross + re * react).reshape(18, 18)
+    k_vp = -jnp.einsum("qai,qk->aik", wg, psi).reshape(18, 3)
+    top = jnp.concatenate([k_vv, k_vp], axis=1)
+    bottom = jnp.concatenate([k_vp.T, jnp.zeros((3, 3), dtype=k_vp.dtype)], axis=1)
+    return jnp.concatenate([r_v.reshape(-1), r_p]), jnp.concatenate([top, bottom], axis=0)
+
+
+def edge_element_residual(ue: Any, xe: Any, shape: Any, dshape: Any, wts: Any, side: Any,
+                          p_amb: Any, gq: Any, params: dict[str, Any]) -> Any:
+    """Inlet/outlet boundary term (21,) of one element: ``-int (T n) . w ds``.
+
+    ``shape (3, 9)``, ``dshape (3, 9, 2)``, ``wts (3,)`` the edge Gauss rule on
+    xi = ``side`` (-1 inlet, +1 outlet); ``T n = fd grad(v)^T n - p_amb n + g``
+    with ``fd = params["fully_developed"]`` (1 or 0) and ``gq (3, 2)`` an extra
+    prescribed traction (manufactured solutions; zero in the nip).
+    """
+    v, _, jac, _, grad, g = _kinematics(ue, xe, shape, dshape)
+    t = jac[:, :, 1]  # dx/deta
+    nds = side * jnp.stack([t[:, 1], -t[:, 0]], axis=-1)  # outward normal times ds/deta
+    ds = jnp.sqrt(t[:, 0] ** 2 + t[:, 1] ** 2)
+    tn = (params["fully_developed"] * jnp.einsum("qji,qj->qi", g, nds) - p_amb * nds
+          + gq * ds[:, None])
+    r_v = -jnp.einsum("q,qi,qa->ai", wts, tn, shape)
+    return jnp.concatenate([r_v.reshape(-1), jnp.zeros(3, dtype=r_v.dtype)])
+
+
+_VOLUME = ElementKernel(ns_element_residual, n_data=2,
+                        value_and_jacobian=ns_element_residual_and_jacobian)
+_EDGE = ElementKernel(edge_element_residual, n_data=7)
+
+
+def _edge_tables(side: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    s, w = gauss_legendre(3)
+    pts = np.column_stack([np.full(3, side), s])
+    return shape_q2(pts), shape_q2_grad(pts), w
+
+
+# --------------------------------------------------------------------- problem
+@dataclass(frozen=True)
+class FlowOptions:
+    """Liquid model options (validated at construction)."""
+
+    re: float = 0.0
+    outflow: Outflow = "traction_free"
+    p_inlet: float = 0.0
+    p_outlet: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.re) and self.re >= 0.0):
+            raise InputError("re", f"the Reynolds number must be >= 0 and finite, got {self.re}")
+        if self.outflow not in ("fully_developed", "traction_free"):
+            raise InputError("outflow", f"must be 'fully_developed' or 'traction_free', "
+                                        f"got {self.outflow!r}")
+        for name in ("p_inlet", "p_outlet"):
+            if not np.isfinite(getattr(self, name)):
+                raise InputError(name, "must be finite")
+
+
+def rigid_rotation(points: np.ndarray, centre: tuple[float, float], omega: float) -> np.ndarray:
+    """Velocity ``omega e_z x (x - c)`` at ``points (n, 2)``."""
+    d = np.asarray(points) - np.asarray(centre)
+    return omega * np.column_stack([-d[:, 1], d[:, 0]])
+
+
+def rigid_roll_velocities(mesh: GapMesh, h0: float, speed_ratio: float = 1.0,
+                          radius_a: float = 1.0,
+                          bottom: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Nodal wall velocities of rigid rolls (A: surface speed S, B: 1, both +x at the nip)."""
+    va = rigid_rotation(mesh.top, (0.0, h0 + radius_a), speed_ratio / radius_a)
+    vb = rigid_rotation(mesh.bottom if bottom is None else bottom, (0.0, -h0 - 1.0), -1.0)
+    return va, vb
+
+
+class NavierStokesProblem:
+    """Discrete steady Navier-Stokes on a :class:`GapMesh` (residual, exact Jacobians, outputs).
+
+    ``velocity_a``, ``velocity_b`` ``(2 n_x + 1, 2)``: nodal no-slip velocities on
+    roll A (top) and roll B (bottom). ``body_force(x) -> (..., 2)`` and
+    ``edge_traction(x, n) -> (..., 2)`` (extra traction on inlet/outlet,
+    see :func:`edge_element_residual`) serve manufactured solutions.
+    The state ``u`` holds all dofs (numbering: :attr:`velocity_dofs`,
+    :attr:`pressure_dofs`); Dirichlet rows are ``u - g``.
+    ``impose_roll_b=False`` leaves roll B's velocity dofs free (their rows hold the
+    plain weak form, i.e. minus the nodal liquid force there): a coupled model
+    then closes them itself, e.g. with the interface traction multiplier.
+    """
+
+    def __init__(self, mesh: GapMesh, velocity_a: np.ndarray, velocity_b: np.ndarray | None,
+                 options: FlowOptions | None = None, *,
+                 body_force: Callable[[np.ndarray], np.ndarray] | None = None,
+                 edge_traction: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
+                 impose_roll_b: bool = True) -> None:
+        self.mesh = mesh
+        self.impose_roll_b = bool(impose_roll_b)
+        self.options = options or FlowOptions()
+        nn, ne = mesh.n_nodes, mesh.n_elements
+        self.n_dofs = 2 * nn + 3 * ne
+        # numbering along the strip
+        col = np.arange(nn) // mesh.n_rows
+        key = np.concatenate([np.repeat(2 * col, 2), np.repeat(2 * (2 * (np.arange(ne)
+                                                                    // mesh.n_y) + 1) + 1, 3)])
+        order = np.argsort(key, kind="stable")
+        new = np.empty(self.n_dofs, dtype=np.int64)
+        new[order] = np.arange(self.n_dofs)
+        self.velocity_dofs = new[: 2 * nn].reshape(nn, 2)
+        self.pressure_dofs = new[2 * nn:].reshape(ne, 3)
+        self.dofs = np.concatenate([self.velocity_dofs[mesh.elements].reshape(ne, 18),
+                                    self.pressure_dofs], axis=1)
+        # Dirichlet dofs: roll A then roll B nodes, (x, y) per node
+        self.dirichlet_nodes = (np.concatenate([mesh.roll_a_nodes, mesh.roll_b_nodes])
+                                if self.impose_roll_b else mesh.roll_a_nodes.copy())
+        self.dirichlet = self.velocity_dofs[self.dirichlet_nodes].reshape(-1)
+        is_dir = np.zeros(self.n_dofs, dtype=bool)
+        is_dir[self.dirichlet] = True
+        self.rows = np.where(is_dir[self.dofs], -1, self.dofs)
+        self.free = ~is_dir
+        self.set_wall_velocity(velocity_a, velocity_b)
+        # inlet/outlet edge elements
+        e_in, e_out = mesh.inlet_elements, mesh.outlet_elements
+        self.edge_elements = np.concatenate([e_in, e_out])
+        tin, tout = _edge_tables(-1.0), _edge_tables(1.0)
+        n_in, n_out = e_in.size, e_out.size
+        self._edge_data = tuple(np.concatenate([np.broadcast_to(a, (n_in,) + a.shape),
+                                                np.broadcast_to(b, (n_out,) + b.shape)])
+                                for a, b in zip(tin, tout, strict=True))
+        self._edge_side = np.concatenate([np.full(n_in, -1.0), np.full(n_out, 1.0)])
+        self._edge_pamb = np.concatenate([np.full(n_in, self.options.p_inlet),
+                                          np.full(n_out, self.options.p_outlet)])
+        self._body_force = body_force
+        self._edge_traction = edge_traction
+        self._params = {"re": jnp.asarray(float(self.options.re)),
+                        "fully_developed": jnp.asarray(
+                            1.0 if self.options.outflow == "fully_developed" else 0.0)}
+        # sparsity: volume + edge element matrices, identity on Dirichlet rows
+        rows_all = np.concatenate([self.rows, self.rows[self.edge_elements]])
+        cols_all = np.concatenate([self.dofs, self.dofs[self.edge_elements]])
+        self.scatter = build_scatter(rows_all, cols_all, (self.n_dofs, self.n_dofs),
+                                     self.dirichlet, self.dirichlet)
+        self._ones = np.ones(self.dirichlet.size)
+        self._shape_scatter: Any = None
+        self._cache_bottom: Any = None
+
+    # ---------------------------------------------------------------- state helpers
+    def set_wall_velocity(self, velocity_a: np.ndarray, velocity_b: np.ndarray | None) -> None:
+        """Set the no-slip nodal velocities (each ``(2 n_x + 1, 2)``; B unused if not imposed)."""
+        ncol = self.mesh.n_columns
+        va = np.asarray(velocity_a, dtype=float)
+        vb = np.zeros((ncol, 2)) if velocity_b is None else np.asarray(velocity_b, dtype=float)
+        if va.shape != (ncol, 2) or vb.shape != (ncol, 2):
+            raise InputError("velocity", f"wall velocities must have shape ({ncol}, 2)")
+        if velocity_b is None and self.impose_roll_b:
+            raise InputError("velocity", "roll B's velocity is needed when it is imposed")
+        g = np.concatenate([va, vb]) if self.impose_roll_b else va
+        self.g = g.reshape(-1)
+
+    def initial_state(self) -> np.ndarray:
+        """Zero flow with the wall velocities on the Dirichlet dofs."""
+        u = np.zeros(self.n_dofs)
+        u[self.dirichlet] = self.g
+        return u
+
+    def velocity(self, u: np.ndarray) -> np.ndarray:
+        return np.asarray(u)[self.velocity_dofs]
+
+    def pressure_coefficients(self, u: np.ndarray) -> np.ndarray:
+        return np.asarray(u)[self.pressure_dofs]
+
+    def element_nodes(self, bottom: np.ndarray | None = None) -> np.ndarray:
+        nodes = self.mesh.nodes if bottom is None else self.mesh.nodes_for(np.asarray(bottom))
+        return nodes[self.mesh.elements]
+
+    def _data(self, bottom: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, tuple[Any, ...]]:
+        key = None if bottom is None else np.asarray(bottom).tobytes()
+        if self._cache_bottom is not None and self._cache_bottom[0] == key:
+            return self._cache_bottom[1]
+        xe = self.element_nodes(bottom)
+        if self._body_force is None:
+            fq = np.zeros((xe.shape[0], Q2.n_points, 2))
+        else:
+            xq = np.asarray(map_to_physical(xe, Q2.shape, Q2.dshape)[0])
+            fq = np.asarray(self._body_force(xq), dtype=float)
+        xb = xe[self.edge_elements]
+        if self._edge_traction is None:
+            gq = np.zeros((xb.shape[0], 3, 2))
+        else:
+            nsh, dsh = self._edge_data[0], self._edge_data[1]
+            xq = np.einsum("eqa,eai->eqi", nsh, xb)
+            t = np.einsum("eqa,eai->eqi", dsh[..., 1], xb)
+            n = self._edge_side[:, None, None] * np.stack([t[..., 1], -t[..., 0]], axis=-1)
+            n = n / np.linalg.norm(n, axis=-1, keepdims=True)
+            gq = np.asarray(self._edge_traction(xq, n), dtype=float)
+        edge = (xb, *self._edge_data, self._edge_side, self._edge_pamb, gq)
+        out = (xe, fq, edge)
+        self._cache_bottom = (key, out)
+        return out
+
+    # ---------------------------------------------------------------- equations
+    def element_residuals(self, u: np.ndarray, bottom: np.ndarray | None = None
+                          ) -> tuple[np.ndarray, np.ndarray]:
+        xe, fq, edge = self._data(bottom)
+        rv = _VOLUME.residual(u, self.dofs, xe, fq, params=self._params)
+        rb = _EDGE.residual(u, self.dofs[self.edge_elements], *edge, params=self._params)
+        return rv, rb
+
+    def residual(self, u: np.ndarray, bottom: np.ndarray | None = None) -> np.ndarray:
+        """Global residual; ``bottom`` moves roll B's boundary nodes (default: the mesh's)."""
+        rv, rb = self.element_residuals(u, bottom)
+        r = assemble_vector(np.concatenate([rv, rb]),
+                            np.concatenate([self.rows, self.rows[self.edge_elements]]),
+                            self.n_dofs)
+        r[self.dirichlet] = np.asarray(u)[self.dirichlet] - self.g
+        return r
+
+    def residual_and_jacobian(self, u: np.ndarray, bottom: np.ndarray | None = None,
+                              timings: dict[str, float] | None = None
+                              ) -> tuple[np.ndarray, sp.csr_matrix]:
+        import time
+
+        t0 = time.perf_counter()
+        xe, fq, edge = self._data(bottom)
+        rv, kv = _VOLUME.residual_and_jacobian(u, self.dofs, xe, fq, params=self._params)
+        rb, kb = _EDGE.residual_and_jacobian(u, self.dofs[self.edge_elements], *edge,
+                                             params=self._params)
+        t1 = time.perf_counter()
+        r = assemble_vector(np.concatenate([rv, rb]),
+                            np.concatenate([self.rows, self.rows[self.edge_elements]]),
+                            self.n_dofs)
+        r[self.dirichlet] = np.asarray(u)[self.dirichlet] - self.g
+        jac = self.scatter.assemble([kv, kb], self._ones)
+        t2 = time.perf_counter()
+        if timings is not None:
+            timings["element_jacobian"] = timings.get("element_jacobian", 0.0) + t1 - t0
+            timings["assembly"] = timings.get("assembly", 0.0) + t2 - t1
+        return r, jac
+
+    def jacobian(self, u: np.ndarray, bottom: np.ndarray | None = None,
+                 timings: dict[str, float] | None = None) -> sp.csr_matrix:
+        return self.residual_and_jacobian(u, bottom, timings)[1]
+
+    def shape_jacobian(self, u: np.ndarray, bottom: np.ndarray | None = None) -> sp.csr_matrix:
+        """``d residual / d bottom`` ``(n_dofs, 2 (2 n_x + 1))``, wall velocities held fixed.
+
+        Column ``2 i + c`` is component ``c`` of roll B boundary node ``i``. The
+        spine map is linear, ``x_ij = (1 - s_j) b_i + s_j a_i``, so the chain
+        rule through it is the weight ``1 - s_j`` of each node.
+        """
+        xe, fq, edge = self._data(bottom)
+        dv = _VOLUME.data_jacobian(0, u, self.dofs, xe, fq, params=self._params)
+        db = _EDGE.data_jacobian(0, u, self.dofs[self.edge_elements], *edge,
+                                 params=self._params)
+        mesh = self.mesh
+        conn = mesh.elements
+        col = conn // mesh.n_rows
+        weight = 1.0 - mesh.s[conn % mesh.n_rows]  # (ne, 9)
+        bcols = np.stack([2 * col, 2 * col + 1], axis=-1).reshape(conn.shape[0], 18)
+        wts = np.repeat(weight, 2, axis=1)
+        mats = np.concatenate([dv.reshape(-1, N_DOF_E, 18), db.reshape(-1, N_DOF_E, 18)])
+        mats = mats * np.concatenate([wts, wts[self.edge_elements]])[:, None, :]
+        if self._shape_scatter is None:
+            self._shape_scatter = build_scatter(
+                np.concatenate([self.rows, self.rows[self.edge_elements]]),
+                np.concatenate([bcols, bcols[self.edge_elements]]),
+                (self.n_dofs, 2 * mesh.n_columns))
+        return self._shape_scatter.assemble(mats)
+
+    # ---------------------------------------------------------------- outputs
+    def section_fluxes(self, u: np.ndarray, bottom: np.ndarray | None = None) -> np.ndarray:
+        """Volume flux ``int v . n ds`` (n towards +x) through every element-end spine.
+
+        Shape ``(n_x + 1,)``: the inlet, the n_x - 1 interior element ends, the
+        outlet. P1-disc holds ``int_K div v = 0`` in every element and the walls
+        carry no flux, so they agree to round-off.
+        """
+        xe = self.element_nodes(bottom)
+        v = self.velocity(u)[self.mesh.elements]  # (ne, 9, 2)
+        s, w = gauss_legendre(3)
+        out = np.empty(self.mesh.n_x + 1)
+        for k, side in enumerate((-1.0, 1.0)):
+            pts = np.column_stack([np.full(3, side), s])
+            n_sh, d_sh = shape_q2(pts), shape_q2_grad(pts)
+            vq = np.einsum("qa,eai->eqi", n_sh, v)
+            t = np.einsum("qa,eai->eqi", d_sh[..., 1], xe)
+            flux_e = np.einsum("q,eq->e", w, vq[..., 0] * t[..., 1] - vq[..., 1] * t[..., 0])
+            col = flux_e.reshape(self.mesh.n_x, self.mesh.n_y).sum(axis=1)
+            if k == 0:
+                out[:-1] = col
+            else:
+                out[-1] = col[-1]
+        return out
+
+    def wall_pressure_a(self, u: np.ndarray, bottom: np.ndarray | None = None
+                        ) -> tuple[np.ndarray, np.ndarray]:
+        """Pressure on roll A at its nodes: ``x, p (2 n_x + 1,)`` (element ends averaged)."""
+        e = self.mesh.roll_a_elements
+        xe = self.element_nodes(bottom)[e]
+        top = xe[:, EDGE_NODES["top"], :]  # (nx, 3, 2)
+        pc = self.pressure_coefficients(u)[e]
+        psi = np.asarray(pressure_basis_physical(top, xe))
+        pe = np.einsum("eqk,ek->eq", psi, pc)  # (nx, 3)
+        ncol = self.mesh.n_columns
+        p = np.zeros(ncol)
+        cnt = np.zeros(ncol)
+        idx = 2 * np.arange(self.mesh.n_x)[:, None] + np.arange(3)[None, :]
+        np.add.at(p, idx, pe)
+        np.add.at(cnt, idx, 1.0)
+        return self.mesh.top[:, 0].copy(), p / cnt
+
+    def load_a(self, u: np.ndarray, bottom: np.ndarray | None = None) -> float:
+        """``int p dx`` along roll A (3-point Gauss on each wall element edge)."""
+        e = self.mesh.roll_a_elements
+        xe = self.element_nodes(bottom)[e]
+        s, w = gauss_legendre(3)
+        pts = np.column_stack([s, np.ones(3)])
+        xq = np.einsum("qa,eai->eqi", shape_q2(pts), xe)
+        dxdxi = np.einsum("qa,ea->eq", shape_q2_grad(pts)[..., 0], xe[..., 0])
+        pq = np.einsum("eqk,ek->eq", np.asarray(pressure_basis_physical(xq, xe)),
+                       self.pressure_coefficients(u)[e])
+        return float(np.sum(w * pq * dxdxi))
+
+    def wall_force(self, u: np.ndarray, wall: Literal["a", "b"] = "a",
+                   bottom: np.ndarray | None = None) -> np.ndarray:
+        """Net force ``(F_x, F_y)`` of the liquid on a roll from the consistent reactions."""
+        rv, rb = self.element_residuals(u, bottom)
+        full = assemble_vector(np.concatenate([rv, rb]),
+                               np.concatenate([self.dofs, self.dofs[self.edge_elements]]),
+                               self.n_dofs)
+        nodes = self.mesh.roll_a_nodes if wall == "a" else self.mesh.roll_b_nodes
+        return -full[self.velocity_dofs[nodes]].sum(axis=0)
+
+    def roll_b_traction(self, u: np.ndarray, bottom: np.ndarray | None = None
+                        ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Liquid traction on roll B's surface at 3 Gauss points per wall element edge.
+
+        Returns points ``x (n_x, 3, 2)``, traction ``t = T m (n_x, 3, 2)`` with ``m``
+        roll B's outward unit normal (into the liquid; ``t = -p m + ...``, so the
+        pressure pushes the cover in) and quadrature weights ``ds (n_x, 3)``
+        (``sum(t * ds)`` approximates the force on roll B). This pointwise trace
+        converges slowly near the traction-free corners (measured: its x-force is
+        1-2% of ``int |t_x| ds`` off the consistent reaction); for forces, and
+        for the coupling, use the consistent nodal reactions (:meth:`wall_force`,
+        or the rows left free by ``impose_roll_b=False``).
+        """
+        e = self.mesh.roll_b_elements
+        xe = self.element_nodes(bottom)[e]
+        s, w = gauss_legendre(3)
+        pts = np.column_stack([s, -np.ones(3)])
+        n_sh, d_sh = shape_q2(pts), shape_q2_grad(pts)
+        xq, jac, _, grad = map_to_physical(xe, n_sh, d_sh)
+        v = self.velocity(u)[self.mesh.elements[e]]
+        g = np.einsum("eai,eqaj->eqij", v, grad)
+        p = np.einsum("eqk,ek->eq", np.asarray(pressure_basis_physical(xq, xe)),
+                      self.pressure_coefficients(u)[e])
+        tan = jac[..., :, 0]  # dx/dxi along the wall
+        ds = np.linalg.norm(tan, axis=-1)
+        m = np.stack([-tan[..., 1], tan[..., 0]], axis=-1) / ds[..., None]
+        stress = g + np.swapaxes(g, -1, -2) - p[..., None, None] * np.eye(2)
+        return xq, np.einsum("eqij,eqj->eqi", stress, m), w * ds
+
+    def nodal_pressure(self, u: np.ndarray, bottom: np.ndarray | None = None) -> np.ndarray:
+        """P1-disc pressure evaluated at the nodes and averaged over elements (for plots/VTU)."""
+        xe = self.element_nodes(bottom)
+        pe = np.einsum("eak,ek->ea", np.asarray(pressure_basis_physical(xe, xe)),
+                       self.pressure_coefficients(u))
+        p = np.bincount(self.mesh.elements.ravel(), pe.ravel(), minlength=self.mesh.n_nodes)
+        c = np.bincount(self.mesh.elements.ravel(), minlength=self.mesh.n_nodes)
+        return p / c
+
+    def admissible(self, bottom: np.ndarray | None = None) -> bool:
+        from ._mesh import mesh_is_valid
+
+        nodes = self.mesh.nodes if bottom is None else self.mesh.nodes_for(np.asarray(bottom))
+        return mesh_is_valid(nodes, self.mesh.elements)

@@ -1,0 +1,64 @@
+"""Scatter-map assembly and JAX element kernels."""
+
+from __future__ import annotations
+
+import jax.numpy as jnp
+import numpy as np
+import scipy.sparse as sp
+
+from rollnip.fem import ElementKernel, assemble_vector, build_scatter
+
+RNG = np.random.default_rng(7)
+
+
+def test_scatter_map_equals_coo_assembly_with_dropped_dofs_and_extras():
+    ne, nd, n = 40, 5, 30
+    dofs = RNG.integers(0, n, (ne, nd))
+    rows = np.where(RNG.random((ne, nd)) < 0.2, -1, dofs)
+    k = RNG.standard_normal((ne, nd, nd))
+    extra = np.arange(0, n, 3)
+    sm = build_scatter(rows, dofs, (n, n), extra, extra)
+    a = sm.assemble(k, np.full(extra.size, 2.0)).toarray()
+    r = np.repeat(rows[:, :, None], nd, axis=2).ravel()
+    c = np.repeat(dofs[:, None, :], nd, axis=1).ravel()
+    keep = r >= 0
+    ref = sp.coo_matrix((k.ravel()[keep], (r[keep], c[keep])), shape=(n, n)).toarray()
+    ref[extra, extra] += 2.0
+    assert np.allclose(a, ref, atol=1e-13)
+    # blocks scattered one by one give the same matrix
+    b = sm.assemble([k[:13], k[13:]], np.full(extra.size, 2.0)).toarray()
+    assert np.allclose(b, ref, atol=1e-13)
+    vec = RNG.standard_normal((ne, nd))
+    ref_v = np.zeros(n)
+    np.add.at(ref_v, rows[rows >= 0], vec[rows >= 0])
+    assert np.allclose(assemble_vector(vec, rows, n), ref_v)
+
+
+def _cubic(u, x, p):
+    return jnp.array([u[0] ** 3 * x[0] + u[1], jnp.sin(u[0] * u[1]) + p * x[1] * u[1] ** 2])
+
+
+def test_element_kernel_jacobians_match_finite_differences():
+    kern = ElementKernel(_cubic, n_data=1)
+    dofs = np.array([[0, 1], [1, 2], [2, 0]])
+    x = RNG.standard_normal((3, 2))
+    u = RNG.standard_normal(3)
+    r, k = kern.residual_and_jacobian(u, dofs, x, params=0.7)
+    assert np.allclose(r, kern.residual(u, dofs, x, params=0.7))
+    eps = 1e-6
+    for e in range(3):
+        for j in range(2):
+            du = np.zeros(3)
+            du[dofs[e, j]] = eps
+            fd = (kern.residual(u + du, dofs, x, params=0.7)[e]
+                  - kern.residual(u - du, dofs, x, params=0.7)[e]) / (2 * eps)
+            assert np.allclose(k[e, :, j], fd, atol=1e-7)
+    dx = kern.data_jacobian(0, u, dofs, x, params=0.7)
+    assert dx.shape == (3, 2, 2)
+    xp = x.copy()
+    xp[:, 1] += eps
+    xm = x.copy()
+    xm[:, 1] -= eps
+    fd = (kern.residual(u, dofs, xp, params=0.7)
+          - kern.residual(u, dofs, xm, params=0.7)) / (2 * eps)
+    assert np.allclose(dx[:, :, 1], fd, atol=1e-7)
