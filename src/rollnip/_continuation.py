@@ -9,7 +9,8 @@ Each step, with the unit tangent t = (t_y, t_lam) in scaled variables
 * **natural step** when the branch is not turning (|t_lam| >= ``fold_threshold``):
   predict along the tangent to the next target value and correct with Newton at
   fixed lam = target;
-* otherwise, or when that fails, **pseudo-arclength steps** of length ds: predict
+* otherwise, or when that fails, **pseudo-arclength steps** of length ds (corrected
+  to ``corrector_rtol`` only: they just carry the branch to the next target): predict
   x + ds t, correct with Newton on the bordered system
   ``[F(y, lam); t . (x - x_k) - ds] = 0``, whose Jacobian
   ``[[F_y, F_lam], [t_y^T, t_lam]]`` stays regular at a simple fold. When a step
@@ -26,7 +27,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -50,6 +51,7 @@ class ContinuationOptions:
     max_steps: int = 5000
     easy_iterations: int = 4
     fold_threshold: float = 0.2
+    corrector_rtol: float = 1e-6
     newton: NewtonOptions = field(default_factory=NewtonOptions)
 
     def __post_init__(self) -> None:
@@ -117,17 +119,25 @@ class _Problem:
             return np.concatenate([r, [float(t @ ((x - x0) / scale)) - ds]])
 
         def DG(x: Array) -> Any:
-            j = sp.csr_matrix(self.J(x[:ny], float(x[ny])))
-            col = self.F_lam(x[:ny], float(x[ny]))[:, None]
+            # [[F_y, F_lam], [t_y^T, t_lam]] assembled from COO triplets (sp.bmat is slow)
+            j = sp.coo_matrix(self.J(x[:ny], float(x[ny])))
+            col = self.F_lam(x[:ny], float(x[ny]))
             row = t / scale
-            return sp.bmat([[j, sp.csr_matrix(col)],
-                            [sp.csr_matrix(row[None, :ny]), sp.csr_matrix(row[None, ny:])]],
-                           format="csc")
+            last = np.arange(ny + 1)
+            rows = np.concatenate([j.row, np.arange(ny), np.full(ny + 1, ny)])
+            cols = np.concatenate([j.col, np.full(ny, ny), last])
+            data = np.concatenate([j.data, col, row])
+            return sp.csc_matrix((data, (rows, cols)), shape=(ny + 1, ny + 1))
 
         check = self.admissible
         adm = None if check is None else (lambda x: check(x[:ny], float(x[ny])))
-        return newton(G, DG, x_pred, self.options.newton, linear_solver=self.linear_solver,
-                      admissible=adm)
+        # intermediate points only feed the next predictor: a looser tolerance will do
+        # (every requested point is converged fully by Newton at fixed lam)
+        loose = replace(self.options.newton, rtol=max(self.options.newton.rtol,
+                                                      self.options.corrector_rtol),
+                        step_tol=max(self.options.newton.step_tol,
+                                     1e-2 * self.options.corrector_rtol))
+        return newton(G, DG, x_pred, loose, linear_solver=self.linear_solver, admissible=adm)
 
     def unit(self, dx: Array) -> Array:
         ny = dx.size - 1
