@@ -329,6 +329,27 @@ def demo(out: str) -> None:
     run_demo(Path(out), echo=click.echo)
 
 
+@cli.command()
+@click.option("--out", type=click.Path(file_okay=False), default="rollnip-figures",
+              show_default=True, help="Directory for the PNGs and their CSV data.")
+@click.option("--only", default=None,
+              help="Comma-separated subset of fig5,fig7,fig8,fig9,models.")
+def figures(out: str, only: str | None) -> None:
+    """Recompute the reference paper's Figs. 5, 7, 8, 9 and the cross-model view.
+
+    With the best model available (the 2D model is not wired in yet: the viscoelastic
+    lubrication model with the same groups).
+    """
+    from ._errors import InputError
+    from ._figures import FIGURES, make_figures
+
+    which = FIGURES if only is None else tuple(w.strip() for w in only.split(",") if w)
+    bad = [w for w in which if w not in FIGURES]
+    if bad:
+        raise InputError("only", f"unknown figure {bad[0]!r}; choose from {', '.join(FIGURES)}")
+    make_figures(Path(out), which=which, echo=click.echo)
+
+
 def main(argv: list[str] | None = None) -> None:
     """Entry point: run the CLI; a user error is one line on stderr and exit code 2."""
     try:

@@ -40,7 +40,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg  # noqa: F401  (sp.linalg)
 
 from ._errors import ConvergenceError, InputError
-from ._newton import NewtonOptions, NewtonResult, newton
+from ._newton import NewtonOptions, NewtonResult, default_linear_solver, newton
 from ._params import NipParameters
 
 Cover = Literal["rigid", "spring", "sls", "thin-layer"]
@@ -385,8 +385,8 @@ class LubricationProblem:
         rigid = LubricationProblem("rigid", self.extent, self.options)
         zero = np.zeros(rigid.size)
         rigid_params = params.replace(es=0.0)
-        y_rigid = -sp.linalg.spsolve(rigid.jacobian(zero, rigid_params),
-                                     rigid.residual(zero, rigid_params))
+        y_rigid = -default_linear_solver(rigid.jacobian(zero, rigid_params),
+                                         rigid.residual(zero, rigid_params))
         y = np.zeros(self.size)
         y[: rigid.size] = y_rigid
         return self._complete_internal(y, params)
