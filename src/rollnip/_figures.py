@@ -17,7 +17,7 @@ plugs in the same way. (Fig. 6, the deformed domains, needs the 2D model.)
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -66,7 +66,7 @@ def lubrication_model(cover: str = "sls") -> FigureModel:
                            cover, params, parameter, values), fig5_es=(1e-6, 1e-5, 1e-4))
 
 
-def _save_pair(out: Path, name: str, fig: Any, columns: dict[str, Sequence[Any]]) -> Path:
+def _save_pair(out: Path, name: str, fig: Any, columns: Mapping[str, Sequence[Any]]) -> Path:
     from ._plotting import _save
 
     atomic_write_text(out / f"{name}.csv", csv_text(columns))
