@@ -2,7 +2,9 @@
 
 For meshes of ~10k, ~40k and ~160k unknowns (H0/R = 1e-3, extent 0.25, Re = 0
 and Re = 100 for the residual/Jacobian of a non-trivial state) it measures, per
-Newton step: residual, element Jacobians (JAX), sparse assembly (scatter map),
+Newton step: element residuals and Jacobians in one kernel call (JAX; Newton
+evaluates both together at each trial point, ``resid`` is a residual alone, for
+reference, not part of the step), sparse assembly (scatter map),
 factorisation and back-solve of the default solver; the bare factorisation of
 the same matrix by every available backend; a complete warm ``solve_rigid_fem``;
 the first-call (compile) time; and the peak resident memory. Each size runs in
@@ -92,7 +94,10 @@ def run_one(n_x: int, n_y: int) -> dict:
     if "factor_s" in bare.get("superlu", {}):
         t_fac = min(t_fac, bare["superlu"]["factor_s"])
         bare["superlu"]["factor_s"] = t_fac
-    step = t_res + t_elem + t_asm + t_fac + t_bs + t_chk
+    # Newton evaluates residual and Jacobian in one kernel call per trial point
+    # (solve_flow passes residual_and_jacobian), so a step is: element kernels (residual
+    # and Jacobian), assembly of both, factorisation, back-solve, residual check
+    step = t_elem + t_asm + t_fac + t_bs + t_chk
     # complete rigid solve, warm (Re = 0, one Newton step + convergence check)
     t_solve, res = _best(lambda: fem.solve_rigid_fem(h0, 0.25, mesh=(n_x, n_y)), n=2)
     return {

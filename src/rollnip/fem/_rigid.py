@@ -97,10 +97,14 @@ def solve_flow(problem: NavierStokesProblem, bottom: np.ndarray | None = None,
     lin = make_linear_solver(solver, timings=acc)
     if bottom is not None and not problem.admissible(bottom):
         raise InputError("mesh", "the roll B boundary inverts the liquid mesh")
+    # one kernel call gives the residual and the Jacobian at each trial point: the
+    # Jacobian of the accepted point serves the next iteration (no separate residual)
     res = newton(lambda u: problem.residual(u, bottom),
                  lambda u: problem.jacobian(u, bottom, timings=acc),
                  problem.initial_state() if u0 is None else np.asarray(u0, dtype=float),
-                 options or NewtonOptions(), linear_solver=lin, norm=vector_norm)
+                 options or NewtonOptions(), linear_solver=lin, norm=vector_norm,
+                 residual_and_jacobian=lambda u: problem.residual_and_jacobian(
+                     u, bottom, timings=acc))
     res.timings.update(acc)
     return res
 
