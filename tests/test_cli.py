@@ -196,6 +196,45 @@ def test_fem_rigid_solve_json_matches_lubrication_within_half_a_percent(capsys):
     assert abs(data["q_star"] / lub - 1) < 5e-3
 
 
-def test_fem_with_a_deformable_cover_is_a_clear_error_until_it_lands(capsys):
-    code, _, err = run(["solve", "--model", "fem", "--cover", "elastic"], capsys)
+def test_fem_with_a_lubrication_cover_is_a_clear_error(capsys):
+    code, _, err = run(["solve", "--model", "fem", "--cover", "sls"], capsys)
     assert code == 2 and err.startswith("rollnip: error: cover:")
+
+
+FEM_BASE = ["solve", "--model", "fem", "--h0", "-2e-3", "--es", "1e-4", "--ratio", "0.3",
+            "--thickness", "0.05", "--mesh", "coarse", "--json"]
+
+
+def test_fem_viscoelastic_base_case_json_and_elastic_limit_ordering(capsys, tmp_path: Path):
+    pytest.importorskip("jax")
+    code, out, err = run(FEM_BASE + ["--cover", "viscoelastic", "--de", "1e-2", "--out",
+                                     str(tmp_path)], capsys)
+    assert code == 0, err
+    ve = json.loads(out)
+    for key in ("q_star", "load", "p_max", "x_p_max", "h_min", "film_min", "nip_width", "h0",
+                "converged", "newton_iterations"):
+        assert key in ve
+    assert ve["converged"] and ve["h0"] == -2e-3
+    for name in ("inputs.json", "result.json", "profile.csv", "nip_liquid.vtu",
+                 "nip_cover.vtu", "pressure_gap.png"):
+        assert (tmp_path / name).exists(), name
+    code, out, _ = run(FEM_BASE + ["--cover", "elastic"], capsys)
+    el = json.loads(out)
+    # a cover that relaxes in the nip lets more liquid through (paper, Fig. 8)
+    assert el["q_star"] < ve["q_star"]
+
+
+def test_fem_prescribed_load_and_a_prony_table(capsys, tmp_path: Path):
+    pytest.importorskip("jax")
+    modes = tmp_path / "modes.toml"
+    modes.write_text("[cover.material]\nbeta0 = 0.7\nbetas = [0.3]\ntimes = [1e-2]\n")
+    code, out, err = run(FEM_BASE + ["--cover", "viscoelastic", "--modes", str(modes)], capsys)
+    assert code == 0, err
+    with_modes = json.loads(out)
+    code, out, _ = run(FEM_BASE + ["--cover", "viscoelastic", "--de", "1e-2"], capsys)
+    assert json.loads(out)["q_star"] == pytest.approx(with_modes["q_star"], rel=1e-9)
+    code, out, err = run(["solve", "--model", "fem", "--cover", "elastic", "--es", "1e-4",
+                          "--ratio", "0.3", "--mesh", "coarse", "--h0", "-1e-3", "--load",
+                          "1500", "--json"], capsys)
+    assert code == 0, err
+    assert json.loads(out)["load"] == pytest.approx(1500.0, rel=1e-6)

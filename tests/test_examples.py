@@ -27,11 +27,25 @@ def test_viscoelastic_example_runs_between_its_elastic_limits():
     assert abs(ex.q_star[-1] / ex.q_elastic - 1) < 5e-3
 
 
-def test_demo_prints_q_star_and_writes_the_plot(tmp_path: Path):
+def test_demo_runs_the_2d_model_prints_q_star_and_writes_the_plot(tmp_path: Path):
     from rollnip._demo import run_demo
 
     lines: list[str] = []
-    results = run_demo(tmp_path, echo=lines.append)
+    results = run_demo(tmp_path, echo=lines.append, mesh="coarse")
+    assert any("q* = " in line for line in lines)
+    assert any("2D" in line for line in lines)
+    assert (tmp_path / "pressure_gap.png").stat().st_size > 1000
+    assert (tmp_path / "nip_cover.vtu").exists() and (tmp_path / "nip_liquid.vtu").exists()
+    assert results["fem"].converged and results["fem"].q_star > 0
+    q = results["sls"].q_star
+    assert results["spring, De -> inf"].q_star < q < results["spring, De -> 0"].q_star
+
+
+def test_lubrication_demo_without_the_fem_extra(tmp_path: Path):
+    from rollnip._demo import _run_lubrication_demo
+
+    lines: list[str] = []
+    results = _run_lubrication_demo(tmp_path, lines.append)
     assert any("q* = " in line for line in lines)
     assert (tmp_path / "pressure_gap.png").stat().st_size > 1000
     q = results["sls"].q_star

@@ -85,6 +85,8 @@ _LAZY: dict[str, str] = {
                  "solve_rolling_cover")
 }
 _LAZY.update({name: ".fem" for name in ("solve_rigid_fem", "FemResult")})
+_LAZY.update({name: ".ehl" for name in ("solve_nip", "trace_nip", "trace_parameter",
+                                        "NipResult", "NipTrace")})
 
 
 def __dir__() -> list[str]:

@@ -141,14 +141,21 @@ def cli() -> None:
               help="Directory for the result files (summary, profiles, inputs, plot).")
 @click.option("--mesh", type=click.Choice(["coarse", "default", "fine"]), default="default",
               help="Mesh of the 2D model.")
+@click.option("--modes", type=click.Path(dir_okay=False), default=None,
+              help="2D viscoelastic cover: a TOML relaxation spectrum (beta0, betas relative, "
+                   "times as Deborah numbers) instead of --ratio/--de.")
 def solve(case: str | None, model: str | None, cover: str | None, n_cells: int | None,
-          load: float | None, as_json: bool, out: str | None, mesh: str, **flags: str | None
-          ) -> None:
+          load: float | None, as_json: bool, out: str | None, mesh: str, modes: str | None,
+          **flags: str | None) -> None:
     """Solve one nip (CASE: optional TOML case file; flags override it)."""
     model, cover, values, dim, numerics = _resolve(case, model, cover, flags, n_cells)
     if model == "fem":
-        _solve_fem(cover, values, load, as_json, out, mesh, numerics)
+        _solve_fem(cover, values, load, as_json, out, mesh, numerics, modes)
         return
+    if modes is not None:
+        from ._errors import InputError
+
+        raise InputError("modes", "a relaxation spectrum needs the 2D model (--model fem)")
     from ._lubrication import solve_lubrication
     from ._lubrication_continuation import solve_for_load
     from ._params import NipParameters
@@ -191,40 +198,77 @@ def _write_solve(out: Path, res: Any, summary: dict[str, Any], cover: str, dim: 
                           title=f"lubrication, {cover} cover, H0/R = {res.params.h0:g}")
 
 
+FEM_EXTENT = 0.3  # the 2D model's default domain (q* within ~0.5% of extent 0.5 at the base case)
+
+
 def _solve_fem(cover: str, values: dict[str, str | float], load: float | None, as_json: bool,
-               out: str | None, mesh: str, numerics: dict[str, Any]) -> None:
-    """The 2D model. Rigid rolls for now; the deformable covers arrive with the coupled
-    nip (issue 5)."""
+               out: str | None, mesh: str, numerics: dict[str, Any],
+               modes: str | None = None) -> None:
+    """The 2D model: rigid rolls (Navier-Stokes only), or the coupled nip with an
+    elastic or viscoelastic Christensen cover."""
     from ._errors import InputError
     from ._params import NipParameters
 
-    if cover != "rigid":
-        raise InputError("cover", f"the 2D model with the {cover} cover is not available in "
-                                  "this version; use --cover rigid, or --model lubrication")
-    if load is not None:
-        raise InputError("load", "a prescribed load needs a deformable cover (2D model: not "
-                                 "available yet); use --model lubrication")
+    if cover in ("spring", "sls", "thin-layer"):
+        raise InputError("cover", f"the {cover} cover is a lubrication model (--model "
+                                  "lubrication); the 2D covers are rigid, elastic, viscoelastic")
     if numerics:
         raise InputError(f"numerics.{sorted(numerics)[0]}", "the 2D model takes --mesh only")
+    values = {"extent": FEM_EXTENT, **values}
     params = NipParameters(**{k: _single(k, v) for k, v in values.items()})
-    if params.h0 <= 0.0:
-        raise InputError("h0", f"rigid rolls cannot interfere: H0/R = {params.h0:g} must be > 0")
-    from .fem import solve_rigid_fem
+    if cover == "rigid":
+        if load is not None:
+            raise InputError("load", "rigid rolls: the gap sets the load; give --h0")
+        if params.h0 <= 0.0:
+            raise InputError("h0", f"rigid rolls cannot interfere: H0/R = {params.h0:g} "
+                                   "must be > 0")
+        from .fem import solve_rigid_fem
 
-    res = solve_rigid_fem(params.h0, params.extent, re=params.re,
-                          speed_ratio=params.speed_ratio, radius_a=params.radius_ratio,
-                          mesh=mesh)
-    summary = res.summary()
+        rigid = solve_rigid_fem(params.h0, params.extent, re=params.re,
+                                speed_ratio=params.speed_ratio, radius_a=params.radius_ratio,
+                                mesh=mesh)
+        summary = rigid.summary()
+        profile = {"x": rigid.x_wall, "p": rigid.p_wall}
+        write_vtu: Any = lambda prefix: rigid.write_vtu(f"{prefix}_liquid.vtu")  # noqa: E731
+        plotted = None
+    else:
+        if params.radius_ratio != 1.0:
+            raise InputError("radius_ratio", "the coupled 2D model has equal radii for now")
+        from . import ehl
+
+        material = None
+        if modes is not None:
+            material = _read_modes(modes)
+        de = None if cover == "elastic" else params.de
+        kwargs: dict[str, Any] = dict(cover=cover, extent=params.extent, re=params.re,
+                                      speed_ratio=params.speed_ratio, mesh=mesh,
+                                      modes=material)
+        if load is not None:
+            nip = ehl.solve_for_load(load, params.es, params.ratio, de, params.thickness,
+                                     h0_guess=params.h0, **kwargs)
+        else:
+            nip = ehl.solve_nip(params.h0, params.es, params.ratio, de, params.thickness,
+                                **kwargs)
+        summary = nip.summary()
+        profile = {"x": nip.x, "p": nip.pressure, "h": nip.film,
+                   "surface_normal_displacement": nip.surface_normal_displacement}
+        write_vtu = nip.write_vtu
+        plotted = _NipProfile(nip, f"2D, {cover} cover")
     if out is not None:
         from ._io import atomic_write_text, csv_text, to_json, write_inputs
 
         directory = Path(out)
         write_inputs(directory, {"command": "solve", "model": "fem", "cover": cover,
-                                 "groups": params.as_dict(), "mesh": mesh})
+                                 "groups": params.as_dict(), "mesh": mesh, "load": load,
+                                 "modes": modes})
         atomic_write_text(directory / "result.json", to_json(summary) + "\n")
-        atomic_write_text(directory / "pressure_a.csv",
-                          csv_text({"x": res.x_wall, "p": res.p_wall}))
-        res.write_vtu(str(directory / "flow.vtu"))
+        atomic_write_text(directory / "profile.csv", csv_text(profile))
+        write_vtu(str(directory / "nip"))
+        if plotted is not None:
+            from ._plotting import plot_pressure_and_gap
+
+            plot_pressure_and_gap([plotted], directory / "pressure_gap.png",
+                                  title=f"2D model, {cover} cover, H0/R = {summary['h0']:g}")
     if as_json:
         from ._io import to_json
 
@@ -232,6 +276,34 @@ def _solve_fem(cover: str, values: dict[str, str | float], load: float | None, a
     else:
         _print_case(params, None)
         _print_summary(summary)
+
+
+def _read_modes(path: str) -> Any:
+    """A relaxation spectrum from TOML: beta0, betas, times at the top level or in a
+    [cover.material] table (dimensionless: moduli relative, times as Deborah numbers)."""
+    import tomllib
+
+    from ._errors import InputError
+    from .cover import prony_from_toml
+
+    try:
+        with open(path, "rb") as fh:
+            data = tomllib.load(fh)
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise InputError("modes", f"cannot read {path}: {exc}") from None
+    table = data if "beta0" in data else data.get("cover", {}).get("material", data)
+    try:
+        return prony_from_toml(table)
+    except InputError as exc:
+        raise InputError("modes", f"{path}: {exc}") from None
+
+
+class _NipProfile:
+    """A 2D result seen as a pressure/film profile (for the plots)."""
+
+    def __init__(self, nip: Any, label: str) -> None:
+        self.label, self.cover = label, nip.cover
+        self.x, self.p, self.h, self.q_star = nip.x, nip.pressure, nip.film, nip.q_star
 
 
 def _print_case(params: Any, dim: Any) -> None:
@@ -332,17 +404,22 @@ def demo(out: str) -> None:
 @cli.command()
 @click.option("--out", type=click.Path(file_okay=False), default="rollnip-figures",
               show_default=True, help="Directory for the PNGs and their CSV data.")
+@click.option("--model", type=click.Choice(MODEL_CHOICES), default="fem", show_default=True,
+              help="fem: the paper's 2D model; lubrication: the fast sls stand-in.")
+@click.option("--mesh", type=click.Choice(["coarse", "default", "fine"]), default="coarse",
+              show_default=True, help="Mesh of the 2D model.")
 @click.option("--only", default=None,
-              help="Comma-separated subset of fig5,fig7,fig8,fig9,models.")
-def figures(out: str, only: str | None) -> None:
-    """Recompute the reference paper's Figs. 5, 7, 8, 9 and the cross-model view.
-
-    With the best model available (the 2D model is not wired in yet: the viscoelastic
-    lubrication model with the same groups).
-    """
+              help="Lubrication model: comma-separated subset of fig5,fig7,fig8,fig9,models.")
+def figures(out: str, model: str, mesh: str, only: str | None) -> None:
+    """Recompute the reference paper's Figs. 5-9 and the cross-model view (PNG + CSV)."""
     from ._errors import InputError
-    from ._figures import FIGURES, make_figures
+    from ._figures import FIGURES, make_fem_figures, make_figures
 
+    if model == "fem":
+        if only is not None:
+            raise InputError("only", "selects lubrication figures (--model lubrication)")
+        make_fem_figures(Path(out), mesh=mesh, echo=click.echo)
+        return
     which = FIGURES if only is None else tuple(w.strip() for w in only.split(",") if w)
     bad = [w for w in which if w not in FIGURES]
     if bad:

@@ -200,6 +200,53 @@ def thin_layer_model() -> FigureModel:
                            parameter, values))
 
 
+def fem_model(mesh: str = "coarse", extent: float = 0.3) -> FigureModel:
+    """The 2D model (rollnip.ehl) along H0, viscoelastic cover, as a figure model."""
+
+    def branch(params: NipParameters, parameter: str, values: Sequence[float]) -> Sequence[Any]:
+        from . import ehl
+        from ._errors import ConvergenceError
+
+        if parameter != "h0":
+            raise ValueError("the 2D figure model continues in h0 only")
+        trace: Any
+        try:
+            trace = ehl.trace_nip(list(values), params.es, params.ratio, params.de,
+                                  params.thickness, cover="viscoelastic", mesh=mesh,
+                                  extent=extent)
+        except ConvergenceError as exc:  # keep the part of the branch that was found
+            trace = getattr(exc, "trace", None)
+            if trace is None:
+                return []
+        return [_HasH0(r) for r in trace.results]
+
+    return FigureModel(f"2D model ({mesh} mesh)", branch)
+
+
+class _HasH0:
+    """A 2D result with the ``params.h0`` and ``q_star`` the figures read."""
+
+    def __init__(self, nip: Any) -> None:
+        self.q_star = nip.q_star
+        self.params = BASE.replace(h0=nip.h0)
+
+
+def make_fem_figures(out: Path, mesh: str = "coarse",
+                     echo: Callable[[str], None] = print) -> dict[str, Path]:
+    """The paper's Figs. 5-9 by the 2D model, and the cross-model view with it."""
+    from .ehl._figures import paper_figures
+
+    write_inputs(out, {"command": "figures", "model": "fem", "mesh": mesh,
+                       "base": BASE.as_dict()})
+    paths = {f"fig{n}": Path(p) for n, p in paper_figures(out, mesh=mesh).items()}
+    for name, path in paths.items():
+        echo(f"{name}: {path}")
+    paths["models"] = cross_models([fem_model(mesh), lubrication_model("spring"),
+                                    lubrication_model("sls"), thin_layer_model()], out)
+    echo(f"models: {paths['models']}")
+    return paths
+
+
 def make_figures(out: Path, model: FigureModel | None = None,
                  which: Sequence[str] = FIGURES,
                  echo: Callable[[str], None] = print) -> dict[str, Path]:

@@ -1,0 +1,35 @@
+"""rollnip.ehl: the coupled elastohydrodynamic nip (issue 5), the paper's model end to end.
+
+* :mod:`._coupled`: :class:`CoupledNipProblem`, the monolithic liquid + cover
+  system (residual, exact Jacobian, dF/dH0), the shared x-stations
+  (:class:`NipMesh`, :func:`nip_mesh_spec`).
+* :mod:`._liquid`: the liquid with roll-A nodes sliding above the cover's nodes.
+* :mod:`._solve`: :func:`solve_nip`, :func:`trace_nip` (continuation in H0),
+  the frozen :class:`NipResult` / :class:`NipTrace`.
+* :mod:`._load`: :func:`solve_for_load` (prescribed load, H0 an extra unknown).
+
+Importing this package imports JAX (through :mod:`rollnip.fem` and
+:mod:`rollnip.cover`); the package root never imports it eagerly.
+See ``ARCHITECTURE-ehl.md``.
+"""
+
+from __future__ import annotations
+
+from ._coupled import MESH_PRESETS, CoupledNipProblem, NipMesh, nip_mesh_spec
+from ._load import LoadedNip, load_and_gradient, solve_for_load
+from ._solve import (
+    DEFAULT_NEWTON,
+    PARAMETER_GROUPS,
+    NipResult,
+    NipTrace,
+    make_material,
+    newton_at,
+    solve_nip,
+    trace_nip,
+    trace_parameter,
+)
+
+__all__ = ["DEFAULT_NEWTON", "MESH_PRESETS", "CoupledNipProblem", "LoadedNip", "NipMesh",
+           "NipResult", "NipTrace", "load_and_gradient", "make_material", "newton_at",
+           "nip_mesh_spec", "solve_for_load", "solve_nip", "trace_nip", "trace_parameter",
+           "PARAMETER_GROUPS"]

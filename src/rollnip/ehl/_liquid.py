@@ -1,0 +1,146 @@
+r"""The liquid on a gap whose roll-A nodes slide along roll A above the cover's surface nodes.
+
+The cover's surface nodes move with the material, ``x_s = X_s + u_s``; near
+an interference the tangential displacement ``u_t`` reaches ~1e-2 R (the
+incompressible layer is squeezed out of the contact), larger than the
+liquid elements at the nip. With roll A's nodes fixed
+(:class:`rollnip.fem.GapMesh`) the spines then lean over and the liquid
+elements invert (measured: H0/R = -2.8e-3, Es = 1e-4, coarse mesh: min
+Jacobian determinant 0.2% of the undeformed one). Here roll A's node ``i``
+sits on roll A's circle at the same x as roll B's node ``i``::
+
+    a_i = (b_ix, h_A(b_ix)),  h_A(x) = 1 - sqrt(1 - x^2)  (centre (0, 1), radius 1)
+    x_ij = (1 - s_j) b_i + s_j a_i
+
+so the spines stay vertical. Roll A's nodal velocities (rigid rotation
+about its centre, surface speed S) are evaluated at the moved nodes, so the
+no-slip data depend on ``b`` too; the shape Jacobian includes both.
+Everything else (element kernels, numbering, outputs) is
+:class:`rollnip.fem.NavierStokesProblem`.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..fem import FlowOptions, GapMesh, NavierStokesProblem, build_scatter
+from ..fem._navier_stokes import _EDGE, _VOLUME, N_DOF_E
+
+__all__ = ["SlidingGapProblem", "roll_a_height", "roll_a_slope"]
+
+
+def roll_a_height(x: np.ndarray) -> np.ndarray:
+    """``y`` of roll A (centre (0, 1), radius 1) above ``x`` (no cancellation)."""
+    return x * x / (1.0 + np.sqrt(1.0 - x * x))
+
+
+def roll_a_slope(x: np.ndarray) -> np.ndarray:
+    return x / np.sqrt(1.0 - x * x)
+
+
+class SlidingGapProblem(NavierStokesProblem):
+    """:class:`NavierStokesProblem` with roll A's nodes above roll B's (vertical spines).
+
+    ``speed_ratio`` S: roll A's surface speed. Roll B's velocity dofs are
+    left to the coupled model (``impose_roll_b=False``).
+    """
+
+    def __init__(self, mesh: GapMesh, speed_ratio: float, options: FlowOptions) -> None:
+        self.speed_ratio = float(speed_ratio)
+        super().__init__(mesh, self._va(mesh.bottom), None, options, impose_roll_b=False)
+        self._slide_scatter: Any = None
+
+    # geometry -----------------------------------------------------------------------
+    @staticmethod
+    def top_for(bottom: np.ndarray) -> np.ndarray:
+        xb = np.asarray(bottom)[:, 0]
+        return np.column_stack([xb, roll_a_height(xb)])
+
+    def _va(self, bottom: np.ndarray) -> np.ndarray:
+        top = self.top_for(bottom)
+        return self.speed_ratio * np.column_stack([1.0 - top[:, 1], top[:, 0]])
+
+    def nodes_for(self, bottom: np.ndarray) -> np.ndarray:
+        b = np.asarray(bottom, dtype=float)
+        s = self.mesh.s
+        x = (1.0 - s)[None, :, None] * b[:, None, :] + s[None, :, None] * self.top_for(b)[:, None]
+        return x.reshape(-1, 2)
+
+    def element_nodes(self, bottom: np.ndarray | None = None) -> np.ndarray:
+        b = self.mesh.bottom if bottom is None else bottom
+        return self.nodes_for(b)[self.mesh.elements]
+
+    def gap(self, bottom: np.ndarray) -> np.ndarray:
+        """Vertical film thickness at every station (spine length)."""
+        return np.linalg.norm(self.top_for(bottom) - np.asarray(bottom), axis=1)
+
+    def admissible(self, bottom: np.ndarray | None = None) -> bool:
+        from ..fem import mesh_is_valid
+
+        b = self.mesh.bottom if bottom is None else bottom
+        return mesh_is_valid(self.nodes_for(b), self.mesh.elements)
+
+    # equations ----------------------------------------------------------------------
+    def _set(self, bottom: np.ndarray | None) -> None:
+        self.g = self._va(self.mesh.bottom if bottom is None else np.asarray(bottom)).reshape(-1)
+
+    def residual(self, u: np.ndarray, bottom: np.ndarray | None = None) -> np.ndarray:
+        self._set(bottom)
+        return super().residual(u, bottom)
+
+    def residual_and_jacobian(self, u: np.ndarray, bottom: np.ndarray | None = None,
+                              timings: dict[str, float] | None = None
+                              ) -> tuple[np.ndarray, sp.csr_matrix]:
+        self._set(bottom)
+        return super().residual_and_jacobian(u, bottom, timings)
+
+    def shape_jacobian(self, u: np.ndarray, bottom: np.ndarray | None = None) -> sp.csr_matrix:
+        """``d residual / d bottom`` ``(n_dofs, 2 ncol)`` through the sliding spine map.
+
+        ``d x_ij / d b_i = [[1, 0], [s_j h_A'(b_ix), 1 - s_j]]``; roll A's
+        Dirichlet rows ``u - g(a(b))`` add ``-dg/db_ix = -S (-h_A', 1)``.
+        """
+        b = self.mesh.bottom if bottom is None else np.asarray(bottom)
+        self._set(b)
+        xe, fq, edge = self._data(b)
+        dv = _VOLUME.data_jacobian(0, u, self.dofs, xe, fq, params=self._params)
+        db = _EDGE.data_jacobian(0, u, self.dofs[self.edge_elements], *edge,
+                                 params=self._params)
+        mesh = self.mesh
+        conn = mesh.elements
+        col = conn // mesh.n_rows
+        sj = mesh.s[conn % mesh.n_rows]  # (ne, 9)
+        hp = roll_a_slope(b[:, 0])[col]  # (ne, 9)
+        # chain[e, a, i, c] = d x_a,i / d b_col(a),c
+        chain = np.zeros(conn.shape + (2, 2))
+        chain[..., 0, 0] = 1.0
+        chain[..., 1, 0] = sj * hp
+        chain[..., 1, 1] = 1.0 - sj
+        mats = np.concatenate([dv.reshape(-1, N_DOF_E, 9, 2), db.reshape(-1, N_DOF_E, 9, 2)])
+        ch = np.concatenate([chain, chain[self.edge_elements]])
+        mats = np.einsum("erai,eaic->erac", mats, ch).reshape(-1, N_DOF_E, 18)
+        if self._slide_scatter is None:
+            bcols = np.stack([2 * col, 2 * col + 1], axis=-1).reshape(conn.shape[0], 18)
+            self._slide_scatter = build_scatter(
+                np.concatenate([self.rows, self.rows[self.edge_elements]]),
+                np.concatenate([bcols, bcols[self.edge_elements]]),
+                (self.n_dofs, 2 * mesh.n_columns))
+        vol = self._slide_scatter.assemble(mats)
+        # Dirichlet rows of roll A: r = u - g, g = S (1 - h_A(x), x) at x = b_x
+        ncol = mesh.n_columns
+        dofs_a = self.velocity_dofs[mesh.roll_a_nodes]  # (ncol, 2)
+        hpa = roll_a_slope(b[:, 0])
+        rows = np.concatenate([dofs_a[:, 0], dofs_a[:, 1]])
+        cols = np.concatenate([2 * np.arange(ncol), 2 * np.arange(ncol)])
+        vals = np.concatenate([self.speed_ratio * hpa, -self.speed_ratio * np.ones(ncol)])
+        dirich = sp.csr_matrix((vals, (rows, cols)), shape=vol.shape)
+        return (vol + dirich).tocsr()
+
+    def wall_pressure_a(self, u: np.ndarray, bottom: np.ndarray | None = None
+                        ) -> tuple[np.ndarray, np.ndarray]:
+        x, p = super().wall_pressure_a(u, bottom)
+        b = self.mesh.bottom if bottom is None else np.asarray(bottom)
+        return self.top_for(b)[:, 0].copy(), p

@@ -1,0 +1,169 @@
+r"""Prescribed nip load: H0 becomes an unknown, ``int p dx - W = 0`` an equation.
+
+Augmented unknowns ``z = [y, H0]`` of :class:`CoupledNipProblem`::
+
+    G(z) = [ F(y, H0) ;  (L(y, H0) - W) / W_s ] = 0,
+    L = int_A p dx  (3-point Gauss on roll A's element edges, as NavierStokesProblem.load_a)
+
+with the exact bordered Jacobian ``[[F_y, F_H0], [L_y, L_H0] / W_s]``. ``L``
+depends on the pressure coefficients of the top row of liquid elements
+(linear) and on their nodes, which follow the cover surface through the
+sliding spines; ``dL/d nodes`` comes from JAX (``jax.grad``) and is chained
+to roll B's nodes and H0 like the shape Jacobian. The bordered system is
+solved with the factors of ``F_y`` (:meth:`CoupledNipProblem.linear_solver`).
+If Newton from the start point does not reach W, the augmented system is
+continued in W (the shared continuation core) from the load at the start.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import scipy.sparse as sp
+
+from .._continuation import ContinuationOptions, continuation
+from .._errors import ConvergenceError, InputError
+from .._newton import newton
+from ..fem import gauss_legendre, pressure_basis_physical, shape_q2, shape_q2_grad
+from ..fem._linear import vector_norm
+from ._coupled import CoupledNipProblem
+from ._liquid import roll_a_slope
+
+__all__ = ["LoadedNip", "load_and_gradient"]
+
+_S, _W = gauss_legendre(3)
+_PTS = np.column_stack([_S, np.ones(3)])
+_N = shape_q2(_PTS)
+_DN = shape_q2_grad(_PTS)
+
+
+def _load(pc: Any, xe: Any) -> Any:
+    """``int p dx`` along roll A from top-row pressure coefficients ``(n_x, 3)``, nodes."""
+    xq = jnp.einsum("qa,eai->eqi", _N, xe)
+    dxdxi = jnp.einsum("qa,ea->eq", _DN[..., 0], xe[..., 0])
+    pq = jnp.einsum("eqk,ek->eq", pressure_basis_physical(xq, xe, jnp), pc)
+    return jnp.sum(_W * pq * dxdxi)
+
+
+_LOAD_GRAD = jax.jit(jax.value_and_grad(_load, argnums=(0, 1)))
+
+
+def load_and_gradient(P: CoupledNipProblem, y: np.ndarray, h0: float
+                      ) -> tuple[float, np.ndarray, float]:
+    """``L``, ``dL/dy (n,)`` and ``dL/dH0`` of the coupled state (exact)."""
+    lq = P.liquid
+    gm = lq.mesh
+    uL, xc = P.split(y)
+    b = P.bottom(y, h0)
+    e = gm.roll_a_elements
+    conn = gm.elements[e]
+    xe = lq.nodes_for(b)[conn]
+    pdofs = lq.pressure_dofs[e]
+    val, (gp, gx) = _LOAD_GRAD(jnp.asarray(uL[pdofs]), jnp.asarray(xe))
+    gp, gx = np.asarray(gp), np.asarray(gx)
+    grad = np.zeros(P.n)
+    np.add.at(grad, pdofs.reshape(-1), gp.reshape(-1))
+    # chain rule to roll B's nodes: dx_a/db = [[1, 0], [s h_A', 1 - s]]
+    col = conn // gm.n_rows
+    sj = gm.s[conn % gm.n_rows]
+    hp = roll_a_slope(b[:, 0])[col]
+    gb = np.zeros((gm.n_columns, 2))
+    np.add.at(gb[:, 0], col.reshape(-1), (gx[..., 0] + gx[..., 1] * sj * hp).reshape(-1))
+    np.add.at(gb[:, 1], col.reshape(-1), (gx[..., 1] * (1.0 - sj)).reshape(-1))
+    gb_flat = gb.reshape(-1)
+    grad[P.n_liquid:] += P._P.T @ gb_flat
+    return float(val), grad, float(-2.0 * gb[:, 1].sum())
+
+
+class LoadedNip:
+    """The augmented system ``G(z, W)`` of a prescribed load W (units mu V)."""
+
+    def __init__(self, problem: CoupledNipProblem, load_scale: float) -> None:
+        if not load_scale > 0:
+            raise InputError("load", f"the load scale must be > 0, got {load_scale}")
+        self.P = problem
+        self.ws = float(load_scale)
+
+    def residual(self, z: np.ndarray, w: float) -> np.ndarray:
+        y, h0 = z[:-1], float(z[-1])
+        L, _, _ = load_and_gradient(self.P, y, h0)
+        return np.concatenate([self.P.residual(y, h0), [(L - w) / self.ws]])
+
+    def jacobian(self, z: np.ndarray, w: float) -> Any:
+        y, h0 = z[:-1], float(z[-1])
+        J = self.P.jacobian(y, h0)
+        _, gy, gh = load_and_gradient(self.P, y, h0)
+        col = self.P.dF_dh0(y, h0)
+        return sp.bmat([[J, sp.csr_matrix(col[:, None])],
+                        [sp.csr_matrix(gy[None, :] / self.ws), sp.csr_matrix([[gh / self.ws]])]],
+                       format="csr")
+
+    def d_load(self, z: np.ndarray, w: float) -> np.ndarray:
+        out = np.zeros(z.size)
+        out[-1] = -1.0 / self.ws
+        return out
+
+    def admissible(self, z: np.ndarray, w: float) -> bool:
+        return bool(np.isfinite(z[-1])) and self.P.admissible(z[:-1], float(z[-1]))
+
+    def solve(self, y0: np.ndarray, h0: float, w: float) -> tuple[np.ndarray, float, Any]:
+        """Newton on the augmented system from ``(y0, h0)``; continuation in W if it fails."""
+        from ._solve import DEFAULT_NEWTON
+
+        z0 = np.concatenate([y0, [h0]])
+        lin = self.P.linear_solver()
+        res = newton(lambda z: self.residual(z, w), lambda z: self.jacobian(z, w), z0,
+                     DEFAULT_NEWTON, linear_solver=_augmented(lin), norm=vector_norm,
+                     admissible=lambda z: self.admissible(z, w))
+        if res.converged:
+            return res.x[:-1], float(res.x[-1]), res
+        w0 = load_and_gradient(self.P, y0, h0)[0]
+        cres = continuation(self.residual, self.jacobian, self.d_load, z0, w0, [w],
+                            ContinuationOptions(initial_step=0.1, max_step=1.0, min_step=1e-4,
+                                                newton=DEFAULT_NEWTON),
+                            admissible=self.admissible, linear_solver=_augmented(lin))
+        if not cres.completed:
+            raise ConvergenceError(f"prescribed load W = {w:g}: continuation in the load "
+                                   f"stopped at W = {cres.last_converged:g} "
+                                   f"({cres.message})", cres.last_converged)
+        pt = cres.points[-1]
+        return pt.y[:-1], float(pt.y[-1]), pt.newton
+
+
+def _augmented(lin: Any) -> Any:
+    """The coupled solver handles one border; two (continuation of the augmented
+    system in W) are solved by SuperLU with COLAMD (rare, small extra cost)."""
+    import scipy.sparse.linalg as spla
+
+    def solve(a: Any, b: np.ndarray) -> np.ndarray:
+        try:
+            return np.asarray(lin(a, b))
+        except ValueError:
+            return np.asarray(spla.spsolve(sp.csc_matrix(a), b))
+    return solve
+
+
+def solve_for_load(load: float, es: float, ratio: float = 0.0, de: float | None = None,
+                   thickness: float = 0.05, *, h0_guess: float = 0.0, **kwargs: Any) -> Any:
+    """The coupled nip carrying the load per unit width ``load`` (= int p dx, mu V).
+
+    Solves the nip at ``h0_guess`` (:func:`solve_nip`, same keyword arguments:
+    cover, extent, re, speed_ratio, mesh, nip_length, modes), then the
+    augmented system with H0 as an unknown. Returns a :class:`NipResult`
+    whose ``h0`` is the gap found. Raises :class:`ConvergenceError`.
+    """
+    from ._solve import _result, solve_nip
+
+    if not (np.isfinite(load) and load != 0.0):
+        raise InputError("load", f"the prescribed load must be finite and non-zero, got {load}")
+    start = solve_nip(h0_guess, es, ratio, de, thickness, **kwargs)
+    P = start.problem
+    assert P is not None and start.state is not None
+    y, h0, res = LoadedNip(P, abs(load)).solve(start.state, start.h0, float(load))
+    out = _result(P, y, h0, res, start.cover, {})
+    if not abs(out.load - load) <= 1e-8 * abs(load):
+        raise ConvergenceError(f"prescribed load W = {load:g}: reached {out.load:g}", h0)
+    return out

@@ -1,0 +1,454 @@
+"""Drivers of the coupled nip: :func:`solve_nip`, :func:`trace_nip` and the frozen results.
+
+Outputs in the lubrication models' units: q* = Q / (2 V R), load = int p dx
+along roll A (mu V, signed), pressure in mu V / R, lengths in R. The cover
+is ``"elastic"`` (Christensen at De -> inf: ``sigma = -pi I + beta0 B +
+beta1 Fh Eh Fh^T``, so ``ratio`` still matters; ratio 0 is neo-Hookean),
+``"viscoelastic"`` (one mode ``De``, or a :class:`PronySeries` via
+``modes``) or ``"rigid"`` (the same coupled system with Es = 0).
+
+Reaching an interference: Newton from the liquid at rest and the unloaded
+cover converges at positive gaps; otherwise :func:`trace_nip` continues in
+H0 (the shared pseudo-arclength core, landing on each requested gap) from a
+large positive gap. Failures (an inverted element, Newton divergence) cut
+the step back; if that does not help, :class:`ConvergenceError` names the
+last converged gap and carries every point already computed (``.trace``).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+
+from .._continuation import ContinuationOptions, continuation
+from .._errors import ConvergenceError, InputError
+from .._newton import NewtonOptions, NewtonResult, newton
+from ..cover import PronySeries
+from ..fem._linear import vector_norm
+from ._coupled import CoupledNipProblem, NipMesh, nip_mesh_spec
+
+CoverKind = Literal["rigid", "elastic", "viscoelastic"]
+
+__all__ = ["NipResult", "NipTrace", "make_material", "solve_nip", "trace_nip",
+           "trace_parameter", "PARAMETER_GROUPS", "DEFAULT_NEWTON"]
+
+#: Newton tolerances of the coupled solve (absolute floor set by the pressure's round-off)
+DEFAULT_NEWTON = NewtonOptions(atol=1e-9, rtol=1e-11, step_tol=1e-12, max_iterations=30)
+
+
+def make_material(cover: CoverKind, ratio: float, de: float | None,
+                  modes: PronySeries | None = None) -> PronySeries:
+    """Dimensionless :class:`PronySeries` of a cover kind (validated)."""
+    if cover not in ("rigid", "elastic", "viscoelastic"):
+        raise InputError("cover", f"one of rigid, elastic, viscoelastic; got {cover!r}")
+    if modes is not None:
+        if cover != "viscoelastic":
+            raise InputError("modes", "a Prony table needs cover='viscoelastic'")
+        # a table in relative moduli and Deborah numbers; moduli are normalised to sum 1
+        return modes.dimensionless() if abs(modes.total - 1.0) > 1e-12 else modes
+    if not (np.isfinite(ratio) and 0.0 <= ratio < 1.0):
+        raise InputError("ratio", f"beta1/(beta0+beta1) must be in [0, 1), got {ratio}")
+    if cover == "viscoelastic":
+        if de is None or not (de > 0.0):
+            raise InputError("de", f"the viscoelastic cover needs De > 0, got {de}")
+        return PronySeries.from_ratio(ratio, float(de))
+    return PronySeries.from_ratio(ratio, math.inf)
+
+
+def _json_de(times: tuple[float, ...]) -> float | list[float | None] | None:
+    """Deborah number(s) for JSON: None for a mode that never relaxes (elastic)."""
+    vals: list[float | None] = [None if math.isinf(t) else float(t) for t in times]
+    return vals[0] if len(vals) == 1 else vals
+
+
+@dataclass(frozen=True)
+class NipResult:
+    """A solved coupled nip. Profiles follow the shared x-stations (roll A's nodes)."""
+
+    h0: float
+    cover: str
+    es: float
+    material: PronySeries
+    thickness: float
+    extent: float
+    re: float
+    speed_ratio: float
+    mesh: tuple[int, int, int]
+    q_star: float  # flux through the section at the nip line x = 0, / 2
+    q_star_sections: np.ndarray
+    load: float
+    force_a: np.ndarray
+    p_max: float
+    x_p_max: float
+    h_min: float
+    x_h_min: float
+    nip_width: float
+    surface_flux: float
+    max_strain: float
+    converged: bool
+    newton_iterations: int
+    newton: NewtonResult = field(repr=False)
+    x: np.ndarray = field(repr=False)
+    pressure: np.ndarray = field(repr=False)  # on roll A at its nodes
+    film: np.ndarray = field(repr=False)  # spine length at every station
+    surface: np.ndarray = field(repr=False)  # deformed cover surface (liquid frame)
+    surface_normal_displacement: np.ndarray = field(repr=False)  # outward, cover
+    traction: np.ndarray = field(repr=False)  # multiplier: traction on the cover
+    n_unknowns: int = 0
+    timings: dict[str, float] = field(default_factory=dict, repr=False)
+    state: np.ndarray | None = field(default=None, repr=False)
+    problem: CoupledNipProblem | None = field(default=None, repr=False)
+
+    @property
+    def film_min(self) -> float:
+        return self.h_min
+
+    def summary(self) -> dict[str, Any]:
+        """Scalars with the lubrication models' JSON keys plus the 2D extras."""
+        m = self.material
+        return {
+            "model": "fem", "cover": self.cover,
+            "q_star": self.q_star, "load": self.load, "p_max": self.p_max,
+            "x_p_max": self.x_p_max, "h_min": self.h_min, "film_min": self.h_min,
+            "x_h_min": self.x_h_min, "nip_width": self.nip_width, "h0": self.h0,
+            "converged": self.converged, "newton_iterations": self.newton_iterations,
+            "residual_norm": self.newton.residual_norm, "es": self.es,
+            "ratio": m.ratio, "de": _json_de(m.times),
+            "thickness": self.thickness, "extent": self.extent, "re": self.re,
+            "speed_ratio": self.speed_ratio, "mesh": list(self.mesh),
+            "n_unknowns": self.n_unknowns,
+            "q_star_spread": float(np.ptp(self.q_star_sections) / abs(self.q_star)),
+            "surface_flux": self.surface_flux, "max_strain": self.max_strain,
+        }
+
+    def write_vtu(self, prefix: str) -> tuple[str, str]:
+        """``prefix_liquid.vtu`` (deformed gap) and ``prefix_cover.vtu`` (deformed cover)."""
+        from ..fem import VTK_QUAD9
+
+        if self.problem is None or self.state is None:
+            raise InputError("vtu", "this result carries no solution fields")
+        import meshio
+
+        P, y = self.problem, self.state
+        uL, xc = P.split(y)
+        f_l, f_c = f"{prefix}_liquid.vtu", f"{prefix}_cover.vtu"
+        lq, gm = P.liquid, P.liquid.mesh
+        b = P.bottom(y, self.h0)
+        nodes = lq.nodes_for(b)  # the sliding spines (GapMesh.nodes_for keeps roll A fixed)
+        zeros = np.zeros((gm.n_nodes, 1))
+        meshio.Mesh(np.hstack([nodes, zeros]), [("quad9", gm.elements[:, VTK_QUAD9])],
+                    point_data={"velocity": np.hstack([lq.velocity(uL), zeros]),
+                                "pressure": lq.nodal_pressure(uL, b)},
+                    cell_data={"pressure_centre": [lq.pressure_coefficients(uL)[:, 0]]},
+                    ).write(f_l)
+        cm = P.cover.mesh
+        u = P.cover.displacement(xc)
+        pts = cm.nodes + u + np.array([0.0, -1.0 - 2.0 * self.h0])
+        meshio.Mesh(np.column_stack([pts, np.zeros(cm.n_nodes)]),
+                    [("quad9", cm.elements[:, VTK_QUAD9])],
+                    point_data={"displacement": np.column_stack([u, np.zeros(cm.n_nodes)])},
+                    ).write(f_c)
+        return f_l, f_c
+
+
+@dataclass(frozen=True)
+class NipTrace:
+    """Results at the requested gaps reached (in order) and how the continuation ended."""
+
+    results: tuple[NipResult, ...]
+    completed: bool
+    message: str
+    last_converged: float
+    folds: tuple[float, ...] = ()
+    steps: int = 0
+    rejected_steps: int = 0
+
+    @property
+    def h0(self) -> np.ndarray:
+        return np.array([r.h0 for r in self.results])
+
+    @property
+    def q_star(self) -> np.ndarray:
+        return np.array([r.q_star for r in self.results])
+
+
+def _nip_width(x: np.ndarray, p: np.ndarray, level: float = 0.1) -> float:
+    """Length of the x-range where p >= level * p_max (linear interpolation at the ends)."""
+    pm = float(np.max(p))
+    if not pm > 0:
+        return 0.0
+    above = np.flatnonzero(p >= level * pm)
+    i0, i1 = above[0], above[-1]
+    c = level * pm
+
+    def cross(i: int, j: int) -> float:
+        if j < 0 or j >= p.size:
+            return float(x[i])
+        return float(x[j] + (c - p[j]) * (x[i] - x[j]) / (p[i] - p[j]))
+    return cross(i1, i1 + 1) - cross(i0, i0 - 1)
+
+
+def _result(P: CoupledNipProblem, y: np.ndarray, h0: float, res: NewtonResult, cover: str,
+            timings: dict[str, float]) -> NipResult:
+    uL, xc = P.split(y)
+    b = P.bottom(y, h0)
+    lq = P.liquid
+    q = 0.5 * lq.section_fluxes(uL, b)
+    k0 = int(np.argmin(np.abs(P.stations[0::2])))  # element end nearest x = 0
+    x_w, p_w = lq.wall_pressure_a(uL, b)
+    kp = int(np.argmax(p_w))
+    film = lq.gap(b)
+    kh = int(np.argmin(film))
+    cres = P.cover.result(xc, res)
+    spec = P.spec
+    return NipResult(
+        h0=float(h0), cover=cover, es=P.es, material=P.material, thickness=P.thickness,
+        extent=spec.extent, re=P.re, speed_ratio=P.speed_ratio,
+        mesh=(spec.n_x, spec.n_y, spec.n_r), q_star=float(q[k0]), q_star_sections=q,
+        load=lq.load_a(uL, b), force_a=lq.wall_force(uL, "a", b), p_max=float(p_w[kp]),
+        x_p_max=float(x_w[kp]), h_min=float(film[kh]), x_h_min=float(x_w[kh]),
+        nip_width=_nip_width(x_w, p_w), surface_flux=P.surface_flux(y, h0),
+        max_strain=cres.max_strain, converged=res.converged,
+        newton_iterations=res.iterations, newton=res, x=x_w, pressure=p_w, film=film,
+        surface=b, surface_normal_displacement=cres.surface_normal_displacement,
+        traction=P.interface_traction(y, h0), n_unknowns=P.n, timings=dict(timings),
+        state=y.copy(), problem=P)
+
+
+def _problem(cover: CoverKind, es: float, ratio: float, de: float | None, thickness: float,
+             extent: float, re: float, speed_ratio: float,
+             mesh: str | tuple[int, int, int] | NipMesh, nip_length: float | None,
+             modes: PronySeries | None) -> CoupledNipProblem:
+    material = make_material(cover, ratio, de, modes)
+    if cover == "rigid":
+        es = 0.0
+    if isinstance(mesh, NipMesh):
+        spec = mesh
+    else:
+        spec = nip_mesh_spec(mesh, extent, 0.05 if nip_length is None else nip_length)
+    return CoupledNipProblem(spec, thickness, material, es, re=re, speed_ratio=speed_ratio)
+
+
+def newton_at(P: CoupledNipProblem, h0: float, y0: np.ndarray,
+              options: NewtonOptions | None = None) -> NewtonResult:
+    """Newton on the coupled system at fixed H0 through the shared core."""
+    return newton(lambda y: P.residual(y, h0), lambda y: P.jacobian(y, h0), y0,
+                  options or DEFAULT_NEWTON, linear_solver=P.linear_solver(),
+                  admissible=lambda y: P.admissible(y, h0), norm=vector_norm,
+                  residual_and_jacobian=lambda y: P.residual_and_jacobian(y, h0))
+
+
+def trace_nip(h0_values: Any, es: float, ratio: float = 0.0, de: float | None = None,
+              thickness: float = 0.05, *, cover: CoverKind | None = None,
+              extent: float = 0.3, re: float = 0.0, speed_ratio: float = 1.0,
+              mesh: str | tuple[int, int, int] | NipMesh = "default",
+              nip_length: float | None = None, modes: PronySeries | None = None,
+              start_h0: float | None = None, guess: NipResult | None = None,
+              options: ContinuationOptions | None = None, y_scale: float = 1.0,
+              raise_on_failure: bool = True) -> NipTrace:
+    """Continue the coupled nip in H0 through ``h0_values`` (in the order given).
+
+    Starts from ``guess`` (a converged :class:`NipResult` of the same problem) or
+    from Newton at ``start_h0`` (default ``max(h0_values[0], 4e-3)``, a nearly
+    rigid positive gap) from the liquid at rest. ``cover`` defaults to
+    ``"viscoelastic"`` when ``de`` or ``modes`` is given, else ``"elastic"``.
+    ``y_scale`` multiplies ``||y0||``, the state's scale in the arclength
+    (larger: steps measured more in H0). On failure raises
+    :class:`ConvergenceError` naming the last converged gap,
+    with the points already computed in ``.trace`` (or returns the partial
+    trace if ``raise_on_failure=False``).
+    """
+    t0 = time.perf_counter()
+    values = [float(v) for v in np.atleast_1d(np.asarray(h0_values, dtype=float))]
+    if not values or not all(np.isfinite(values)):
+        raise InputError("h0", f"need finite gaps, got {h0_values}")
+    kind: CoverKind = cover or ("viscoelastic" if (de is not None or modes is not None)
+                                else "elastic")
+    if guess is not None and guess.problem is not None and guess.state is not None:
+        P, y, lam = guess.problem, guess.state, guess.h0
+    else:
+        P = _problem(kind, es, ratio, de, thickness, extent, re, speed_ratio, mesh, nip_length,
+                     modes)
+        lam = float(start_h0 if start_h0 is not None else max(values[0], 4e-3))
+        if not lam > 0:
+            raise InputError("start_h0", f"the start of a trace must be a positive gap, got {lam}")
+        res0 = newton_at(P, lam, P.initial_state())
+        if not res0.converged:
+            raise ConvergenceError(f"coupled Newton failed at the start gap H0/R = {lam:g}: "
+                                   f"{res0.message}", None)
+        y = res0.x
+    opts = options or ContinuationOptions(initial_step=0.1, max_step=1.0, min_step=1e-4,
+                                          newton=DEFAULT_NEWTON, easy_iterations=5)
+    results: list[NipResult] = []
+    timings: dict[str, float] = {}
+
+    def on_point(pt: Any) -> None:
+        results.append(_result(P, pt.y, pt.lam, pt.newton, kind, timings))
+
+    cres = continuation(P.residual, P.jacobian, P.dF_dh0, y, lam, values, opts,
+                        admissible=P.admissible, linear_solver=P.linear_solver(),
+                        on_point=on_point, y_scale=y_scale * float(np.linalg.norm(y)))
+    timings["total"] = time.perf_counter() - t0
+    trace = NipTrace(tuple(results), cres.completed, cres.message, cres.last_converged,
+                     cres.folds, cres.steps, cres.rejected_steps)
+    if not cres.completed and raise_on_failure:
+        why = cres.message
+        if "not admissible" in why:
+            why += ("; beyond this gap a liquid or cover element inverts (the film closes "
+                    "or the cover is squeezed too far for this mesh)")
+        strain = (f"; max cover strain {results[-1].max_strain:.2f} at H0/R = "
+                  f"{results[-1].h0:.6g}" if results else "")
+        err = ConvergenceError(
+            f"coupled nip: continuation in H0/R stopped; last converged gap H0/R = "
+            f"{cres.last_converged:.6g}{strain} ({why})", cres.last_converged)
+        err.trace = trace  # type: ignore[attr-defined]
+        raise err
+    return trace
+
+
+def solve_nip(h0: float, es: float, ratio: float = 0.0, de: float | None = None,
+              thickness: float = 0.05, *, cover: CoverKind | None = None,
+              extent: float = 0.3, re: float = 0.0, speed_ratio: float = 1.0,
+              mesh: str | tuple[int, int, int] | NipMesh = "default",
+              nip_length: float | None = None, modes: PronySeries | None = None,
+              guess: NipResult | None = None, start_h0: float = 4e-3,
+              vtu: str | None = None) -> NipResult:
+    """The coupled elastohydrodynamic nip at H0/R = ``h0`` (PHYSICS.md sections 2-3).
+
+    Newton directly (from ``guess`` or, at a positive gap, from the liquid at
+    rest); if that fails or the gap is not positive, continuation in H0 from
+    ``start_h0``. Raises :class:`ConvergenceError` naming the last converged gap.
+    ``vtu`` writes ``{vtu}_liquid.vtu`` and ``{vtu}_cover.vtu``.
+    """
+    if not np.isfinite(h0):
+        raise InputError("h0", f"must be finite, got {h0}")
+    t0 = time.perf_counter()
+    kind: CoverKind = cover or ("viscoelastic" if (de is not None or modes is not None)
+                                else "elastic")
+    timings: dict[str, float] = {}
+    out: NipResult | None = None
+    y0: np.ndarray | None
+    if guess is not None and guess.problem is not None and guess.state is not None:
+        P, y0 = guess.problem, guess.state
+    else:
+        P = _problem(kind, es, ratio, de, thickness, extent, re, speed_ratio, mesh, nip_length,
+                     modes)
+        y0 = P.initial_state() if h0 > 0 else None
+    if y0 is not None:
+        res = newton_at(P, h0, y0)
+        if res.converged:
+            out = _result(P, res.x, h0, res, kind, timings)
+    if out is None:
+        start = None if guess is not None else max(start_h0, h0)
+        if guess is not None:
+            tr = trace_nip([h0], es, guess=guess)
+        else:
+            tr = trace_nip([h0], es, cover=kind, start_h0=start,
+                           mesh=P.spec, thickness=thickness, ratio=ratio, de=de, modes=modes,
+                           re=re, speed_ratio=speed_ratio)
+        out = tr.results[-1]
+    out.timings.update(timings)
+    out.timings["total"] = time.perf_counter() - t0
+    if vtu is not None:
+        out.write_vtu(vtu)
+    return out
+
+
+#: groups :func:`trace_parameter` continues in (Es and De in log scale)
+PARAMETER_GROUPS = ("es", "ratio", "de")
+
+
+def trace_parameter(start: NipResult, group: str, values: Any, *,
+                    options: ContinuationOptions | None = None,
+                    raise_on_failure: bool = True) -> NipTrace:
+    """Continue a converged nip at fixed H0 in ``es``, ``ratio`` or ``de`` through ``values``.
+
+    ``es`` and ``de`` are continued in their logarithm (uniform steps per decade).
+    ``dF/dEs = [0; P^T r_B]`` is exact; for ``ratio`` and ``de`` (single-mode
+    covers) ``dF/dlam`` is a central difference (it only steers the predictor
+    and the bordered corrector). The start's problem object is reused (its
+    parameter ends at the last value reached); every result keeps its own
+    parameters. Raises :class:`ConvergenceError` naming the last value reached.
+    """
+    if group not in PARAMETER_GROUPS:
+        raise InputError("group", f"one of {PARAMETER_GROUPS}, got {group!r}")
+    if start.problem is None or start.state is None:
+        raise InputError("start", "the start result carries no state")
+    P = start.problem
+    h0 = start.h0
+    vals = [float(v) for v in np.atleast_1d(np.asarray(values, dtype=float))]
+    log = group in ("es", "de")
+    if log and not all(v > 0 for v in vals):
+        raise InputError(group, f"{group} must be > 0 for a continuation, got {values}")
+    mat0 = P.material
+    if group in ("ratio", "de") and mat0.n_modes != 1:
+        raise InputError(group, "continuation in ratio or De needs a single-mode cover")
+    if group == "ratio" and not all(0.0 <= v < 1.0 for v in vals):
+        raise InputError("ratio", f"must be in [0, 1), got {values}")
+    kind = start.cover
+
+    def setv(lam: float) -> None:
+        v = math.exp(lam) if log else lam
+        if group == "es":
+            P.es = v
+            return
+        m = P.material
+        ratio = m.ratio if group == "de" else v
+        de = m.times[0] if group == "ratio" else v
+        mat = PronySeries.from_ratio(ratio, de)
+        P.material = mat
+        P.cover.material = mat
+
+    def F(y: np.ndarray, lam: float) -> np.ndarray:
+        setv(lam)
+        return P.residual(y, h0)
+
+    def J(y: np.ndarray, lam: float) -> Any:
+        setv(lam)
+        return P.jacobian(y, h0)
+
+    def F_lam(y: np.ndarray, lam: float) -> np.ndarray:
+        if group == "es":
+            setv(lam)
+            uL, xc = P.split(y)
+            rL = P.liquid.residual(uL, P._bottom(P.surface_displacement(xc), h0))
+            out = np.zeros(P.n)
+            keep = P.s_free >= 0
+            np.add.at(out, P.n_liquid + P.s_free[keep], P.es * rL[P.b_dofs][keep])
+            return out
+        d = 1e-6 * max(1.0, abs(lam))
+        return (F(y, lam + d) - F(y, lam - d)) / (2 * d)
+
+    if group == "es":
+        lam0 = math.log(P.es)
+    elif group == "de":
+        lam0 = math.log(P.material.times[0])
+        if not np.isfinite(lam0):
+            raise InputError("de", "the start is elastic (De = inf): start from a finite De")
+    else:
+        lam0 = P.material.ratio
+    targets = [math.log(v) if log else v for v in vals]
+    opts = options or ContinuationOptions(initial_step=0.1, max_step=1.0, min_step=1e-4,
+                                          newton=DEFAULT_NEWTON, easy_iterations=5)
+    results: list[NipResult] = []
+
+    def on_point(pt: Any) -> None:
+        setv(pt.lam)
+        results.append(_result(P, pt.y, h0, pt.newton, kind, {}))
+
+    cres = continuation(F, J, F_lam, start.state, lam0, targets, opts,
+                        admissible=lambda y, lam: P.admissible(y, h0),
+                        linear_solver=P.linear_solver(), on_point=on_point)
+    last = math.exp(cres.last_converged) if log else cres.last_converged
+    trace = NipTrace(tuple(results), cres.completed, cres.message, last, cres.folds,
+                     cres.steps, cres.rejected_steps)
+    if not cres.completed and raise_on_failure:
+        err = ConvergenceError(f"coupled nip: continuation in {group} at H0/R = {h0:g} stopped;"
+                               f" last converged {group} = {last:.6g} ({cres.message})", last)
+        err.trace = trace  # type: ignore[attr-defined]
+        raise err
+    return trace

@@ -1,0 +1,306 @@
+"""The coupled nip (rollnip.ehl) on coarse meshes: exactness and the paper's trends."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from rollnip import ConvergenceError, InputError
+from rollnip._continuation import ContinuationOptions
+from rollnip._newton import convergence_orders
+from rollnip.cover import PronySeries
+from rollnip.ehl import (
+    DEFAULT_NEWTON,
+    CoupledNipProblem,
+    LoadedNip,
+    load_and_gradient,
+    make_material,
+    newton_at,
+    nip_mesh_spec,
+    solve_for_load,
+    solve_nip,
+    trace_nip,
+    trace_parameter,
+)
+from rollnip.fem import solve_rigid_fem
+
+ES = 1e-4
+BASE = {"ratio": 0.3, "de": 1e-2, "thickness": 0.05, "mesh": "coarse"}
+
+
+@pytest.fixture(scope="module")
+def base_trace():
+    """Viscoelastic base case of the paper (Es 1e-4, ratio 0.3, De 1e-2) from 4e-3 to -2e-3."""
+    return trace_nip([4e-3, 2e-3, 0.0, -1e-3, -2e-3], ES, **BASE)
+
+
+@pytest.fixture(scope="module")
+def elastic_trace():
+    return trace_nip([4e-3, 2e-3, 0.0, -2e-3, -4e-3], ES, ratio=0.3, mesh="coarse")
+
+
+def _fd_check(P: CoupledNipProblem, y: np.ndarray, h0: float, seed: int = 1) -> tuple[float, float]:
+    rng = np.random.default_rng(seed)
+    d = rng.standard_normal(P.n) * np.maximum(np.abs(y), 1e-3)
+    h = 1e-6
+    J = P.jacobian(y, h0)
+    fd = (P.residual(y + h * d, h0) - P.residual(y - h * d, h0)) / (2 * h)
+    err_y = np.linalg.norm(fd - J @ d) / np.linalg.norm(J @ d)
+    dh = 1e-9
+    fl = (P.residual(y, h0 + dh) - P.residual(y, h0 - dh)) / (2 * dh)
+    err_h = np.linalg.norm(fl - P.dF_dh0(y, h0)) / np.linalg.norm(fl)
+    return float(err_y), float(err_h)
+
+
+def test_jacobian_matches_central_differences_with_shape_terms_and_histories(base_trace):
+    r = base_trace.results[-1]  # H0 = -2e-3: deformed cover, sliding spines, histories active
+    P, y = r.problem, r.state
+    assert P.cover.n_modes == 1
+    err_y, err_h = _fd_check(P, y, r.h0)
+    assert err_y < 1e-6, err_y
+    assert err_h < 1e-5, err_h
+    # a perturbed (non-converged) state with Re > 0 and S != 1, two Prony modes
+    P2 = CoupledNipProblem(nip_mesh_spec((12, 2, 2)), 0.05,
+                           PronySeries.from_ratio(0.4, (1e-2, 1e-1)), 3e-4, re=5.0,
+                           speed_ratio=0.7)
+    rng = np.random.default_rng(3)
+    y2 = P2.initial_state() + 1e-4 * rng.standard_normal(P2.n)
+    err_y2, err_h2 = _fd_check(P2, y2, 1e-3)
+    assert err_y2 < 1e-6, err_y2
+    assert err_h2 < 1e-5, err_h2
+
+
+def test_newton_converges_quadratically_at_a_positive_gap():
+    P = CoupledNipProblem(nip_mesh_spec("coarse"), 0.05, make_material("viscoelastic", 0.3, 1e-2),
+                          ES)
+    res = newton_at(P, 2e-3, P.initial_state())
+    assert res.converged
+    orders = convergence_orders(res.residual_norms)
+    assert orders.size >= 2
+    assert np.max(orders[-2:]) > 1.7, (res.residual_norms, orders)
+    assert all(t == 1.0 for t in res.damping)
+
+
+def test_base_case_reached_and_landing_is_one_or_two_newton_steps(base_trace):
+    assert base_trace.completed
+    r = base_trace.results[-1]
+    assert r.h0 == -2e-3 and r.converged
+    assert r.newton_iterations <= 4
+    s = r.summary()
+    for key in ("q_star", "load", "p_max", "x_p_max", "h_min", "h0", "converged",
+                "newton_iterations", "film_min", "nip_width"):
+        assert key in s
+    assert s["film_min"] > 0 and s["load"] > 0 and s["nip_width"] > 0
+    # interference: the cover is pushed in at the nip by more than the interference
+    assert np.min(r.surface_normal_displacement) < 2 * r.h0
+
+
+def test_no_flux_through_the_deformed_cover_surface(base_trace):
+    for r in base_trace.results:
+        assert abs(r.surface_flux) < 1e-12 * abs(r.q_star), (r.h0, r.surface_flux)
+        # local leak through single element edges: discretisation error, below 5% on coarse
+        assert np.ptp(r.q_star_sections) < 5e-2 * r.q_star
+
+
+def test_es_to_zero_reproduces_the_rigid_fem_run():
+    h0 = 2e-3
+    r = solve_nip(h0, 0.0, cover="rigid", mesh="coarse", extent=0.25)
+    rig = solve_rigid_fem(h0, 0.25)
+    assert np.max(np.abs(r.surface_normal_displacement)) < 1e-12
+    # coarse (n_y = 2) discretisation error 2.2e-5; the default mesh agrees to 7e-6
+    assert abs(r.q_star / rig.q_star - 1) < 5e-5, (r.q_star, rig.q_star)
+    assert abs(r.p_max / rig.p_max - 1) < 1e-2, (r.p_max, rig.p_max)
+    # a very stiff cover is rigid to first order in Es
+    r6 = solve_nip(h0, 1e-8, ratio=0.3, mesh="coarse", extent=0.25)
+    assert abs(r6.q_star / r.q_star - 1) < 1e-3
+
+
+def test_q_star_falls_as_rolls_are_pressed_and_flattens_at_interference(elastic_trace):
+    q, h = elastic_trace.q_star, elastic_trace.h0
+    assert np.all(np.diff(q) < 0)  # h0 decreasing
+    slope = np.diff(q) / np.diff(h)
+    assert slope[-1] < 0.5 * slope[0], slope
+    # deformable cover opens the gap compared with rigid rolls at the same positive gap
+    rig = solve_rigid_fem(2e-3, 0.3)
+    assert q[1] > rig.q_star
+
+
+def test_softer_cover_gives_larger_q_star_and_merges_with_rigid_at_large_gaps(elastic_trace):
+    r_soft = elastic_trace.results[2]  # H0 = 0, Es = 1e-4
+    stiff = trace_nip([4e-3, 0.0], 1e-5, ratio=0.3, mesh="coarse")
+    assert stiff.results[1].q_star < r_soft.q_star
+    rig = solve_rigid_fem(4e-3, 0.3)
+    far = solve_nip(4e-3, 1e-6, ratio=0.3, mesh="coarse")
+    assert abs(far.q_star / rig.q_star - 1) < 5e-3
+    assert abs(stiff.results[0].q_star / rig.q_star - 1) < abs(
+        elastic_trace.results[0].q_star / rig.q_star - 1)
+
+
+def _base_point():
+    """A fresh converged base case (trace_parameter mutates its problem's parameters)."""
+    return trace_nip([4e-3, -2e-3], ES, **BASE).results[-1]
+
+
+def _pressure_centroid(r) -> float:
+    p = np.clip(r.pressure, 0.0, None)
+    return float(np.trapezoid(r.x * p, r.x) / np.trapezoid(p, r.x))
+
+
+def test_q_star_rises_with_ratio():
+    b = _base_point()
+    tr = trace_parameter(b, "ratio", [0.2, 0.1, 0.0])
+    q = np.array([b.q_star] + [r.q_star for r in tr.results])
+    assert np.all(np.diff(q) < 0), q  # ratio 0.3, 0.2, 0.1, 0
+    assert [r.material.ratio for r in tr.results] == pytest.approx([0.2, 0.1, 0.0])
+
+
+def test_q_star_falls_towards_the_elastic_value_as_de_grows_and_the_peak_moves():
+    b = _base_point()
+    tr = trace_parameter(b, "de", [1e-1, 1.0, 1e3])
+    q = [b.q_star] + [r.q_star for r in tr.results]
+    assert q[0] > q[1] > q[2], q
+    el = trace_nip([-2e-3], ES, ratio=0.3, mesh="coarse", start_h0=4e-3).results[-1]
+    assert abs(q[3] / el.q_star - 1) < 1e-3 * abs(q[0] / el.q_star - 1), (q, el.q_star)
+    # Fig. 9: as De falls (1e3 -> 1 -> 0.1) the pressure peak falls and moves upstream
+    r01, r1, r1000 = tr.results
+    assert r01.p_max < r1.p_max < r1000.p_max
+    assert _pressure_centroid(r01) < _pressure_centroid(r1) < _pressure_centroid(r1000)
+
+
+def test_q_star_falls_with_a_stiffer_cover_by_continuation_in_es():
+    b = _base_point()
+    tr = trace_parameter(b, "es", [3e-5, 1e-5])
+    q = [b.q_star] + [r.q_star for r in tr.results]
+    assert q[0] > q[1] > q[2], q
+    assert tr.results[-1].es == pytest.approx(1e-5)
+    with pytest.raises(InputError):
+        trace_parameter(b, "speed", [1.0])
+
+
+def test_ratio_zero_viscoelastic_equals_the_neo_hookean_elastic_run():
+    a = solve_nip(2e-3, ES, ratio=0.0, mesh="coarse")
+    b = solve_nip(2e-3, ES, ratio=1e-9, de=1e-2, mesh="coarse")
+    assert abs(b.q_star / a.q_star - 1) < 1e-7
+    assert np.allclose(b.pressure, a.pressure, rtol=1e-6, atol=1e-6 * a.p_max)
+
+
+def test_failure_names_the_last_converged_gap_and_keeps_the_points():
+    opts = ContinuationOptions(initial_step=0.05, max_step=0.05, max_steps=6,
+                               newton=DEFAULT_NEWTON)
+    with pytest.raises(ConvergenceError) as exc:
+        trace_nip([4e-3, -3e-2], ES, ratio=0.3, mesh="coarse", options=opts)
+    err = exc.value
+    assert err.last_converged is not None and -3e-2 < err.last_converged < 4e-3
+    assert f"{err.last_converged:.6g}" in str(err)
+    assert err.trace.results[0].h0 == 4e-3  # type: ignore[attr-defined]
+
+
+def test_inputs_are_validated():
+    with pytest.raises(InputError):
+        make_material("plastic", 0.3, 1.0)  # type: ignore[arg-type]
+    with pytest.raises(InputError):
+        make_material("viscoelastic", 0.3, None)
+    with pytest.raises(InputError):
+        CoupledNipProblem(nip_mesh_spec("coarse"), 0.05, make_material("elastic", 0.0, None),
+                          -1.0)
+    with pytest.raises(InputError):
+        nip_mesh_spec("huge")
+    assert math.isinf(make_material("elastic", 0.3, None).times[0])
+
+
+def test_load_gradient_matches_differences_and_prescribed_load_recovers_the_gap(base_trace):
+    r0, r1 = base_trace.results[2], base_trace.results[3]  # H0 = 0 and -1e-3
+    P = r0.problem
+    L, gy, gh = load_and_gradient(P, r0.state, r0.h0)
+    assert abs(L / r0.load - 1) < 1e-13
+    rng = np.random.default_rng(5)
+    d = rng.standard_normal(P.n) * np.maximum(np.abs(r0.state), 1e-3)
+    h = 1e-6
+    fd = (load_and_gradient(P, r0.state + h * d, 0.0)[0]
+          - load_and_gradient(P, r0.state - h * d, 0.0)[0]) / (2 * h)
+    assert abs(fd - gy @ d) < 1e-6 * abs(fd)
+    fh = (load_and_gradient(P, r0.state, 1e-8)[0] - load_and_gradient(P, r0.state, -1e-8)[0]) / 2e-8
+    assert abs(fh - gh) < 1e-4 * abs(gh)
+    y, h0, _ = LoadedNip(P, r1.load).solve(r0.state, r0.h0, r1.load)
+    assert abs(h0 - r1.h0) < 1e-9
+    r = solve_for_load(r1.load, ES, h0_guess=0.0, **BASE)
+    assert abs(r.h0 - r1.h0) < 1e-9 and abs(r.q_star / r1.q_star - 1) < 1e-7
+
+
+def test_vtu_of_both_domains_holds_the_deformed_meshes(base_trace, tmp_path):
+    meshio = pytest.importorskip("meshio")
+    r = base_trace.results[-1]
+    f_l, f_c = r.write_vtu(str(tmp_path / "nip"))
+    liq, cov = meshio.read(f_l), meshio.read(f_c)
+    P = r.problem
+    assert liq.points.shape[0] == P.liquid.mesh.n_nodes
+    assert cov.points.shape[0] == P.cover.mesh.n_nodes
+    # the liquid's roll B boundary is the deformed cover surface
+    sn = P.cover.mesh.surface_nodes
+    bn = P.liquid.mesh.roll_b_nodes
+    assert np.allclose(liq.points[bn, :2], cov.points[sn, :2], atol=1e-12)
+    an = P.liquid.mesh.roll_a_nodes  # roll A's nodes slid above the cover's
+    assert np.allclose(liq.points[an, 0], liq.points[bn, 0], atol=1e-14)
+    assert np.allclose(liq.points[an, 1], 1 - np.sqrt(1 - liq.points[an, 0] ** 2), atol=1e-14)
+
+
+@pytest.mark.slow
+def test_q_star_mesh_converged_at_the_base_case():
+    q = np.array([trace_nip([4e-3, -2e-3], ES, ratio=0.3, de=1e-2, mesh=m).results[-1].q_star
+                  for m in ("coarse", "default", "fine")])
+    assert np.ptp(q) < 1e-4 * q[-1], q
+
+
+def test_summary_is_strict_json(base_trace, elastic_trace):
+    import json
+
+    for r in (base_trace.results[-1], elastic_trace.results[-1]):
+        text = json.dumps(r.summary(), allow_nan=False)
+        assert json.loads(text)["h0"] == r.h0
+    assert elastic_trace.results[-1].summary()["de"] is None
+
+
+def test_inertia_and_speed_ratio_match_the_rigid_fem_at_es_zero_and_converge_deformed():
+    rig = solve_rigid_fem(2e-3, 0.25, re=20.0, speed_ratio=0.5)
+    r0 = solve_nip(2e-3, 0.0, cover="rigid", re=20.0, speed_ratio=0.5, mesh="coarse",
+                   extent=0.25)
+    assert abs(r0.q_star / rig.q_star - 1) < 5e-5, (r0.q_star, rig.q_star)
+    r = solve_nip(2e-3, ES, ratio=0.3, de=1e-2, re=20.0, speed_ratio=0.5, mesh="coarse")
+    assert r.converged and r.q_star > r0.q_star
+
+
+def test_paper_figure_7_is_written_with_its_data(tmp_path):
+    pytest.importorskip("matplotlib")
+    from rollnip.ehl._figures import paper_figures
+
+    paths = paper_figures(tmp_path, mesh="coarse", which=(7,))
+    assert paths[7].exists() and paths[7].stat().st_size > 1000
+    data = np.loadtxt(tmp_path / "fig7.csv", delimiter=",", skiprows=1)
+    assert np.all(np.diff(data[:, 0]) > 0) and np.all(np.diff(data[:, 1]) > 0)
+
+
+def test_interface_traction_balances_the_force_on_roll_a(base_trace):
+    r = base_trace.results[-1]
+    P = r.problem
+    f = P.interface_force(r.state, r.h0)  # consistent nodal force of the liquid on the cover
+    assert np.allclose(f.sum(axis=0), -r.force_a, rtol=1e-9, atol=1e-9 * abs(r.force_a[1]))
+    lam = P.interface_traction(r.state, r.h0)  # multiplier: traction per reference length
+    assert np.allclose(P._M @ lam, f, rtol=1e-10, atol=1e-10 * np.abs(f).max())
+    # at the nip line the traction is (about) the liquid pressure pushing the cover in,
+    # per reference length: times the surface stretch ds/dS
+    k = int(np.argmin(np.abs(r.x)))
+    Xs = P.X_surface
+    stretch = (np.linalg.norm(r.surface[k + 1] - r.surface[k - 1])
+               / np.linalg.norm(Xs[k + 1] - Xs[k - 1]))
+    assert stretch > 1.05  # the surface is stretched where it is pressed in
+    assert abs(-lam[k, 1] / (r.pressure[k] * stretch) - 1) < 0.03, (lam[k], r.pressure[k])
+
+
+def test_q_star_converges_as_the_synthetic_inlet_and_outlet_move_away():
+    q = np.array([trace_nip([4e-3, -2e-3], ES, extent=e, **BASE).results[-1].q_star
+                  for e in (0.3, 0.4, 0.5)])
+    d1, d2 = q[1] - q[0], q[2] - q[1]
+    assert abs(d2) < 0.5 * abs(d1), q
+    assert abs(q[2] / q[0] - 1) < 1e-2, q  # truncation at extent 0.3 costs < 1%
