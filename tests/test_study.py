@@ -155,3 +155,22 @@ def test_rollnip_plot_draws_curves_and_maps(tmp_path: Path, capsys):
     out = capsys.readouterr().out.split()
     assert {Path(p).name for p in out} == {"q_star.png", "load.png", "p_max.png"}
     assert all(Path(p).stat().st_size > 1000 for p in out)
+
+
+def test_a_study_of_the_2d_model_matches_direct_solves_and_resumes(tmp_path: Path):
+    pytest.importorskip("jax")
+    from rollnip import solve_nip
+
+    spec = StudySpec(model="fem", cover="elastic", grid={"h0": (3e-3, 1e-3, -1e-3)},
+                     base=NipParameters(es=1e-4, ratio=0.3, extent=0.3),
+                     numerics={"mesh": "coarse"})
+    first = run_study(spec, tmp_path, engine="serial", progress=False, plot=False)
+    assert first.done == 3
+    q = open_study(tmp_path)["q_star"].values
+    direct = solve_nip(-1e-3, 1e-4, 0.3, None, 0.05, cover="elastic", mesh="coarse",
+                       extent=0.3)
+    assert q[2] == pytest.approx(direct.q_star, rel=1e-6)
+    (tmp_path / "points" / "000002.npz").unlink()
+    again = run_study(spec, tmp_path, engine="serial", progress=False, plot=False)
+    assert again.computed == 1 and again.done == 3
+    assert open_study(tmp_path)["q_star"].values[2] == pytest.approx(q[2], rel=1e-9)

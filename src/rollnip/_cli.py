@@ -335,10 +335,12 @@ def _print_summary(summary: dict[str, Any]) -> None:
 @click.option("--engine", type=click.Choice(["serial", "processes", "dask"]), default=None,
               help="serial, processes (default) or dask (implied by --workers/--scheduler).")
 @click.option("--retry-failed", is_flag=True, help="Solve again the points that failed before.")
+@click.option("--mesh", type=click.Choice(["coarse", "default", "fine"]), default="coarse",
+              show_default=True, help="Mesh of the 2D model.")
 @click.option("--progress/--no-progress", default=True, help="Progress bar on stderr.")
 def sweep(case: str | None, model: str | None, cover: str | None, n_cells: int | None,
           out: str, workers: int | None, scheduler: str | None, engine: str | None,
-          retry_failed: bool, progress: bool, **flags: str | None) -> None:
+          retry_failed: bool, mesh: str, progress: bool, **flags: str | None) -> None:
     """Sweep a grid of groups: each flag takes a value, a list a,b,c or a range START:STOP:N.
 
     The grid is the product; branches along H0 (or the first swept group) are solved by
@@ -350,12 +352,14 @@ def sweep(case: str | None, model: str | None, cover: str | None, n_cells: int |
 
     model, cover, values, dim, numerics = _resolve(case, model, cover, flags, n_cells)
     if model == "fem":
-        from ._errors import InputError as _InputError
-
-        raise _InputError("model", "studies of the 2D model are not available yet; "
-                                   "use --model lubrication")
-    cover = _lubrication_cover(cover)
-    _lubrication_options(numerics)  # check the numerics before any work
+        if cover not in ("elastic", "viscoelastic"):
+            raise InputError("cover", "studies of the 2D model take the elastic or "
+                                      "viscoelastic cover")
+        values = {"extent": FEM_EXTENT, **values}
+        numerics = {"mesh": mesh, **numerics}
+    else:
+        cover = _lubrication_cover(cover)
+        _lubrication_options(numerics)  # check the numerics before any work
     grid = {k: parse_values(k, v) for k, v in values.items()}
     base = NipParameters(**{k: v[0] for k, v in grid.items()})
     spec = StudySpec(cover=cover, grid={k: tuple(v) for k, v in grid.items() if len(v) > 1

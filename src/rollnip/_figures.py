@@ -61,7 +61,7 @@ def _lubrication_branch(cover: str, params: NipParameters, parameter: str,
 def lubrication_model(cover: str = "sls") -> FigureModel:
     # Es of the spring/sls covers is mu V/(K R^2): Fig. 5 uses softer to stiffer covers
     # whose curves meet the rigid line inside the H0 range shown
-    return FigureModel(f"lubrication ({cover} cover)",
+    return FigureModel(f"lubrication ({cover} cover, its Es = mu V/(K R^2))",
                        lambda params, parameter, values: _lubrication_branch(
                            cover, params, parameter, values), fig5_es=(1e-6, 1e-5, 1e-4))
 

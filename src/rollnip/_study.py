@@ -57,6 +57,8 @@ from ._version import __version__
 SCALARS = ("q_star", "load", "p_max", "x_p_max", "h_min", "x_h_min", "residual_norm",
            "newton_iterations", "converged", "wall_time")
 ENGINES = ("serial", "processes", "dask")
+FEM_COVERS = ("elastic", "viscoelastic")
+FEM_AXES = ("h0", "es", "ratio", "de")
 STATUS_CODES = {"missing": 0, "done": 1, "failed": 2}
 
 
@@ -94,13 +96,19 @@ class StudySpec:
     numerics: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        if self.model != "lubrication":
-            raise InputError("model", f"studies of the {self.model!r} model are not available "
-                                      "yet; use model lubrication")
+        if self.model not in ("lubrication", "fem"):
+            raise InputError("model", f"must be lubrication or fem, got {self.model!r}")
         from ._lubrication import COVERS
 
-        if self.cover not in COVERS:
+        if self.model == "lubrication" and self.cover not in COVERS:
             raise InputError("cover", f"unknown lubrication cover {self.cover!r}")
+        if self.model == "fem":
+            if self.cover not in FEM_COVERS:
+                raise InputError("cover", f"studies of the 2D model take the covers "
+                                          f"{', '.join(FEM_COVERS)}, got {self.cover!r}")
+            bad = set(self.numerics) - {"mesh"}
+            if bad:
+                raise InputError(f"numerics.{sorted(bad)[0]}", "the 2D model takes mesh only")
         grid = {}
         for name, values in self.grid.items():
             if name not in GROUP_NAMES:
@@ -114,9 +122,10 @@ class StudySpec:
         object.__setattr__(self, "grid", grid)
         from ._lubrication_continuation import CONTINUABLE
 
-        if self.axis not in CONTINUABLE:
+        axes = CONTINUABLE if self.model == "lubrication" else FEM_AXES
+        if self.axis not in axes:
             raise InputError(self.axis, f"cannot be the branch axis; sweep one of "
-                                        f"{', '.join(CONTINUABLE)}")
+                                        f"{', '.join(axes)}")
         for i in range(self.size):  # every point's groups are valid before any work
             self.params(i)
 
@@ -324,10 +333,12 @@ def solve_branch(spec_dict: dict[str, Any], indices: Sequence[int],
     solved. Returns the records (also of failed points). Runs in a worker: plain
     arguments, no shared state.
     """
+    spec = StudySpec.from_dict(spec_dict)
+    if spec.model == "fem":
+        return _solve_branch_fem(spec, indices, start, directory, run_id)
     from ._lubrication import LubricationOptions, LubricationResult
     from ._lubrication_continuation import trace_lubrication
 
-    spec = StudySpec.from_dict(spec_dict)
     options = LubricationOptions(**spec.numerics)
     store = StudyStore(directory) if directory else None
     axis = spec.axis
@@ -373,6 +384,82 @@ def solve_branch(spec_dict: dict[str, Any], indices: Sequence[int],
               "params": spec.params(index).as_dict(), "rollnip_version": __version__,
               "run_id": run_id, "wall_time": 0.0})
     return records
+
+
+def _solve_branch_fem(spec: StudySpec, indices: Sequence[int],
+                      start: tuple[int, np.ndarray] | None, directory: str | None,
+                      run_id: str) -> list[dict[str, Any]]:
+    """:func:`solve_branch` for the 2D model: ``trace_nip`` along H0, ``trace_parameter``
+    along Es, ratio or De; resumed from a stored state by one Newton solve."""
+    from . import ehl
+    from .ehl._solve import _problem, _result, newton_at
+
+    store = StudyStore(directory) if directory else None
+    records: list[dict[str, Any]] = []
+    todo = list(indices)
+    axis = spec.axis
+    mesh = spec.numerics.get("mesh", "coarse")
+
+    def nip_kwargs(p: NipParameters) -> dict[str, Any]:
+        return {"cover": spec.cover, "extent": p.extent, "re": p.re,
+                "speed_ratio": p.speed_ratio, "mesh": mesh}
+
+    def de_of(p: NipParameters) -> float | None:
+        return None if spec.cover == "elastic" else p.de
+
+    def emit(rec: dict[str, Any]) -> None:
+        records.append(rec)
+        if store is not None:
+            store.write_point(rec)
+
+    clock = [time.perf_counter()]
+    message = ""
+    try:
+        guess = None
+        if start is not None:
+            s_params = spec.params(start[0])
+            P = _problem(spec.cover,  # type: ignore[arg-type]
+                         s_params.es, s_params.ratio, de_of(s_params),
+                         s_params.thickness, s_params.extent, s_params.re,
+                         s_params.speed_ratio, mesh, None, None)
+            if start[1].size == P.n:
+                res = newton_at(P, s_params.h0, start[1])
+                if res.converged:
+                    guess = _result(P, res.x, s_params.h0, res, spec.cover, {})
+        first = spec.params(todo[0])
+        values = [getattr(spec.params(i), axis) for i in todo]
+        if axis == "h0":
+            trace = ehl.trace_nip(values, first.es, first.ratio, de_of(first), first.thickness,
+                                  guess=guess, raise_on_failure=False, **nip_kwargs(first))
+            found = list(trace.results)
+        else:
+            if guess is None:
+                guess = ehl.solve_nip(first.h0, first.es, first.ratio, de_of(first),
+                                      first.thickness, **nip_kwargs(first))
+            trace = ehl.trace_parameter(guess, axis, values, raise_on_failure=False)
+            found = list(trace.results)
+        if not trace.completed:
+            message = trace.message
+        for index, nip in zip(todo, found, strict=False):
+            now = time.perf_counter()
+            emit(_fem_record(spec, index, nip, (now - clock[0]) / max(len(found), 1), run_id))
+    except RollnipError as exc:
+        message = str(exc)
+    for index in todo[len(records):]:
+        emit({"index": index, "status": "failed", "reason": message or "not reached",
+              "params": spec.params(index).as_dict(), "rollnip_version": __version__,
+              "run_id": run_id, "wall_time": 0.0})
+    return records
+
+
+def _fem_record(spec: StudySpec, index: int, nip: Any, wall: float, run_id: str
+                ) -> dict[str, Any]:
+    s = nip.summary()
+    return {"index": index, "status": "done", "reason": "",
+            "params": spec.params(index).as_dict(), "rollnip_version": __version__,
+            "run_id": run_id, "wall_time": wall, **{k: s[k] for k in SCALARS if k in s},
+            "x": nip.x, "p": nip.pressure, "h": nip.film,
+            "d": nip.surface_normal_displacement, "state": nip.state}
 
 
 def _record(spec: StudySpec, index: int, res: Any, wall: float, run_id: str) -> dict[str, Any]:
