@@ -71,17 +71,9 @@ def run_demo(out: Path, echo: Callable[[str], None] = print, mesh: str = "defaul
     atomic_write_text(out / "profile.csv", csv_text({"x": nip.x, "p": nip.pressure,
                                                      "h": nip.film}))
     nip.write_vtu(str(out / "nip"))
-    try:
-        from ._cli import _NipProfile
-        from ._plotting import plot_pressure_and_gap
+    from ._cli import _NipProfile
 
-        path = plot_pressure_and_gap([_NipProfile(nip, "2D model, viscoelastic cover")],
-                                     out / "pressure_gap.png",
-                                     title="base case H0/R = -2e-3, Es = 1e-4, ratio 0.3, "
-                                           "De = 1e-2")
-        echo(f"  plot: {path}")
-    except ImportError:
-        echo("  (no plot: install matplotlib, pip install 'rollnip[plot]')")
+    _plot(out, [_NipProfile(nip, "2D model, viscoelastic cover")], echo)
     echo(f"  results: {out / 'result.json'}; ParaView: {out / 'nip_liquid.vtu'}, "
          f"{out / 'nip_cover.vtu'}")
     return {"fem": nip, **lub}
@@ -106,15 +98,21 @@ def _run_lubrication_demo(out: Path, echo: Callable[[str], None]
                       to_json({k: r.summary() for k, r in results.items()}) + "\n")
     atomic_write_text(out / "profile.csv", csv_text({"x": main.x, "p": main.p, "h": main.h,
                                                      "d": main.d}))
-    try:
-        from ._plotting import plot_pressure_and_gap
-
-        path = plot_pressure_and_gap([_Labelled(k, r) for k, r in results.items()],
-                                     out / "pressure_gap.png",
-                                     title="base case H0/R = -2e-3, Es = 1e-4, ratio 0.3, "
-                                           "De = 1e-2")
-        echo(f"  plot: {path}")
-    except ImportError:
-        echo("  (no plot: install matplotlib, pip install 'rollnip[plot]')")
+    _plot(out, [_Labelled(k, r) for k, r in results.items()], echo)
     echo(f"  results: {out / 'result.json'}")
     return dict(results)
+
+
+def _plot(out: Path, profiles: list[Any], echo: Callable[[str], None]) -> None:
+    """The base case's pressure and film plot, or a note when matplotlib is missing."""
+    from ._errors import RollnipError
+    from ._plotting import plot_pressure_and_gap
+
+    try:
+        path = plot_pressure_and_gap(profiles, out / "pressure_gap.png",
+                                     title="base case H0/R = -2e-3, Es = 1e-4, ratio 0.3, "
+                                           "De = 1e-2")
+    except RollnipError:
+        echo("  (no plot: install matplotlib, pip install 'rollnip[plot]')")
+        return
+    echo(f"  plot: {path}")

@@ -380,9 +380,7 @@ def solve_branch(spec_dict: dict[str, Any], indices: Sequence[int],
     except RollnipError as exc:
         message = str(exc)
     for index in todo[len(records):]:
-        emit({"index": index, "status": "failed", "reason": message or "not reached",
-              "params": spec.params(index).as_dict(), "rollnip_version": __version__,
-              "run_id": run_id, "wall_time": 0.0})
+        emit(_failed_record(spec, index, message, run_id))
     return records
 
 
@@ -446,10 +444,15 @@ def _solve_branch_fem(spec: StudySpec, indices: Sequence[int],
     except RollnipError as exc:
         message = str(exc)
     for index in todo[len(records):]:
-        emit({"index": index, "status": "failed", "reason": message or "not reached",
-              "params": spec.params(index).as_dict(), "rollnip_version": __version__,
-              "run_id": run_id, "wall_time": 0.0})
+        emit(_failed_record(spec, index, message, run_id))
     return records
+
+
+def _failed_record(spec: StudySpec, index: int, message: str, run_id: str) -> dict[str, Any]:
+    """A point its branch did not reach (or could not solve), with the reason."""
+    return {"index": index, "status": "failed", "reason": message or "not reached",
+            "params": spec.params(index).as_dict(), "rollnip_version": __version__,
+            "run_id": run_id, "wall_time": 0.0}
 
 
 def _fem_record(spec: StudySpec, index: int, nip: Any, wall: float, run_id: str
