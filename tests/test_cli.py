@@ -134,6 +134,7 @@ def test_failing_sweep_keeps_every_point_it_finished(tmp_path: Path, capsys):
     (["solve", "--h0", "abc"], "h0"),
     (["solve", "--cover", "sls", "--h0", "-0.03"], "h0"),  # 2 H0 exceeds L/R = 0.05
     (["solve", "--cover", "rigid", "--h0", "-1e-3"], "h0"),
+    (["solve", "--model", "fem", "--cover", "elastic", "--h0", "-0.03"], "h0"),
     (["solve", "--cover", "elastic"], "cover"),
     (["solve", "--h0", "1e-3,2e-3"], "h0"),
     (["sweep", "--h0", "1:2", "--out", "x"], "h0"),

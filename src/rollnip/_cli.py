@@ -234,6 +234,9 @@ def _solve_fem(cover: str, values: dict[str, str | float], load: float | None, a
     else:
         if params.radius_ratio != 1.0:
             raise InputError("radius_ratio", "the coupled 2D model has equal radii for now")
+        from ._lubrication import check_cover_can_absorb
+
+        check_cover_can_absorb(params, cover)  # 2 H0 must stay below the cover thickness
         from . import ehl
 
         material = None
