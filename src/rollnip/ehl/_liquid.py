@@ -21,13 +21,10 @@ Everything else (element kernels, numbering, outputs) is
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 import scipy.sparse as sp
 
-from ..fem import FlowOptions, GapMesh, NavierStokesProblem, build_scatter
-from ..fem._navier_stokes import _EDGE, _VOLUME, N_DOF_E
+from ..fem import FlowOptions, GapMesh, NavierStokesProblem
 
 __all__ = ["SlidingGapProblem", "roll_a_height", "roll_a_slope"]
 
@@ -51,7 +48,6 @@ class SlidingGapProblem(NavierStokesProblem):
     def __init__(self, mesh: GapMesh, speed_ratio: float, options: FlowOptions) -> None:
         self.speed_ratio = float(speed_ratio)
         super().__init__(mesh, self._va(mesh.bottom), None, options, impose_roll_b=False)
-        self._slide_scatter: Any = None
 
     # geometry -----------------------------------------------------------------------
     @staticmethod
@@ -97,39 +93,28 @@ class SlidingGapProblem(NavierStokesProblem):
         self._set(bottom)
         return super().residual_and_jacobian(u, bottom, timings)
 
-    def shape_jacobian(self, u: np.ndarray, bottom: np.ndarray | None = None) -> sp.csr_matrix:
-        """``d residual / d bottom`` ``(n_dofs, 2 ncol)`` through the sliding spine map.
-
-        ``d x_ij / d b_i = [[1, 0], [s_j h_A'(b_ix), 1 - s_j]]``; roll A's
-        Dirichlet rows ``u - g(a(b))`` add ``-dg/db_ix = -S (-h_A', 1)``.
-        """
+    def spine_chain(self, bottom: np.ndarray | None = None) -> np.ndarray:
+        """Sliding spines: ``d x_ij / d b_i = [[1, 0], [s_j h_A'(b_ix), 1 - s_j]]``."""
         b = self.mesh.bottom if bottom is None else np.asarray(bottom)
-        self._set(b)
-        xe, fq, edge = self._data(b)
-        dv = _VOLUME.data_jacobian(0, u, self.dofs, xe, fq, params=self._params)
-        db = _EDGE.data_jacobian(0, u, self.dofs[self.edge_elements], *edge,
-                                 params=self._params)
         mesh = self.mesh
         conn = mesh.elements
-        col = conn // mesh.n_rows
         sj = mesh.s[conn % mesh.n_rows]  # (ne, 9)
-        hp = roll_a_slope(b[:, 0])[col]  # (ne, 9)
-        # chain[e, a, i, c] = d x_a,i / d b_col(a),c
+        hp = roll_a_slope(b[:, 0])[conn // mesh.n_rows]  # (ne, 9)
         chain = np.zeros(conn.shape + (2, 2))
         chain[..., 0, 0] = 1.0
         chain[..., 1, 0] = sj * hp
         chain[..., 1, 1] = 1.0 - sj
-        mats = np.concatenate([dv.reshape(-1, N_DOF_E, 9, 2), db.reshape(-1, N_DOF_E, 9, 2)])
-        ch = np.concatenate([chain, chain[self.edge_elements]])
-        mats = np.einsum("erai,eaic->erac", mats, ch).reshape(-1, N_DOF_E, 18)
-        if self._slide_scatter is None:
-            bcols = np.stack([2 * col, 2 * col + 1], axis=-1).reshape(conn.shape[0], 18)
-            self._slide_scatter = build_scatter(
-                np.concatenate([self.rows, self.rows[self.edge_elements]]),
-                np.concatenate([bcols, bcols[self.edge_elements]]),
-                (self.n_dofs, 2 * mesh.n_columns))
-        vol = self._slide_scatter.assemble(mats)
+        return chain
+
+    def shape_jacobian(self, u: np.ndarray, bottom: np.ndarray | None = None) -> sp.csr_matrix:
+        """``d residual / d bottom`` ``(n_dofs, 2 ncol)`` through the sliding spine map
+        (:meth:`spine_chain`); roll A's Dirichlet rows ``u - g(a(b))`` add
+        ``-dg/db_ix = -S (-h_A', 1)``."""
+        b = self.mesh.bottom if bottom is None else np.asarray(bottom)
+        self._set(b)
+        vol = super().shape_jacobian(u, b)
         # Dirichlet rows of roll A: r = u - g, g = S (1 - h_A(x), x) at x = b_x
+        mesh = self.mesh
         ncol = mesh.n_columns
         dofs_a = self.velocity_dofs[mesh.roll_a_nodes]  # (ncol, 2)
         hpa = roll_a_slope(b[:, 0])

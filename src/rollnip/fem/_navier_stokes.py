@@ -371,12 +371,24 @@ class NavierStokesProblem:
                  timings: dict[str, float] | None = None) -> sp.csr_matrix:
         return self.residual_and_jacobian(u, bottom, timings)[1]
 
+    def spine_chain(self, bottom: np.ndarray | None = None) -> np.ndarray:
+        """``d x_(a,i) / d b_(col(a),c)`` at every element node, ``(ne, 9, 2, 2)``.
+
+        Straight spines, ``x_ij = (1 - s_j) b_i + s_j a_i`` with roll A's nodes fixed:
+        ``(1 - s_j) I``. A mesh whose spines move otherwise overrides this.
+        """
+        mesh = self.mesh
+        weight = 1.0 - mesh.s[mesh.elements % mesh.n_rows]  # (ne, 9)
+        chain = np.zeros(mesh.elements.shape + (2, 2))
+        chain[..., 0, 0] = weight
+        chain[..., 1, 1] = weight
+        return chain
+
     def shape_jacobian(self, u: np.ndarray, bottom: np.ndarray | None = None) -> sp.csr_matrix:
         """``d residual / d bottom`` ``(n_dofs, 2 (2 n_x + 1))``, wall velocities held fixed.
 
-        Column ``2 i + c`` is component ``c`` of roll B boundary node ``i``. The
-        spine map is linear, ``x_ij = (1 - s_j) b_i + s_j a_i``, so the chain
-        rule through it is the weight ``1 - s_j`` of each node.
+        Column ``2 i + c`` is component ``c`` of roll B boundary node ``i``: the element
+        shape derivatives (JAX) times :meth:`spine_chain`.
         """
         xe, fq, edge = self._data(bottom)
         dv = _VOLUME.data_jacobian(0, u, self.dofs, xe, fq, params=self._params)
@@ -384,13 +396,13 @@ class NavierStokesProblem:
                                  params=self._params)
         mesh = self.mesh
         conn = mesh.elements
-        col = conn // mesh.n_rows
-        weight = 1.0 - mesh.s[conn % mesh.n_rows]  # (ne, 9)
-        bcols = np.stack([2 * col, 2 * col + 1], axis=-1).reshape(conn.shape[0], 18)
-        wts = np.repeat(weight, 2, axis=1)
-        mats = np.concatenate([dv.reshape(-1, N_DOF_E, 18), db.reshape(-1, N_DOF_E, 18)])
-        mats = mats * np.concatenate([wts, wts[self.edge_elements]])[:, None, :]
+        chain = self.spine_chain(bottom)
+        mats = np.concatenate([dv.reshape(-1, N_DOF_E, 9, 2), db.reshape(-1, N_DOF_E, 9, 2)])
+        ch = np.concatenate([chain, chain[self.edge_elements]])
+        mats = np.einsum("erai,eaic->erac", mats, ch).reshape(-1, N_DOF_E, 18)
         if self._shape_scatter is None:
+            col = conn // mesh.n_rows
+            bcols = np.stack([2 * col, 2 * col + 1], axis=-1).reshape(conn.shape[0], 18)
             self._shape_scatter = build_scatter(
                 np.concatenate([self.rows, self.rows[self.edge_elements]]),
                 np.concatenate([bcols, bcols[self.edge_elements]]),
