@@ -10,7 +10,7 @@
 
 Importing this package enables JAX float64 and the persistent compilation
 cache (``~/.cache/rollnip/jax``); the package root never imports JAX.
-See ``ARCHITECTURE-cover.md``.
+See ``docs/cover.md``.
 """
 
 from __future__ import annotations

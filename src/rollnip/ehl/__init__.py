@@ -10,7 +10,7 @@
 
 Importing this package imports JAX (through :mod:`rollnip.fem` and
 :mod:`rollnip.cover`); the package root never imports it eagerly.
-See ``ARCHITECTURE-ehl.md``.
+See ``docs/ehl.md``.
 """
 
 from __future__ import annotations

@@ -14,7 +14,7 @@ Backends (``make_linear_solver(name)``):
 Every solve is followed by a residual check ``||A x - b|| <= tol ||b||``;
 if it fails, up to ``refine`` steps of iterative refinement with the same
 factors, then :class:`RuntimeError` (which :func:`rollnip._newton.newton`
-reports as a failed linear solve). Measured numbers: ``ARCHITECTURE-fem.md``.
+reports as a failed linear solve). Measured numbers: ``docs/fem.md``.
 """
 
 from __future__ import annotations
