@@ -76,7 +76,10 @@ def trace_lubrication(
     ``on_result`` receives each solution as soon as it is found. With
     ``raise_on_failure`` a branch that stops early raises :class:`ConvergenceError`
     naming the last converged value; otherwise the branch returned holds every
-    solution found and ``completed`` is False.
+    solution found and ``completed`` is False. A solution the model refuses (the cover
+    reaching its core, a thin-layer deflection oscillating from node to node: see
+    :func:`check_result_is_physical`) raises in either case; the solutions before it
+    have already gone to ``on_result``.
     """
     if parameter not in CONTINUABLE:
         raise InputError("parameter", f"cannot continue in {parameter!r}; "
