@@ -286,18 +286,15 @@ class StudyStore:
                              "as it is: move it away to recompute that point")
         return rec
 
+    def indices(self) -> list[int]:
+        """Flat indices of the stored point files, in order."""
+        if not self.points_dir.exists():
+            return []
+        return sorted(int(p.stem) for p in self.points_dir.glob("*.npz") if p.stem.isdigit())
+
     def statuses(self) -> dict[int, str]:
         """Status of every stored point (reads the small metadata of each file)."""
-        out: dict[int, str] = {}
-        if not self.points_dir.exists():
-            return out
-        for p in sorted(self.points_dir.glob("*.npz")):
-            try:
-                index = int(p.stem)
-            except ValueError:
-                continue
-            out[index] = self.read_point(index, arrays=False)["status"]
-        return out
+        return {i: self.read_point(i, arrays=False)["status"] for i in self.indices()}
 
 
 def _alive(pid: int) -> bool:
@@ -535,31 +532,24 @@ def _run_locked(spec: StudySpec, store: StudyStore, engine: str, workers: int | 
     run_id = uuid.uuid4().hex[:12]
     total_todo = sum(len(t[0]) for t in tasks)
     bar = _Progress(total_todo, progress)
-    failures: dict[int, str] = {}
     computed = 0
     try:
         for records in _execute(spec, tasks, store, engine, workers, scheduler, run_id):
             computed += len(records)
-            n_failed = sum(r["status"] == "failed" for r in records)
-            for r in records:
-                if r["status"] == "failed":
-                    failures[int(r["index"])] = str(r["reason"])
-            bar.update(len(records), n_failed)
+            bar.update(len(records), sum(r["status"] == "failed" for r in records))
             if on_branch is not None:
                 on_branch(records)
     finally:
         bar.close()
-        files = write_tables(store, plot=plot)
-    final = store.statuses()
-    for i, s in final.items():
-        if s == "failed" and i not in failures:
-            failures[i] = str(store.read_point(i, arrays=False)["reason"])
+        collected = collect(store)
+        files = write_tables(store, plot=plot, collected=collected)
+    _, data, reasons = collected
     return StudyResult(
         directory=store.directory, total=spec.size,
-        done=sum(s == "done" for s in final.values()),
-        failed=sum(s == "failed" for s in final.values()),
+        done=int(np.sum(data["status"] == STATUS_CODES["done"])),
+        failed=int(np.sum(data["status"] == STATUS_CODES["failed"])),
         skipped=len(skip), computed=computed, wall_time=time.perf_counter() - t0,
-        files=files, failures=failures)
+        files=files, failures=reasons)
 
 
 def _execute(spec: StudySpec, tasks: list[tuple[list[int], Any]], store: StudyStore,
@@ -648,7 +638,7 @@ class _Progress:
 
 
 # --------------------------------------------------------------------------- tables
-def collect(store: StudyStore) -> tuple[StudySpec, dict[str, np.ndarray], dict[int, str]]:
+def collect(store: StudyStore) -> Collected:
     """Every stored point on the grid: status, scalars and profiles as arrays shaped like
     the grid (NaN where a point is missing or failed), and the failure reasons."""
     spec = store.spec()
@@ -657,15 +647,15 @@ def collect(store: StudyStore) -> tuple[StudySpec, dict[str, np.ndarray], dict[i
     scalars = {k: np.full(shape, np.nan) for k in SCALARS}
     profiles: dict[str, np.ndarray] = {}
     reasons: dict[int, str] = {}
-    for index, st in store.statuses().items():
+    for index in store.indices():  # each file is read once
         if index >= spec.size:
             raise StoreError(f"{store.point_path(index)} is not a point of this study")
-        pos = np.unravel_index(index, shape) if shape else ()
-        status[pos] = STATUS_CODES[st]
-        if st == "failed":
-            reasons[index] = str(store.read_point(index, arrays=False)["reason"])
-            continue
         rec = store.read_point(index)
+        pos = np.unravel_index(index, shape) if shape else ()
+        status[pos] = STATUS_CODES[rec["status"]]
+        if rec["status"] == "failed":
+            reasons[index] = str(rec["reason"])
+            continue
         for k in SCALARS:
             scalars[k][pos] = float(rec[k])
         for k in ("x", "p", "h", "d"):
@@ -677,11 +667,15 @@ def collect(store: StudyStore) -> tuple[StudySpec, dict[str, np.ndarray], dict[i
     return spec, {"status": status, **scalars, **profiles}, reasons
 
 
+Collected = tuple[StudySpec, dict[str, np.ndarray], dict[int, str]]
+
+
 def write_tables(store: StudyStore, plot: bool = True,
-                 quantities: tuple[str, ...] = ("q_star",)) -> dict[str, Path]:
+                 quantities: tuple[str, ...] = ("q_star",),
+                 collected: Collected | None = None) -> dict[str, Path]:
     """``sweep.nc``, ``sweep.csv`` (and a plot per quantity, e.g. ``q_star.png``) from
-    the point files."""
-    spec, data, reasons = collect(store)
+    the point files (or from what :func:`collect` already read of them)."""
+    spec, data, reasons = collected if collected is not None else collect(store)
     files: dict[str, Path] = {}
     if not np.any(data["status"]):
         return files
