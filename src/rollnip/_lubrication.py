@@ -42,6 +42,7 @@ import scipy.sparse.linalg  # noqa: F401  (sp.linalg)
 from ._errors import ConvergenceError, InputError
 from ._newton import NewtonOptions, NewtonResult, default_linear_solver, newton
 from ._params import NipParameters
+from ._summary import core_summary
 
 Cover = Literal["rigid", "spring", "sls", "thin-layer"]
 COVERS: tuple[str, ...] = ("rigid", "spring", "sls", "thin-layer")
@@ -169,19 +170,7 @@ class LubricationResult:
     def summary(self) -> dict[str, Any]:
         """The scalar results (the CLI's JSON keys)."""
         return {
-            "model": "lubrication",
-            "cover": self.cover,
-            "q_star": self.q_star,
-            "load": self.load,
-            "p_max": self.p_max,
-            "x_p_max": self.x_p_max,
-            "h_min": self.h_min,
-            "film_min": self.h_min,
-            "x_h_min": self.x_h_min,
-            "h0": self.params.h0,
-            "converged": self.converged,
-            "newton_iterations": self.newton.iterations,
-            "residual_norm": self.newton.residual_norm,
+            **core_summary(self, "lubrication", self.cover, self.params.h0),
             "n_cells": int(self.x.size - 1),
             # the thin-layer model needs the nip (half-width ~ sqrt(2 |H0| R)) wide
             # compared with the cover thickness L

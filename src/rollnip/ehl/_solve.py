@@ -27,6 +27,7 @@ import numpy as np
 from .._continuation import ContinuationOptions, continuation
 from .._errors import ConvergenceError, InputError
 from .._newton import NewtonOptions, NewtonResult, newton
+from .._summary import core_summary
 from ..cover import PronySeries
 from ..fem._linear import vector_norm
 from ._coupled import CoupledNipProblem, NipMesh, nip_mesh_spec
@@ -111,12 +112,8 @@ class NipResult:
         """Scalars with the lubrication models' JSON keys plus the 2D extras."""
         m = self.material
         return {
-            "model": "fem", "cover": self.cover,
-            "q_star": self.q_star, "load": self.load, "p_max": self.p_max,
-            "x_p_max": self.x_p_max, "h_min": self.h_min, "film_min": self.h_min,
-            "x_h_min": self.x_h_min, "nip_width": self.nip_width, "h0": self.h0,
-            "converged": self.converged, "newton_iterations": self.newton_iterations,
-            "residual_norm": self.newton.residual_norm, "es": self.es,
+            **core_summary(self, "fem", self.cover, self.h0),
+            "nip_width": self.nip_width, "es": self.es,
             "ratio": m.ratio, "de": _json_de(m.times),
             "thickness": self.thickness, "extent": self.extent, "re": self.re,
             "speed_ratio": self.speed_ratio, "mesh": list(self.mesh),

@@ -17,6 +17,7 @@ import numpy as np
 
 from .._errors import InputError
 from .._newton import NewtonOptions, NewtonResult, newton
+from .._summary import core_summary
 from ._linear import make_linear_solver, vector_norm
 from ._mesh import GapMesh, nip_mesh
 from ._navier_stokes import FlowOptions, NavierStokesProblem, rigid_roll_velocities
@@ -55,19 +56,7 @@ class FemResult:
     def summary(self) -> dict[str, Any]:
         """Scalar results with the lubrication models' JSON keys (plus FEM extras)."""
         return {
-            "model": "fem",
-            "cover": "rigid",
-            "q_star": self.q_star,
-            "load": self.load,
-            "p_max": self.p_max,
-            "x_p_max": self.x_p_max,
-            "h_min": self.h_min,
-            "film_min": self.h_min,
-            "x_h_min": self.x_h_min,
-            "h0": self.h0,
-            "converged": self.converged,
-            "newton_iterations": self.newton_iterations,
-            "residual_norm": self.newton.residual_norm,
+            **core_summary(self, "fem", "rigid", self.h0),
             "n_cells": int(self.problem.mesh.n_elements) if self.problem is not None else 0,
             "n_unknowns": self.n_unknowns,
             "q_star_spread": float(np.ptp(self.q_star_sections)),
