@@ -55,6 +55,18 @@ def paper_figures(out: str | Path = "figures", *, mesh: Any = "coarse", extent: 
     outdir = Path(out)
     outdir.mkdir(parents=True, exist_ok=True)
     paths: dict[int, Path] = {}
+    bases: dict[float, NipResult] = {}
+
+    def base(ratio: float) -> NipResult:
+        """The base case at this ratio, traced once and shared by Figs. 7-9."""
+        if ratio not in bases:
+            bases[ratio] = _base(ratio, mesh, extent)
+        return bases[ratio]
+
+    def save(fig: Any, n: int, names: list[str], cols: list[np.ndarray]) -> None:
+        _write_csv(outdir / f"fig{n}.csv", names, cols)
+        paths[n] = outdir / f"fig{n}.png"
+        fig.savefig(paths[n], dpi=120, bbox_inches="tight")
 
     if 5 in which:
         gaps = np.linspace(5e-3, -5e-3, n_gaps)
@@ -81,9 +93,7 @@ def paper_figures(out: str | Path = "figures", *, mesh: Any = "coarse", extent: 
         ax.set_title("Fig. 5: elastic cover, L/R = 0.05, S = 1")
         ax.legend()
         ax.grid(alpha=0.3)
-        _write_csv(outdir / "fig5.csv", names, cols)
-        paths[5] = outdir / "fig5.png"
-        fig.savefig(paths[5], dpi=120, bbox_inches="tight")
+        save(fig, 5, names, cols)
         plt.close(fig)
 
     if 6 in which:
@@ -119,17 +129,15 @@ def paper_figures(out: str | Path = "figures", *, mesh: Any = "coarse", extent: 
         for gap, xs, ys, ya in rows:
             cols6 += [xs, ys, ya]
             names6 += [f"x_{gap:g}", f"y_cover_{gap:g}", f"y_roll_a_{gap:g}"]
-        _write_csv(outdir / "fig6.csv", names6, cols6)
-        paths[6] = outdir / "fig6.png"
-        fig.savefig(paths[6], dpi=120, bbox_inches="tight")
+        save(fig, 6, names6, cols6)
         plt.close(fig)
 
     if 7 in which:
-        b = _base(0.3, mesh, extent)
+        b = base(0.3)
         ratios = np.array([0.3, 0.25, 0.2, 0.15, 0.1, 0.05, 0.0])
         tr = trace_parameter(b, "ratio", ratios[1:])
         q = np.array([b.q_star] + [r.q_star for r in tr.results])
-        up = trace_parameter(_base(0.3, mesh, extent), "ratio", [0.4, 0.5])
+        up = trace_parameter(b, "ratio", [0.4, 0.5])
         ratios = np.concatenate([ratios[::-1], [0.4, 0.5]])
         q = np.concatenate([q[::-1], [r.q_star for r in up.results]])
         fig, ax = plt.subplots(figsize=(5.5, 4))
@@ -138,9 +146,7 @@ def paper_figures(out: str | Path = "figures", *, mesh: Any = "coarse", extent: 
         ax.set_ylabel("q*")
         ax.set_title("Fig. 7: H0/R = -2e-3, Es = 1e-4, De = 1e-2")
         ax.grid(alpha=0.3)
-        _write_csv(outdir / "fig7.csv", ["ratio", "q_star"], [ratios, q])
-        paths[7] = outdir / "fig7.png"
-        fig.savefig(paths[7], dpi=120, bbox_inches="tight")
+        save(fig, 7, ["ratio", "q_star"], [ratios, q])
         plt.close(fig)
 
     if 8 in which or 9 in which:
@@ -149,10 +155,10 @@ def paper_figures(out: str | Path = "figures", *, mesh: Any = "coarse", extent: 
         cols8, names8 = [des], ["de"]
         curves: dict[float, list[NipResult]] = {}
         for ratio in (0.1, 0.3):
-            b = _base(ratio, mesh, extent)
+            b = base(ratio)
             lower = trace_parameter(b, "de", des[des < BASE_DE][::-1]).results[::-1]
-            upper = trace_parameter(_base(ratio, mesh, extent), "de", des[des > BASE_DE]).results
-            res = [*lower, _base(ratio, mesh, extent), *upper]
+            upper = trace_parameter(b, "de", des[des > BASE_DE]).results
+            res = [*lower, b, *upper]
             curves[ratio] = res
             q = np.array([r.q_star for r in res])
             el = trace_nip([4e-3, BASE_H0], BASE_ES, ratio=ratio, thickness=L_R, mesh=mesh,
@@ -167,9 +173,7 @@ def paper_figures(out: str | Path = "figures", *, mesh: Any = "coarse", extent: 
         ax.legend()
         ax.grid(alpha=0.3)
         if 8 in which:
-            _write_csv(outdir / "fig8.csv", names8, cols8)
-            paths[8] = outdir / "fig8.png"
-            fig.savefig(paths[8], dpi=120, bbox_inches="tight")
+            save(fig, 8, names8, cols8)
         plt.close(fig)
         if 9 in which:
             fig, ax = plt.subplots(figsize=(6, 4))
@@ -187,8 +191,6 @@ def paper_figures(out: str | Path = "figures", *, mesh: Any = "coarse", extent: 
             ax.set_title("Fig. 9: H0/R = -2e-3, Es = 1e-4, ratio 0.3")
             ax.legend()
             ax.grid(alpha=0.3)
-            _write_csv(outdir / "fig9.csv", names9, cols9)
-            paths[9] = outdir / "fig9.png"
-            fig.savefig(paths[9], dpi=120, bbox_inches="tight")
+            save(fig, 9, names9, cols9)
             plt.close(fig)
     return paths

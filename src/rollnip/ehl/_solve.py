@@ -367,9 +367,10 @@ def trace_parameter(start: NipResult, group: str, values: Any, *,
     ``es`` and ``de`` are continued in their logarithm (uniform steps per decade).
     ``dF/dEs = [0; P^T r_B]`` is exact; for ``ratio`` and ``de`` (single-mode
     covers) ``dF/dlam`` is a central difference (it only steers the predictor
-    and the bordered corrector). The start's problem object is reused (its
-    parameter ends at the last value reached); every result keeps its own
-    parameters. Raises :class:`ConvergenceError` naming the last value reached.
+    and the bordered corrector). The start's problem object is reused and its
+    parameter is restored afterwards, so the same start can seed several traces;
+    every result keeps its own parameters. Raises :class:`ConvergenceError` naming
+    the last value reached.
     """
     if group not in PARAMETER_GROUPS:
         raise InputError("group", f"one of {PARAMETER_GROUPS}, got {group!r}")
@@ -437,9 +438,13 @@ def trace_parameter(start: NipResult, group: str, values: Any, *,
         setv(pt.lam)
         results.append(_result(P, pt.y, h0, pt.newton, kind, {}))
 
-    cres = continuation(F, J, F_lam, start.state, lam0, targets, opts,
-                        admissible=lambda y, lam: P.admissible(y, h0),
-                        linear_solver=P.linear_solver(), on_point=on_point)
+    es0 = P.es
+    try:
+        cres = continuation(F, J, F_lam, start.state, lam0, targets, opts,
+                            admissible=lambda y, lam: P.admissible(y, h0),
+                            linear_solver=P.linear_solver(), on_point=on_point)
+    finally:  # the start's problem is the start's again
+        P.es, P.material, P.cover.material = es0, mat0, mat0
     last = math.exp(cres.last_converged) if log else cres.last_converged
     trace = NipTrace(tuple(results), cres.completed, cres.message, last, cres.folds,
                      cres.steps, cres.rejected_steps)
