@@ -44,7 +44,7 @@ from typing import Any
 
 import numpy as np
 
-from ._errors import InputError, StoreError
+from ._errors import InputError
 from ._params import DimensionalCase, NipParameters
 from ._version import __version__
 
@@ -103,20 +103,21 @@ def groups_from_case(case: Mapping[str, Mapping[str, Any]], cover: str
     return groups, None
 
 
-def _jsonable(v: Any) -> Any:
+def jsonable(v: Any) -> Any:
+    """``v`` with numpy scalars as Python ones and non-finite floats as strings."""
     if isinstance(v, float) and not math.isfinite(v):
         return str(v)
     if isinstance(v, np.generic):
-        return _jsonable(v.item())
+        return jsonable(v.item())
     if isinstance(v, Mapping):
-        return {str(k): _jsonable(x) for k, x in v.items()}
+        return {str(k): jsonable(x) for k, x in v.items()}
     if isinstance(v, (list, tuple)):
-        return [_jsonable(x) for x in v]
+        return [jsonable(x) for x in v]
     return v
 
 
 def to_json(obj: Mapping[str, Any]) -> str:
-    return json.dumps(_jsonable(obj), indent=2, sort_keys=False)
+    return json.dumps(jsonable(obj), indent=2, sort_keys=False)
 
 
 def provenance() -> dict[str, Any]:
@@ -165,44 +166,6 @@ def _csv_cell(v: Any) -> Any:
     if isinstance(v, (float, np.floating)):
         return repr(float(v))
     return v
-
-
-def write_netcdf(path: Path, dim: str, columns: Mapping[str, Sequence[Any]],
-                 attrs: Mapping[str, Any]) -> None:
-    """A netCDF-3 file of 1D variables along ``dim`` (numeric columns only)."""
-    from scipy.io import netcdf_file
-
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    n = len(next(iter(columns.values()))) if columns else 0
-    try:
-        with netcdf_file(tmp, "w", version=2) as nc:
-            for k, v in attrs.items():
-                setattr(nc, k, str(v) if not isinstance(v, (int, float)) else v)
-            nc.createDimension(dim, n)
-            for name, values in columns.items():
-                arr = np.asarray(values)
-                if arr.dtype == bool:
-                    arr = arr.astype(np.int8)
-                if arr.dtype.kind not in "fiu":
-                    continue
-                var = nc.createVariable(name, "f8" if arr.dtype.kind == "f" else "i4", (dim,))
-                var[:] = arr
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
-
-
-def read_json(path: Path) -> dict[str, Any]:
-    try:
-        return dict(json.loads(path.read_text()))
-    except FileNotFoundError:
-        raise StoreError(f"{path}: no such file") from None
-    except (json.JSONDecodeError, UnicodeDecodeError, TypeError, ValueError) as exc:
-        raise StoreError(f"{path} is corrupt (not a JSON object): {exc}") from None
 
 
 def write_netcdf_grid(path: Path, dims: Sequence[str], coords: Mapping[str, Sequence[float]],

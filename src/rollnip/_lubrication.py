@@ -321,7 +321,7 @@ class LubricationProblem:
         return np.concatenate([flux, gz @ z + gd @ d])
 
     def _film_sensitivities(self, y: np.ndarray, params: NipParameters,
-                            ops: tuple[Any, ...]) -> tuple[None, np.ndarray, np.ndarray]:
+                            ops: tuple[Any, ...]) -> tuple[np.ndarray, np.ndarray]:
         """d(flux rows)/dq, and d(flux rows)/d(film) at the Gauss points (cell, point)."""
         _, q, _ = self.split(y)
         _, hg = self.film(y, params, ops)
@@ -329,11 +329,11 @@ class LubricationProblem:
         inv = 1.0 / hg
         dfdh = self.hs2[:, None] * _GAUSS_W * (2.0 * u * inv**3 - 3.0 * q * inv**4)
         dq = (self.hs2[:, None] * _GAUSS_W * inv**3).sum(axis=1)
-        return None, dq, dfdh
+        return dq, dfdh
 
     def jacobian(self, y: np.ndarray, params: NipParameters) -> sp.csc_matrix:
         *ops, _, left, right, const, bottom = self._cached(params)
-        _, dq, dfdh = self._film_sensitivities(y, params, tuple(ops))
+        dq, dfdh = self._film_sensitivities(y, params, tuple(ops))
         wl = (dfdh * (1.0 - _GAUSS_XI)).sum(axis=1)
         wr = (dfdh * _GAUSS_XI).sum(axis=1)
         n = self.n
@@ -350,7 +350,7 @@ class LubricationProblem:
 
     def d_residual_d_h0(self, y: np.ndarray, params: NipParameters) -> np.ndarray:
         ops = self.cover_operators(params)
-        _, _, dfdh = self._film_sensitivities(y, params, ops)
+        _, dfdh = self._film_sensitivities(y, params, ops)
         col = 2.0 * dfdh.sum(axis=1)  # dh/dH0 = 2 at every point
         return np.concatenate([col, np.zeros(self.nz)])
 

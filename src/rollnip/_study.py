@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import itertools
 import json
-import math
 import os
 import sys
 import time
@@ -47,6 +46,7 @@ from ._io import (
     atomic_write_bytes,
     atomic_write_text,
     csv_text,
+    jsonable,
     to_json,
     write_inputs,
     write_netcdf_grid,
@@ -262,7 +262,7 @@ class StudyStore:
                   if isinstance(v, np.ndarray)}
         meta = {k: v for k, v in record.items() if not isinstance(v, np.ndarray)}
         buf = io.BytesIO()
-        arrays["meta"] = np.array(json.dumps(_jsonable(meta)))
+        arrays["meta"] = np.array(json.dumps(jsonable(meta)))
         np.savez(buf, **arrays)  # type: ignore[arg-type]
         atomic_write_bytes(self.point_path(int(record["index"])), buf.getvalue())
 
@@ -305,18 +305,6 @@ def _alive(pid: int) -> bool:
     except PermissionError:
         return True
     return True
-
-
-def _jsonable(v: Any) -> Any:
-    if isinstance(v, (np.floating, np.integer, np.bool_)):
-        return v.item()
-    if isinstance(v, dict):
-        return {str(k): _jsonable(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_jsonable(x) for x in v]
-    if isinstance(v, float) and not math.isfinite(v):
-        return repr(v)
-    return v
 
 
 # --------------------------------------------------------------------------- solving
