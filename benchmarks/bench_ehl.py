@@ -4,7 +4,9 @@ Usage: python benchmarks/bench_ehl.py [coarse|default|fine] [n_gaps]
 
 Prints the base case (H0/R = -2e-3, Es = 1e-4, ratio 0.3, De = 1e-2, L/R = 0.05)
 with the time per Newton step split into element arrays (liquid, shape, cover
-kernels), assembly, factorisation and back-solve, then the elastic Fig. 5 curve
+kernels), assembly, factorisation and back-solve, against the bare SuperLU
+factorisation of the same matrix in the same run (medians of interleaved
+repeats: the machine is shared), then the elastic Fig. 5 curve
 (q* vs H0/R from 5e-3 to -5e-3, Es = 1e-4) and the peak memory.
 """
 
@@ -15,8 +17,11 @@ import sys
 import time
 
 import numpy as np
+import scipy.sparse.linalg as spla
 
 from rollnip.ehl import trace_nip
+
+REPEAT = 25
 
 
 def main() -> None:
@@ -28,23 +33,52 @@ def main() -> None:
     r = tr.results[-1]
     P = r.problem
     assert P is not None and r.state is not None
-    # one Newton step at the converged base case, split
-    P.timings.clear()
+    # Newton steps at the converged base case, split; steps and bare factorisations of
+    # the same matrix interleaved (shared noise), medians and minima over REPEAT
+    uL, xc = P.split(r.state)
+    bottom = P.bottom(r.state, r.h0)
+    lq, cov = P.liquid, P.cover
     sol = P.linear_solver()
-    ts = time.perf_counter()
     res, jac = P.residual_and_jacobian(r.state, r.h0)
-    sol(jac, -res)
-    step = time.perf_counter() - ts
-    tm = dict(P.timings)
+    band = P._band_csc(jac)
+    parts: dict[str, list[float]] = {k: [] for k in (
+        "step", "factor", "liquid", "shape", "cover", "element_arrays", "assembly",
+        "factor_in_step", "backsolve")}
+    for _ in range(REPEAT):
+        P.timings.clear()
+        ts = time.perf_counter()
+        res, jac = P.residual_and_jacobian(r.state, r.h0)
+        sol(jac, -res)
+        parts["step"].append(time.perf_counter() - ts)
+        for k_in, k_out in (("element_arrays", "element_arrays"), ("assembly", "assembly"),
+                            ("factor", "factor_in_step"), ("backsolve", "backsolve")):
+            parts[k_out].append(P.timings[k_in])
+        ts = time.perf_counter()
+        spla.splu(band, permc_spec="NATURAL")
+        parts["factor"].append(time.perf_counter() - ts)
+        for name, fn in (("liquid", lambda: lq.residual_and_element_jacobians(uL, bottom)),
+                         ("shape", lambda: lq.shape_element_jacobians(uL, bottom)),
+                         ("cover", lambda: cov.element_arrays(xc))):
+            ts = time.perf_counter()
+            fn()
+            parts[name].append(time.perf_counter() - ts)
+    med = {k: float(np.median(v)) for k, v in parts.items()}
+    best = {k: float(np.min(v)) for k, v in parts.items()}
     print(f"mesh {mesh}: {P.n} unknowns (liquid {P.n_liquid}, cover {P.n_cover}), "
           f"nnz {jac.nnz}")
     print(f"base case q* = {r.q_star:.6e}, load = {r.load:.6g}, p_max = {r.p_max:.6g}, "
           f"film_min = {r.h_min:.4e}, nip_width = {r.nip_width:.4f}; trace {t1 - t0:.2f} s "
           f"({tr.steps} steps)")
-    print(f"Newton step {step:.3f} s: element arrays {tm.get('element_arrays', 0):.3f}, "
-          f"assembly {tm.get('assembly', 0):.3f}, factor {tm.get('factor', 0):.3f}, "
-          f"back-solve+check {tm.get('backsolve', 0):.3f}; step/factor "
-          f"{step / max(tm.get('factor', 1e-9), 1e-9):.2f}")
+    print(f"Newton step (median of {REPEAT}), seconds:")
+    print(f"  {'step':>8} {'elements':>9} {'(liquid':>8} {'shape':>7} {'cover)':>7} "
+          f"{'assembly':>9} {'factor':>7} {'backsolve':>10} | {'bare factor':>11} "
+          f"{'step/factor':>11}")
+    print(f"  {med['step']:8.4f} {med['element_arrays']:9.4f} {med['liquid']:8.4f} "
+          f"{med['shape']:7.4f} {med['cover']:7.4f} {med['assembly']:9.4f} "
+          f"{med['factor_in_step']:7.4f} {med['backsolve']:10.4f} | {med['factor']:11.4f} "
+          f"{med['step'] / med['factor']:11.2f}")
+    print(f"  best of {REPEAT}: step {best['step']:.4f}, bare factor {best['factor']:.4f}, "
+          f"step/factor {best['step'] / best['factor']:.2f}")
     t2 = time.perf_counter()
     gaps = np.linspace(5e-3, -5e-3, n_gaps)
     curve = trace_nip(gaps, 1e-4, ratio=0.0, mesh=mesh)

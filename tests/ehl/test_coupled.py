@@ -72,6 +72,38 @@ def test_jacobian_matches_central_differences_with_shape_terms_and_histories(bas
     assert err_h2 < 1e-5, err_h2
 
 
+def test_one_pass_assembly_equals_the_block_formula_and_drops_only_structural_zeros():
+    # two modes, Re > 0, S != 1, a perturbed state: every coupling block is non-zero
+    P = CoupledNipProblem(nip_mesh_spec((12, 2, 2)), 0.05,
+                          PronySeries.from_ratio(0.4, (1e-2, 1e-1)), 3e-4, re=5.0,
+                          speed_ratio=0.7)
+    rng = np.random.default_rng(5)
+    y = P.initial_state() + 1e-3 * rng.standard_normal(P.n)
+    r1, J1 = P.residual_and_jacobian(y, -1e-3)
+    r2, J2 = P.residual_and_jacobian_blocks(y, -1e-3)
+    assert np.array_equal(r1, r2)
+    scale = abs(J2).max()
+    assert abs(J1 - J2).max() <= 1e-13 * scale
+    # the one-pass pattern leaves out no non-zero of the block formula ...
+    missing = (abs(J2) > 0).astype(int) - (abs(J1) > 0).astype(int)
+    assert missing.max() <= 0
+    # ... and the cover pattern only drops entries that the AD Jacobian has as exact zeros
+    from rollnip.cover import _rolling
+    from rollnip.ehl._coupled import cover_element_pattern
+
+    cov = P.cover
+    xc = P.split(y)[1]
+    _, k_ad = _rolling._KERNEL.residual_and_jacobian_ad(cov.full(xc), cov._jdofs, *cov._data,
+                                                         params=cov.params())
+    mask = cover_element_pattern(cov)
+    assert np.all(k_ad[~mask] == 0.0)
+    assert np.count_nonzero(k_ad[mask]) > 0.9 * mask.sum()
+    # the station-ordered CSC gather equals the plain permutation
+    band = P._band_csc(J1)
+    ref = J1[P.perm][:, P.perm].tocsc()
+    assert abs(band - ref).max() == 0.0 and band.nnz == ref.nnz
+
+
 def test_newton_converges_quadratically_at_a_positive_gap():
     P = CoupledNipProblem(nip_mesh_spec("coarse"), 0.05, make_material("viscoelastic", 0.3, 1e-2),
                           ES)

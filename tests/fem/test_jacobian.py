@@ -61,6 +61,28 @@ def test_shape_jacobian_wrt_roll_b_nodes_matches_finite_differences():
     assert prob.residual(u, b0 + 1e-4).shape == u.shape
 
 
+def test_shape_jacobian_by_six_spine_directions_equals_the_full_nodal_chain_rule():
+    # reference: d r_e / d x_e over all 18 nodal coordinates (jacfwd) times the spine map
+    from rollnip.fem import _navier_stokes as ns
+
+    prob = _problem()
+    u = _random_state(prob)
+    xe, fq, edge = prob._data(None)
+    dv = ns._VOLUME.data_jacobian(0, u, prob.dofs, xe, fq, params=prob._params)
+    db = ns._EDGE.data_jacobian(0, u, prob.dofs[prob.edge_elements], *edge, params=prob._params)
+    chain = prob.spine_chain()
+    full = np.concatenate([dv.reshape(-1, 21, 9, 2), db.reshape(-1, 21, 9, 2)])
+    ch = np.concatenate([chain, chain[prob.edge_elements]])
+    by_node = np.einsum("erai,eaic->erac", full, ch)  # (e, row, node, component)
+    six = prob.shape_element_jacobians(u)  # (e, row, 6): column c of the element, component k
+    conn = np.concatenate([prob.mesh.elements, prob.mesh.elements[prob.edge_elements]])
+    ref = np.zeros_like(six)
+    for c in range(3):
+        ref[:, :, 2 * c: 2 * c + 2] = by_node[:, :, c::3, :].sum(axis=2)
+    assert np.array_equal(prob.shape_columns[:, 0::2] // 2, conn[:, :3] // prob.mesh.n_rows)
+    assert np.abs(six - ref).max() <= 1e-12 * np.abs(ref).max()
+
+
 def test_newton_converges_quadratically_at_high_reynolds_number():
     r = solve_rigid_fem(H0, 0.25, re=1000.0, speed_ratio=0.5, mesh="coarse")
     norms = np.array(r.newton.residual_norms)

@@ -91,6 +91,10 @@ def test_summary_has_the_lubrication_json_keys_and_vtu_opens(tmp_path, default_1
     for key in ("q_star", "load", "p_max", "x_p_max", "h_min", "film_min", "x_h_min", "h0",
                 "converged", "newton_iterations", "residual_norm", "n_cells"):
         assert key in s
+    # the section-flux spread is relative to q*, as in the coupled model's summary
+    sections = default_1e3.q_star_sections
+    assert s["q_star_spread"] == pytest.approx(np.ptp(sections) / abs(s["q_star"]), rel=1e-12)
+    assert s["q_star_spread"] < 1e-10
     path = tmp_path / "nip.vtu"
     default_1e3.write_vtu(str(path))
     m = meshio.read(path)

@@ -32,7 +32,7 @@ Unknowns (Q2 / P1-disc with history at the quadrature points):
   the histories are marched from the upstream element's outflow column, and
   the outflow equation ``H_out - H_3rd_point = 0`` closes the chain. Every
   equation couples an element with its upstream neighbour only, so the
-  exact Jacobian (``jacfwd`` per element) stays sparse; eliminating all
+  exact Jacobian (per element, :func:`_element_residual_and_jacobian`) stays sparse; eliminating all
   histories would make it dense along each circle, keeping all 9 per element
   as unknowns triples their number (measured with benchmarks/bench_cover.py:
   outflow-column unknowns give 3.8x fewer Jacobian non-zeros and 3.7x
@@ -71,7 +71,7 @@ from ..fem._element import (
 )
 from ..fem._mesh import element_connectivity, mesh_is_valid, nip_stations
 from . import _jax  # noqa: F401
-from ._christensen import green_strain, history_coefficients, piola_stress
+from ._christensen import cofactor, green_strain, history_coefficients, piola_stress
 from ._materials import PronySeries
 
 Array = Any
@@ -334,7 +334,130 @@ _FIELDS = jax.jit(lambda z, dofs, *data: jax.vmap(_element_fields, (0,) * 7 + (N
     z[dofs], *data))
 
 
-_KERNEL = ElementKernel(_element_residual, 8)
+def _strain_gradient(F: Array, Q: Array, grad: Array) -> Array:
+    """``dEp[q, c, b, k]``: local strain components at points q w.r.t. ``u[b, k]``.
+
+    ``Ep = sym3(Q^T E(F) Q)`` with ``F = I + sum_b u_b (x) grad_b``, so with
+    ``A = F Q`` and the local gradients ``gl_b = Q^T grad_b``:
+    ``d(Q^T E Q)[m, n]/du[b, k] = (A[k, m] gl_b[n] + A[k, n] gl_b[m]) / 2``.
+    """
+    A = F @ Q  # (q, k, m)
+    gl = grad @ Q  # (q, b, n)
+    a0, a1 = A[:, None, :, 0], A[:, None, :, 1]
+    g0, g1 = gl[:, :, 0, None], gl[:, :, 1, None]
+    return jnp.stack([a0 * g0, 0.5 * (a0 * g1 + a1 * g0), a1 * g1], 1)  # (q, 3, 9, 2)
+
+
+def _history_march_coefficients(dt: Array, entry: Array, lams: Array
+                                ) -> tuple[Array, Array, Array]:
+    """Coefficients of the marched histories in their sources, row by row.
+
+    The march of :func:`_element_history` is linear: per row ``j``, point
+    ``i``, mode ``k`` and (every) component, ``H_(j,i) = cH Hup_j + cU Eup_j
+    + sum_n cE[n] E_(j,n)``. Returns ``cH, cU (3 j, 3 i, K)`` and
+    ``cE (3 j, 3 i, K, 3 n)``.
+    """
+    a, b, c = (v.reshape(3, 3, -1) for v in history_coefficients(dt[:, None], lams))
+    keep = 1.0 - entry
+    zero = jnp.zeros_like(a[:, 0])
+    cH, cU = keep * a[:, 0], keep * b[:, 0]
+    cE = jnp.stack([c[:, 0], zero, zero], -1)
+    hs, us, es = [cH], [cU], [cE]
+    for i in (1, 2):
+        src = [zero, zero, zero]
+        src[i - 1], src[i] = b[:, i], c[:, i]
+        cH, cU = a[:, i] * cH, a[:, i] * cU
+        cE = a[:, i, :, None] * cE + jnp.stack(src, -1)
+        hs.append(cH)
+        us.append(cU)
+        es.append(cE)
+    return jnp.stack(hs, 1), jnp.stack(us, 1), jnp.stack(es, 1)
+
+
+_SYM_WEIGHT = np.array([1.0, 2.0, 1.0])  # Q Mat3(e_c) Q^T : X = m_c (Q^T X Q)_c, X symmetric
+_EPS = np.array([[0.0, 1.0], [-1.0, 0.0]])  # d cof(F)[i, j]/dF[k, l] = eps[i, k] eps[j, l]
+
+
+def _element_residual_and_jacobian(z: Array, X: Array, Xup: Array, Q: Array, Qup: Array,
+                                   dt: Array, entry: Array, p_edge: Array, t_edge: Array,
+                                   params: Any) -> tuple[Array, Array]:
+    """Residual of :func:`_element_residual` and its exact Jacobian ``(21 + 9K, 39 + 18K)``.
+
+    Chain rule through the element structure, hand-coded (no AD; checked
+    against ``jacfwd`` in tests/cover/test_cover_jacobian.py). With
+    ``P = F S - pi cof(F)``, ``S = beta0 I + sum_k beta_k (E - Hc_k)``,
+    ``dF_q = du_b (x) grad_qb`` and ``dEp_q/du`` from :func:`_strain_gradient`,
+    the perturbation of ``S`` at point ``q = (j, i)`` is
+    ``dS_q = sum_c B_qc D_qc`` (``B_qc = Q Mat3(e_c) Q^T``) with the local
+    strain sensitivities marched along the row
+    (:func:`_history_march_coefficients`)::
+
+        D_qc = sum_k beta_k (dEp_qc - sum_n cE[j,i,k,n] dEp_(j,n)c
+                             - cU[j,i,k] dEup_jc - cH[j,i,k] dHup_jkc)
+
+    and, since ``w (F B_qc grad_a)_i = w m_c dEp_qc/du[a, i]`` (``m = 1, 2, 1``)::
+
+        K_u.[ai, .]  = sum_q w_q (m_c dEp_qc/du[a,i]) D_qc
+                       + delta_ik w (grad_a . S grad_b) - pi w eps_ik (grad_a x grad_b)
+        K_up[ai, m]  = -sum_q w_q (cof(F_q) grad_qa)_i psi_qm = K_pu[m, ai]
+        K_h. = I (H_out), -d H_(j,2) / d(u, uup, Hup) (the same march)
+
+    plus the follower-pressure block of the top nodes (linear in u).
+    Measured (docs/cover.md): 3.7x faster than ``jacfwd`` over the element
+    unknowns at the coupled nip's 240 elements with K = 1, 4.5x with K = 2;
+    1.4x faster than the same chain rule with ``jacfwd`` of the pointwise laws.
+    """
+    u, pc, H_out, uup, Hup = _unpack(z)
+    K = Hup.shape[1]
+    nh = 9 * K
+    lams, beta0, betas = params["lams"], params["beta0"], params["betas"]
+    # the residual by the reference expressions (same operations, same round-off)
+    r = _element_residual(z, X, Xup, Q, Qup, dt, entry, p_edge, t_edge, params)
+    xq, det, grad, F, H9 = _element_history(u, X, Q, uup, Xup, Qup, Hup, dt, entry, lams)
+    psi = pressure_basis_physical(xq, X, jnp)  # (9, 3)
+    pq = psi @ pc
+    Hc = Q[:, None] @ _mat3(H9) @ jnp.swapaxes(Q, -1, -2)[:, None]  # (9, K, 2, 2)
+    S = beta0 * jnp.eye(2) + jnp.einsum("k,qkij->qij", betas, green_strain(F)[:, None] - Hc)
+    wdet = _WQ * det
+    wg = wdet[:, None, None] * grad  # (q, a, j)
+    scale = params["load"]
+
+    # local strain sensitivities of the element's points and the upstream outflow points
+    dE = _strain_gradient(F, Q, grad).reshape(3, 3, 3, 18)  # [j, i, c, bk]
+    _, _, gup, Fup = _kinematics(uup, Xup)
+    dEup = _strain_gradient(Fup[_LAST], Qup[_LAST], gup[_LAST]).reshape(3, 3, 18)  # [j, c, bk]
+    cH, cU, cE = _history_march_coefficients(dt, entry, lams)
+    Y = (wdet.reshape(3, 3, 1, 1) * _SYM_WEIGHT[:, None]) * dE  # [j, i, c, ai]
+    M = jnp.sum(betas) * jnp.eye(3) - jnp.einsum("k,jikn->jin", betas, cE)
+    Yu = jnp.einsum("jin,jicr->jncr", M, Y).reshape(27, 18)
+    Yup = -jnp.einsum("ji,jicr->jcr", cU @ betas, Y).reshape(9, 18)
+    k_mat = Yu.T @ dE.reshape(27, 18)
+    k_u_uup = Yup.T @ dEup.reshape(9, 18)
+    k_u_hup = -jnp.einsum("jicr,jik,k->rjkc", Y, cH, betas).reshape(18, nh)
+
+    # geometric (delta_ik), pressure and follower-load (eps_ik) terms
+    geo = jnp.einsum("qai,qij,qbj->ab", wg, S, grad)
+    cr = jnp.einsum("qa,qb->ab", (wdet * pq)[:, None] * grad[:, :, 0], grad[:, :, 1])
+    lin = scale * jnp.einsum("g,gn,gm->nm", _W1 * p_edge, _N1, _DN1)
+    C = cr - cr.T + jnp.zeros((9, 9), cr.dtype).at[6:, 6:].set(lin)
+    k_uu = jnp.stack([jnp.stack([geo, -C], -1), jnp.stack([C, geo], -1)], 1).reshape(18, 18)
+    k_uu = k_uu + k_mat
+    k_up = -jnp.einsum("qij,qaj,qm->aim", cofactor(F), wg, psi).reshape(18, 3)
+
+    # outflow history rows
+    k_hu = -jnp.einsum("jkn,jncd->jkcd", cE[:, 2], dE).reshape(nh, 18)
+    k_h_uup = -jnp.einsum("jk,jcd->jkcd", cU[:, 2], dEup).reshape(nh, 18)
+    k_h_hup = -jnp.diag(jnp.broadcast_to(cH[:, 2, :, None], (3, K, 3)).reshape(nh))
+
+    dtype = k_uu.dtype
+    rows_u = jnp.concatenate([k_uu, k_up, jnp.zeros((18, nh), dtype), k_u_uup, k_u_hup], 1)
+    rows_p = jnp.concatenate([k_up.T, jnp.zeros((3, 21 + 2 * nh), dtype)], 1)
+    rows_h = jnp.concatenate([k_hu, jnp.zeros((nh, 3), dtype), jnp.eye(nh, dtype=dtype),
+                              k_h_uup, k_h_hup], 1)
+    return r, jnp.concatenate([rows_u, rows_p, rows_h], 0)
+
+
+_KERNEL = ElementKernel(_element_residual, 8, value_and_jacobian=_element_residual_and_jacobian)
 
 
 def rigid_velocity(X: Array, geometry: str) -> Array:

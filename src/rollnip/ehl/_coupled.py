@@ -66,10 +66,12 @@ import scipy.sparse.linalg as spla
 from .._errors import InputError
 from ..cover import PronySeries, RollingCoverProblem, cover_mesh
 from ..fem import FlowOptions, GapMesh, gauss_legendre, lagrange_1d, nip_stations
+from ..fem._assembly import ScatterMap, assemble_vector, build_scatter
 from ..fem._linear import vector_norm
 from ._liquid import SlidingGapProblem
 
-__all__ = ["CoupledNipProblem", "NipMesh", "MESH_PRESETS", "nip_mesh_spec", "band_permutation"]
+__all__ = ["CoupledNipProblem", "NipMesh", "MESH_PRESETS", "nip_mesh_spec", "band_permutation",
+           "cover_element_pattern"]
 
 #: named meshes: (liquid/cover elements along x, liquid elements across, cover elements across)
 MESH_PRESETS: dict[str, tuple[int, int, int]] = {
@@ -129,6 +131,34 @@ def nip_mesh_spec(mesh: str | tuple[int, int, int] = "default", extent: float = 
             raise InputError("mesh", f"give a preset name or (n_x, n_y, n_r), got {mesh}")
         n_x, n_y, n_r = (int(v) for v in mesh)
     return NipMesh(n_x, n_y, n_r, float(extent), float(min(nip_length, extent)))
+
+
+def cover_element_pattern(cover: RollingCoverProblem) -> np.ndarray:
+    """Structurally non-zero entries ``(ne, nr, nd)`` of the cover's element Jacobians.
+
+    Rows ``[r_u (18) | r_p (3) | r_h (9K)]``, columns ``[u (18) | pi (3) | H_out (9K) |
+    u_up (18) | H_up (9K)]`` (:func:`rollnip.cover._rolling._unpack`): ``r_p`` depends
+    on ``u`` only, ``r_u`` not on ``H_out``, ``r_h = H_out - H_3rd(u, u_up, H_up)`` on
+    ``H_out`` and ``H_up`` component by component (the exact update is diagonal in the
+    mode and the component); entry elements have no upstream element. Material
+    independent (the pattern survives a change of De or of the modes' weights).
+    """
+    K = cover.n_modes
+    nh = 9 * K
+    o_h, o_uup, o_hup = 21, 21 + nh, 39 + nh
+    nr, nd = 21 + nh, 39 + 2 * nh
+    m = np.zeros((nr, nd), dtype=bool)
+    m[:18, :21] = True
+    m[:18, o_uup:] = True
+    m[18:21, :18] = True
+    m[21:, :18] = True
+    m[21:, o_uup:o_hup] = True
+    eye = np.eye(nh, dtype=bool)
+    m[21:, o_h:o_uup] = eye
+    m[21:, o_hup:] = eye
+    out = np.broadcast_to(m, (cover.mesh.n_elements, nr, nd)).copy()
+    out[cover.entry > 0, :, o_uup:] = False
+    return out
 
 
 def band_permutation(keys: np.ndarray) -> np.ndarray:
@@ -199,6 +229,8 @@ class CoupledNipProblem:
         self._shift_dir = np.tile([0.0, -2.0], ncol)  # d bottom / d H0
         self.perm = band_permutation(self._station_keys())
         self.timings: dict[str, float] = {}
+        self._scatter: Any = None
+        self._csc: Any = None
 
     # ------------------------------------------------------------------ geometry
     def _bottom(self, us: np.ndarray, h0: float) -> np.ndarray:
@@ -259,30 +291,108 @@ class CoupledNipProblem:
         us = self.surface_displacement(xc)
         bottom = self._bottom(us, h0)
         rL = self.liquid.residual(uL, bottom)
-        rB = rL[self.b_dofs]
-        rc = self.cover.residual(xc)
-        keep = self.s_free >= 0
-        np.add.at(rc, self.s_free[keep], self.es * rB[keep])
-        vB = uL[self.b_dofs]
-        xs = (self.X_surface + us).reshape(-1)
-        rL[self.b_dofs] = self._Mk @ vB - self._Dk @ xs
+        rL, rc = self._couple_residuals(rL, self.cover.residual(xc), uL, us)
         return np.concatenate([rL, rc])
 
     def residual_and_jacobian(self, y: np.ndarray, h0: float) -> tuple[np.ndarray, Any]:
+        """Residual and exact Jacobian (CSR), assembled in one pass from element arrays.
+
+        The liquid's volume, edge and shape element matrices, the cover's element
+        matrices and the constant interface rows go through one precomputed
+        scatter map (:meth:`_coupled_scatter`): liquid rows of roll B are sent to
+        the cover's surface rows with weight ``Es``, shape columns to the cover's
+        surface dofs. Same matrix as :meth:`residual_and_jacobian_blocks` (the
+        readable block formula, checked against it in the tests), without the
+        sparse products.
+        """
         t0 = time.perf_counter()
+        uL, xc = self.split(y)
+        us = self.surface_displacement(xc)
+        bottom = self._bottom(us, h0)
+        lq, cov = self.liquid, self.cover
+        rL, kv, kb = lq.residual_and_element_jacobians(uL, bottom)
+        ks = lq.shape_element_jacobians(uL, bottom)
+        d_vals = lq.shape_dirichlet(bottom)[2]
+        rc_e, kc = cov.element_arrays(xc)
+        t1 = time.perf_counter()
+        rc = assemble_vector(rc_e, cov.rows, cov.n_free)
+        rL, rc = self._couple_residuals(rL, rc, uL, us)
+        scatter, b_rows, extra = self._coupled_scatter()
+        w = np.where(b_rows, self.es, 1.0)[:, :, None]
+        nv = kv.shape[0]
+        J = scatter.assemble([kv * w[:nv], kb * w[nv:], ks * w, kc],
+                             np.concatenate([extra[0], d_vals, extra[1]]))
+        t2 = time.perf_counter()
+        self.timings["element_arrays"] = self.timings.get("element_arrays", 0.0) + t1 - t0
+        self.timings["assembly"] = self.timings.get("assembly", 0.0) + t2 - t1
+        return np.concatenate([rL, rc]), J
+
+    def _couple_residuals(self, rL: np.ndarray, rc: np.ndarray, uL: np.ndarray,
+                          us: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Cover rows ``+= Es r_B``; roll B's liquid rows ``:= M v_B - D x_s`` (in place)."""
+        keep = self.s_free >= 0
+        np.add.at(rc, self.s_free[keep], self.es * rL[self.b_dofs][keep])
+        xs = (self.X_surface + us).reshape(-1)
+        rL[self.b_dofs] = self._Mk @ uL[self.b_dofs] - self._Dk @ xs
+        return rL, rc
+
+    def _coupled_scatter(self) -> tuple[ScatterMap, np.ndarray, tuple[np.ndarray, np.ndarray]]:
+        """Scatter map of the coupled matrix (built once), the liquid element rows that
+        belong to roll B ``(ne + n_edge, 21)`` and the constant extra values
+        (Dirichlet identity, interface constraint rows)."""
+        if self._scatter is not None:
+            return self._scatter
+        lq, cov, nL = self.liquid, self.cover, self.n_liquid
+
+        def shifted(idx: np.ndarray) -> np.ndarray:
+            return np.where(idx >= 0, nL + idx, -1)
+
+        row_map = np.arange(nL)
+        row_map[self.b_dofs] = shifted(self.s_free)  # roll B's rows load the cover
+        lrows = np.concatenate([lq.rows, lq.rows[lq.edge_elements]])
+        is_b = np.zeros(nL, dtype=bool)
+        is_b[self.b_dofs] = True
+        b_rows = (lrows >= 0) & is_b[np.maximum(lrows, 0)]
+        lrows = np.where(lrows >= 0, row_map[np.maximum(lrows, 0)], -1)
+        lcols = np.concatenate([lq.dofs, lq.dofs[lq.edge_elements]])
+        scols = shifted(self.s_free[lq.shape_columns])
+        crows, ccols = shifted(cov.rows), shifted(cov.cols)
+
+        def coo(r: np.ndarray, c: np.ndarray, keep: np.ndarray | None = None
+                ) -> tuple[np.ndarray, np.ndarray]:
+            shape = r.shape + c.shape[1:]
+            rr = np.broadcast_to(r[:, :, None], shape)
+            if keep is not None:  # structural zeros of the element matrices: dropped
+                rr = np.where(keep, rr, -1)
+            return rr.reshape(-1), np.broadcast_to(c[:, None, :], shape).reshape(-1)
+        nv = lq.dofs.shape[0]
+        # SuperLU factorises explicit zeros too: keep the liquid's zero pressure-pressure
+        # blocks and the cover's zero blocks out of the pattern
+        no_pp = np.ones((21, 21), dtype=bool)
+        no_pp[18:, 18:] = False
+        blocks = [coo(lrows[:nv], lcols[:nv], no_pp), coo(lrows[nv:], lcols[nv:], no_pp),
+                  coo(lrows, scols), coo(crows, ccols, cover_element_pattern(cov))]
+        d_rows, d_bcols, _ = lq.shape_dirichlet()
+        con = sp.hstack([self._constraint_rows_L, self._constraint_rows_c]).tocoo()
+        extra_r = np.concatenate([lq.dirichlet, d_rows, con.row])
+        extra_c = np.concatenate([lq.dirichlet, shifted(self.s_free[d_bcols]), con.col])
+        rows = np.concatenate([b[0] for b in blocks])
+        cols = np.concatenate([b[1] for b in blocks])
+        scatter = build_scatter(rows[:, None], cols[:, None], (self.n, self.n), extra_r, extra_c)
+        self._scatter = (scatter, b_rows, (np.ones(lq.dirichlet.size), con.data))
+        return self._scatter
+
+    def residual_and_jacobian_blocks(self, y: np.ndarray, h0: float
+                                     ) -> tuple[np.ndarray, Any]:
+        """Reference: the coupled Jacobian from the liquid, shape and cover matrices by
+        the block formula of docs/ehl.md (sparse products and ``bmat``)."""
         uL, xc = self.split(y)
         us = self.surface_displacement(xc)
         bottom = self._bottom(us, h0)
         rL, JL = self.liquid.residual_and_jacobian(uL, bottom)
         SL = self.liquid.shape_jacobian(uL, bottom)  # (nL, 2 ncol)
         rc, Jc = self.cover.residual_and_jacobian(xc)
-        t1 = time.perf_counter()
-        rB = rL[self.b_dofs]
-        keep = self.s_free >= 0
-        np.add.at(rc, self.s_free[keep], self.es * rB[keep])
-        vB = uL[self.b_dofs]
-        xs = (self.X_surface + us).reshape(-1)
-        rL[self.b_dofs] = self._Mk @ vB - self._Dk @ xs
+        rL, rc = self._couple_residuals(rL, rc, uL, us)
         P, EB = self._P, self._EB
         SLP = SL @ P
         J_LL = self._off_b @ JL + self._constraint_rows_L
@@ -290,9 +400,6 @@ class CoupledNipProblem:
         J_cL = self.es * (P.T @ (EB @ JL))
         J_cc = Jc + self.es * (P.T @ (EB @ SLP))
         J = sp.bmat([[J_LL, J_Lc], [J_cL, J_cc]], format="csr")
-        t2 = time.perf_counter()
-        self.timings["element_arrays"] = self.timings.get("element_arrays", 0.0) + t1 - t0
-        self.timings["assembly"] = self.timings.get("assembly", 0.0) + t2 - t1
         return np.concatenate([rL, rc]), J
 
     def jacobian(self, y: np.ndarray, h0: float) -> Any:
@@ -333,7 +440,7 @@ class CoupledNipProblem:
 
         def factor(a: Any) -> Any:
             t0 = time.perf_counter()
-            lu = spla.splu(a[perm][:, perm].tocsc(), permc_spec="NATURAL")
+            lu = spla.splu(self._band_csc(a), permc_spec="NATURAL")
             acc["factor"] = acc.get("factor", 0.0) + time.perf_counter() - t0
 
             def solve_j(b: np.ndarray) -> np.ndarray:
@@ -378,6 +485,24 @@ class CoupledNipProblem:
                 raise RuntimeError(f"linear solve: relative residual {vector_norm(res) / bn:.2e}")
             return x
         return solve
+
+    def _band_csc(self, a: sp.csr_matrix) -> sp.csc_matrix:
+        """``a`` in the station order, CSC. For the matrices of :meth:`residual_and_jacobian`
+        (one sparsity pattern) this is one gather of the data array (index built once)."""
+        scatter = self._scatter[0] if self._scatter is not None else None
+        if (scatter is not None and a.shape == scatter.shape and a.nnz == scatter.nnz
+                and (a.indices is scatter.indices or (
+                    np.array_equal(a.indptr, scatter.indptr)
+                    and np.array_equal(a.indices, scatter.indices)))):
+            if self._csc is None:
+                marker = sp.csr_matrix((np.arange(1.0, scatter.nnz + 1.0), scatter.indices,
+                                        scatter.indptr), shape=scatter.shape)
+                b = marker[self.perm][:, self.perm].tocsc()
+                b.sort_indices()
+                self._csc = (b.data.astype(np.int64) - 1, b.indices, b.indptr)
+            idx, indices, indptr = self._csc
+            return sp.csc_matrix((a.data[idx], indices, indptr), shape=a.shape)
+        return a[self.perm][:, self.perm].tocsc()
 
     # ------------------------------------------------------------------ outputs
     def interface_force(self, y: np.ndarray, h0: float) -> np.ndarray:

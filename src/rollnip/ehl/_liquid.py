@@ -22,7 +22,6 @@ Everything else (element kernels, numbering, outputs) is
 from __future__ import annotations
 
 import numpy as np
-import scipy.sparse as sp
 
 from ..fem import FlowOptions, GapMesh, NavierStokesProblem
 
@@ -87,11 +86,10 @@ class SlidingGapProblem(NavierStokesProblem):
         self._set(bottom)
         return super().residual(u, bottom)
 
-    def residual_and_jacobian(self, u: np.ndarray, bottom: np.ndarray | None = None,
-                              timings: dict[str, float] | None = None
-                              ) -> tuple[np.ndarray, sp.csr_matrix]:
+    def residual_and_element_jacobians(self, u: np.ndarray, bottom: np.ndarray | None = None
+                                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         self._set(bottom)
-        return super().residual_and_jacobian(u, bottom, timings)
+        return super().residual_and_element_jacobians(u, bottom)
 
     def spine_chain(self, bottom: np.ndarray | None = None) -> np.ndarray:
         """Sliding spines: ``d x_ij / d b_i = [[1, 0], [s_j h_A'(b_ix), 1 - s_j]]``."""
@@ -106,23 +104,18 @@ class SlidingGapProblem(NavierStokesProblem):
         chain[..., 1, 1] = 1.0 - sj
         return chain
 
-    def shape_jacobian(self, u: np.ndarray, bottom: np.ndarray | None = None) -> sp.csr_matrix:
-        """``d residual / d bottom`` ``(n_dofs, 2 ncol)`` through the sliding spine map
-        (:meth:`spine_chain`); roll A's Dirichlet rows ``u - g(a(b))`` add
+    def shape_dirichlet(self, bottom: np.ndarray | None = None
+                        ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Roll A's Dirichlet rows ``u - g(a(b))``, ``g = S (1 - h_A(x), x)`` at ``x = b_x``:
         ``-dg/db_ix = -S (-h_A', 1)``."""
         b = self.mesh.bottom if bottom is None else np.asarray(bottom)
-        self._set(b)
-        vol = super().shape_jacobian(u, b)
-        # Dirichlet rows of roll A: r = u - g, g = S (1 - h_A(x), x) at x = b_x
-        mesh = self.mesh
-        ncol = mesh.n_columns
-        dofs_a = self.velocity_dofs[mesh.roll_a_nodes]  # (ncol, 2)
-        hpa = roll_a_slope(b[:, 0])
+        ncol = self.mesh.n_columns
+        dofs_a = self.velocity_dofs[self.mesh.roll_a_nodes]  # (ncol, 2)
         rows = np.concatenate([dofs_a[:, 0], dofs_a[:, 1]])
         cols = np.concatenate([2 * np.arange(ncol), 2 * np.arange(ncol)])
-        vals = np.concatenate([self.speed_ratio * hpa, -self.speed_ratio * np.ones(ncol)])
-        dirich = sp.csr_matrix((vals, (rows, cols)), shape=vol.shape)
-        return (vol + dirich).tocsr()
+        vals = np.concatenate([self.speed_ratio * roll_a_slope(b[:, 0]),
+                               -self.speed_ratio * np.ones(ncol)])
+        return rows, cols, vals
 
     def wall_pressure_a(self, u: np.ndarray, bottom: np.ndarray | None = None
                         ) -> tuple[np.ndarray, np.ndarray]:

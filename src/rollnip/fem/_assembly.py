@@ -71,14 +71,20 @@ class ScatterMap:
             raise ValueError(f"expected {self.n_element_entries} element entries")
         if sum(p.size for p in parts) != self.positions.size:
             raise ValueError("extra values do not match the extra entries of the scatter map")
-        # the largest block by bincount, the small ones added in place
-        k = int(np.argmax([p.size for p in parts]))
-        offsets = np.concatenate([[0], np.cumsum([p.size for p in parts])])
-        data = np.bincount(self.positions[offsets[k]:offsets[k + 1]], weights=parts[k],
-                           minlength=self.nnz + 1)
-        for i, p in enumerate(parts):
-            if i != k and p.size:
-                np.add.at(data, self.positions[offsets[i]:offsets[i + 1]], p)
+        sizes = [p.size for p in parts]
+        k = int(np.argmax(sizes))
+        if sum(sizes) - sizes[k] > 0.05 * sizes[k]:
+            # several large blocks (a coupled matrix): one bincount over all of them
+            data = np.bincount(self.positions, weights=np.concatenate(parts),
+                               minlength=self.nnz + 1)
+        else:
+            # the largest block by bincount, the few small ones added in place
+            offsets = np.concatenate([[0], np.cumsum(sizes)])
+            data = np.bincount(self.positions[offsets[k]:offsets[k + 1]], weights=parts[k],
+                               minlength=self.nnz + 1)
+            for i, p in enumerate(parts):
+                if i != k and p.size:
+                    np.add.at(data, self.positions[offsets[i]:offsets[i + 1]], p)
         return sp.csr_matrix((data[: self.nnz], self.indices, self.indptr), shape=self.shape)
 
 
@@ -175,14 +181,16 @@ class ElementKernel:
     def _gathered(f: Callable[..., Any]) -> Callable[..., Any]:
         """``u, dofs, *data, params -> f(u[dofs], *data, params)`` in chunks of CHUNK elements.
 
-        Batches larger than CHUNK run as ``lax.map`` over chunks of a vmapped
+        Batches larger than 2 CHUNK run as ``lax.map`` over chunks of a vmapped
         kernel: the intermediates of a chunk stay in cache (3x faster than one
-        vmap over 13k elements, measured).
+        vmap over 13k elements, measured). Up to 2 CHUNK one vmap is faster (the
+        coupled nip's 256-element cover kernel: 3.1-3.4 ms against 3.9-4.1 ms in
+        two chunks).
         """
         def g(u: Array, dofs: Array, *rest: Any) -> Any:
             data, params = rest[:-1], rest[-1]
             ne = dofs.shape[0]
-            if ne <= CHUNK or ne % CHUNK:
+            if ne <= 2 * CHUNK or ne % CHUNK:
                 return f(u[dofs], *data, params)
             n = ne // CHUNK
 
@@ -225,6 +233,34 @@ class ElementKernel:
         ne, dofs, data = self._padded(dofs, data)
         r, k = self._jit_vj_ad(jnp.asarray(u), dofs, *data, params)
         return np.asarray(r)[:ne], np.asarray(k)[:ne]
+
+    def data_directional(self, argnum: int, tangents: Array, u: Array, dofs: Array,
+                         *data: Array, params: Any = None) -> np.ndarray:
+        """Derivatives ``(ne, nr, nt)`` of the element residuals along ``nt`` directions of
+        data argument ``argnum`` per element: ``tangents (ne, nt, *data_e.shape)``.
+
+        One forward-mode pass per direction (``jax.jvp``, vmapped): with the few
+        directions a mesh map really has (e.g. 6 per liquid element: its 3 spine
+        columns x 2 components) this costs a third of the full :meth:`data_jacobian`
+        over 18 nodal coordinates.
+        """
+        key = -1 - argnum
+        f = self._dres.get(key)
+        if f is None:
+            fn = self.fn
+
+            def one(ue: Array, tang: Array, *rest: Any) -> Array:
+                args, prm = list(rest[:-1]), rest[-1]
+
+                def g(d: Array) -> Array:
+                    return fn(ue, *args[:argnum], d, *args[argnum + 1:], prm)
+                return jax.vmap(lambda t: jax.jvp(g, (args[argnum],), (t,))[1],
+                                out_axes=-1)(tang)
+            df = jax.vmap(one, in_axes=(0,) * (2 + self.n_data) + (None,))
+            f = jax.jit(self._gathered(df))
+            self._dres[key] = f
+        ne, dofs, padded = self._padded(dofs, (tangents, *data))
+        return np.asarray(f(jnp.asarray(u), dofs, *padded, params))[:ne]
 
     def data_jacobian(self, argnum: int, u: Array, dofs: Array, *data: Array,
                       params: Any = None) -> np.ndarray:

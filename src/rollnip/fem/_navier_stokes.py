@@ -272,6 +272,7 @@ class NavierStokesProblem:
                                      self.dirichlet, self.dirichlet)
         self._ones = np.ones(self.dirichlet.size)
         self._shape_scatter: Any = None
+        self._shape_columns: np.ndarray | None = None
         self._cache_bottom: Any = None
 
     # ---------------------------------------------------------------- state helpers
@@ -345,21 +346,29 @@ class NavierStokesProblem:
         r[self.dirichlet] = np.asarray(u)[self.dirichlet] - self.g
         return r
 
+    def residual_and_element_jacobians(self, u: np.ndarray, bottom: np.ndarray | None = None
+                                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Global residual and the element Jacobians: volume ``(ne, 21, 21)`` and edge
+        ``(n_edge, 21, 21)``, rows :attr:`rows` (-1: Dirichlet), columns :attr:`dofs`
+        (for a coupled model that assembles them into its own matrix)."""
+        xe, fq, edge = self._data(bottom)
+        rv, kv = _VOLUME.residual_and_jacobian(u, self.dofs, xe, fq, params=self._params)
+        rb, kb = _EDGE.residual_and_jacobian(u, self.dofs[self.edge_elements], *edge,
+                                             params=self._params)
+        r = assemble_vector(np.concatenate([rv, rb]),
+                            np.concatenate([self.rows, self.rows[self.edge_elements]]),
+                            self.n_dofs)
+        r[self.dirichlet] = np.asarray(u)[self.dirichlet] - self.g
+        return r, kv, kb
+
     def residual_and_jacobian(self, u: np.ndarray, bottom: np.ndarray | None = None,
                               timings: dict[str, float] | None = None
                               ) -> tuple[np.ndarray, sp.csr_matrix]:
         import time
 
         t0 = time.perf_counter()
-        xe, fq, edge = self._data(bottom)
-        rv, kv = _VOLUME.residual_and_jacobian(u, self.dofs, xe, fq, params=self._params)
-        rb, kb = _EDGE.residual_and_jacobian(u, self.dofs[self.edge_elements], *edge,
-                                             params=self._params)
+        r, kv, kb = self.residual_and_element_jacobians(u, bottom)
         t1 = time.perf_counter()
-        r = assemble_vector(np.concatenate([rv, rb]),
-                            np.concatenate([self.rows, self.rows[self.edge_elements]]),
-                            self.n_dofs)
-        r[self.dirichlet] = np.asarray(u)[self.dirichlet] - self.g
         jac = self.scatter.assemble([kv, kb], self._ones)
         t2 = time.perf_counter()
         if timings is not None:
@@ -384,30 +393,59 @@ class NavierStokesProblem:
         chain[..., 1, 1] = weight
         return chain
 
-    def shape_jacobian(self, u: np.ndarray, bottom: np.ndarray | None = None) -> sp.csr_matrix:
-        """``d residual / d bottom`` ``(n_dofs, 2 (2 n_x + 1))``, wall velocities held fixed.
+    @property
+    def shape_columns(self) -> np.ndarray:
+        """``(ne + n_edge, 6)`` bottom-coordinate columns ``2 c + k`` of
+        :meth:`shape_element_jacobians` (element column ``c`` = local nodes ``c, c+3, c+6``)."""
+        if self._shape_columns is None:
+            mesh = self.mesh
+            col = mesh.elements // mesh.n_rows  # (ne, 9)
+            ecol = col[:, :3]
+            if not np.array_equal(col, np.tile(ecol, 3)):
+                raise ValueError("local node a must lie on element column a % 3")
+            cols = np.stack([2 * ecol, 2 * ecol + 1], axis=-1).reshape(-1, 6)
+            self._shape_columns = np.concatenate([cols, cols[self.edge_elements]])
+        return self._shape_columns
 
-        Column ``2 i + c`` is component ``c`` of roll B boundary node ``i``: the element
-        shape derivatives (JAX) times :meth:`spine_chain`.
+    def shape_element_jacobians(self, u: np.ndarray, bottom: np.ndarray | None = None
+                                ) -> np.ndarray:
+        """``d r_e / d b`` per volume and edge element, ``(ne + n_edge, 21, 6)``.
+
+        Each element's nodes move with the bottom nodes of its 3 spine columns
+        (:meth:`spine_chain`), so 6 directions per element (column ``c``,
+        component ``k``: the nodal tangents ``chain[e, a, :, k]`` on the nodes of
+        column ``c``) give the whole shape derivative (one JVP each, JAX).
+        Columns: :attr:`shape_columns`.
         """
         xe, fq, edge = self._data(bottom)
-        dv = _VOLUME.data_jacobian(0, u, self.dofs, xe, fq, params=self._params)
-        db = _EDGE.data_jacobian(0, u, self.dofs[self.edge_elements], *edge,
-                                 params=self._params)
-        mesh = self.mesh
-        conn = mesh.elements
-        chain = self.spine_chain(bottom)
-        mats = np.concatenate([dv.reshape(-1, N_DOF_E, 9, 2), db.reshape(-1, N_DOF_E, 9, 2)])
-        ch = np.concatenate([chain, chain[self.edge_elements]])
-        mats = np.einsum("erai,eaic->erac", mats, ch).reshape(-1, N_DOF_E, 18)
+        chain = self.spine_chain(bottom)  # (ne, 9, 2, 2)
+        on_col = (np.arange(9)[None, :] % 3 == np.arange(3)[:, None]).astype(float)  # (c, a)
+        tang = np.einsum("ca,eaik->eckai", on_col, chain).reshape(-1, 6, 9, 2)
+        dv = _VOLUME.data_directional(0, tang, u, self.dofs, xe, fq, params=self._params)
+        db = _EDGE.data_directional(0, tang[self.edge_elements], u,
+                                    self.dofs[self.edge_elements], *edge, params=self._params)
+        return np.concatenate([dv, db])
+
+    def shape_dirichlet(self, bottom: np.ndarray | None = None
+                        ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """COO ``(rows, bottom columns, values)`` of ``d (u - g) / d b`` on the Dirichlet
+        rows: none here (the wall data do not move with the mesh)."""
+        empty = np.zeros(0, dtype=np.int64)
+        return empty, empty, np.zeros(0)
+
+    def shape_jacobian(self, u: np.ndarray, bottom: np.ndarray | None = None) -> sp.csr_matrix:
+        """``d residual / d bottom`` ``(n_dofs, 2 (2 n_x + 1))``.
+
+        Column ``2 i + c`` is component ``c`` of roll B boundary node ``i``:
+        :meth:`shape_element_jacobians` assembled, plus :meth:`shape_dirichlet`.
+        """
+        mats = self.shape_element_jacobians(u, bottom)
+        d_rows, d_cols, d_vals = self.shape_dirichlet(bottom)
         if self._shape_scatter is None:
-            col = conn // mesh.n_rows
-            bcols = np.stack([2 * col, 2 * col + 1], axis=-1).reshape(conn.shape[0], 18)
             self._shape_scatter = build_scatter(
-                np.concatenate([self.rows, self.rows[self.edge_elements]]),
-                np.concatenate([bcols, bcols[self.edge_elements]]),
-                (self.n_dofs, 2 * mesh.n_columns))
-        return self._shape_scatter.assemble(mats)
+                np.concatenate([self.rows, self.rows[self.edge_elements]]), self.shape_columns,
+                (self.n_dofs, 2 * self.mesh.n_columns), d_rows, d_cols)
+        return self._shape_scatter.assemble(mats, d_vals)
 
     # ---------------------------------------------------------------- outputs
     def section_fluxes(self, u: np.ndarray, bottom: np.ndarray | None = None) -> np.ndarray:

@@ -59,7 +59,7 @@ class FemResult:
             **core_summary(self, "fem", "rigid", self.h0),
             "n_cells": int(self.problem.mesh.n_elements) if self.problem is not None else 0,
             "n_unknowns": self.n_unknowns,
-            "q_star_spread": float(np.ptp(self.q_star_sections)),
+            "q_star_spread": float(np.ptp(self.q_star_sections) / abs(self.q_star)),
             "re": self.re,
             "speed_ratio": self.speed_ratio,
         }
