@@ -239,3 +239,18 @@ def test_fem_prescribed_load_and_a_prony_table(capsys, tmp_path: Path):
                           "1500", "--json"], capsys)
     assert code == 0, err
     assert json.loads(out)["load"] == pytest.approx(1500.0, rel=1e-6)
+
+
+@pytest.mark.slow
+def test_fem_figures_write_every_png_with_data_progress_and_resolved_inputs(capsys,
+                                                                          tmp_path: Path):
+    pytest.importorskip("matplotlib")
+    code, out, _ = run(["figures", "--model", "fem", "--mesh", "coarse", "--out",
+                        str(tmp_path)], capsys)
+    assert code == 0
+    for name in ("fig5", "fig6", "fig7", "fig8", "fig9", "models"):
+        assert (tmp_path / f"{name}.png").stat().st_size > 5000
+        assert (tmp_path / f"{name}.csv").exists()
+    assert "fig5: Es = 1e-05, 31 gaps" in out and "base case at ratio 0.3" in out
+    inputs = json.loads((tmp_path / "inputs.json").read_text())
+    assert inputs["base"]["extent"] == 0.3 and inputs["fig5_es"] == [1e-5, 1e-4, 1e-3]

@@ -40,6 +40,27 @@ def test_continuation_passes_both_folds_of_an_s_curve():
         assert abs(F(p.y, p.lam)[0]) < 1e-10
 
 
+def test_rescaled_state_follows_a_branch_that_grows_by_orders_of_magnitude():
+    # y = exp(5 lam) (1, 2): the state grows 2e4x from lam = 0 to 2 (like the nip's
+    # pressures at interference). Measured from the start's scale, the arclength steps
+    # shrink with |dy/dlam|; measured from the current state they do not.
+    a = np.array([1.0, 2.0])
+    F = lambda y, lam: y - np.exp(5 * lam) * a  # noqa: E731
+    J = lambda y, lam: sp.identity(2, format="csr")  # noqa: E731
+    F_lam = lambda y, lam: -5 * np.exp(5 * lam) * a  # noqa: E731
+    targets = [1.0, 2.0]
+    runs = {}
+    for rescale in (False, True):
+        opts = ContinuationOptions(max_step=0.25, max_steps=500, rescale_state=rescale)
+        runs[rescale] = res = continuation(F, J, F_lam, a.copy(), 0.0, targets, opts)
+        assert not res.folds
+        for p in res.points:
+            assert np.allclose(p.y, np.exp(5 * p.lam) * a, rtol=1e-10)
+    assert runs[True].completed and runs[True].steps < 50, runs[True].steps
+    # fixed scale: 500 steps end short of lam = 2 (steps of ~1e-4 in lam there)
+    assert not runs[False].completed and runs[False].last_converged < 2.0
+
+
 def test_continuation_stops_cleanly_where_no_solution_exists():
     # y^2 = lam has no real solution for lam < 0; the branch folds back at lam = 0
     F = lambda y, lam: np.array([y[0] ** 2 - lam])  # noqa: E731

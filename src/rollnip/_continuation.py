@@ -52,6 +52,12 @@ class ContinuationOptions:
     easy_iterations: int = 4
     fold_threshold: float = 0.2
     corrector_rtol: float = 1e-6
+    #: measure the state in the arclength by max(y_scale, ||y||) at the current point
+    #: instead of the start's scale: for branches whose state grows by orders of
+    #: magnitude (the coupled nip's pressures at interference with a stiff cover grow
+    #: 200x from H0/R = 5e-3 to -5e-3; with a fixed scale the steps shrank to ~3e-5 in
+    #: H0/R and a spurious fold turned the trace back)
+    rescale_state: bool = False
     newton: NewtonOptions = field(default_factory=NewtonOptions)
 
     def __post_init__(self) -> None:
@@ -139,6 +145,11 @@ class _Problem:
                                      1e-2 * self.options.corrector_rtol))
         return newton(G, DG, x_pred, loose, linear_solver=self.linear_solver, admissible=adm)
 
+    def rescale(self, y: Array, floor: float) -> None:
+        """State scale at the current point (``ContinuationOptions.rescale_state``)."""
+        if self.options.rescale_state:
+            self.y_scale = max(floor, float(np.linalg.norm(y)))
+
     def unit(self, dx: Array) -> Array:
         ny = dx.size - 1
         v = np.concatenate([dx[:ny] / self.y_scale, [dx[ny] / self.lam_scale]])
@@ -220,13 +231,14 @@ def continuation(
         # natural step straight to the target when the branch is not turning
         if t[-1] * direction >= opts.fold_threshold and dist / abs(t[-1]) <= ds * 1.0001:
             steps += 1
-            y_pred = y + (dist / abs(t[-1])) * t[:-1] * ys
+            y_pred = y + (dist / abs(t[-1])) * t[:-1] * prob.y_scale
             res = prob.natural(y_pred, target)
             if res.converged:
                 x_old = np.concatenate([y, [lam]])
                 y, lam = res.x, target
                 record(y, lam, res)
                 path.append(lam)
+                prob.rescale(y, ys)
                 t = _toward_next(prob.unit(np.concatenate([y, [lam]]) - x_old), targets, k + 1,
                                  lam)
                 if res.iterations <= opts.easy_iterations:
@@ -248,6 +260,8 @@ def continuation(
             continue
         x_new = res.x
         lam_new = float(x_new[-1])
+        scale_old = prob.y_scale
+        prob.rescale(x_new[:-1], ys)  # (the signs of t's components do not depend on it)
         t_new = prob.unit(x_new - x_old)
         if t_new @ t < 0:  # should not happen with small steps; keep the orientation
             t_new = -t_new
@@ -268,6 +282,7 @@ def continuation(
             y, lam = land.x, targets[k]
             k += 1
         if not landed:  # stay at the last point found and retry with a shorter step
+            prob.y_scale = scale_old
             rejected += 1
             ds = max(ds * opts.cutback, opts.min_step)
             continue

@@ -234,14 +234,16 @@ class _HasH0:
 def make_fem_figures(out: Path, mesh: str = "coarse",
                      echo: Callable[[str], None] = print) -> dict[str, Path]:
     """The paper's Figs. 5-9 by the 2D model, and the cross-model view with it."""
-    from .ehl._figures import paper_figures
+    from .ehl._figures import FIG5_ES, N_GAPS, paper_figures
 
+    extent = 0.3  # the 2D figures' domain (paper_figures' and fem_model's default)
     write_inputs(out, {"command": "figures", "model": "fem", "mesh": mesh,
-                       "base": BASE.as_dict()})
-    paths = {f"fig{n}": Path(p) for n, p in paper_figures(out, mesh=mesh).items()}
-    for name, path in paths.items():
-        echo(f"{name}: {path}")
-    paths["models"] = cross_models([fem_model(mesh), lubrication_model("spring"),
+                       "base": BASE.replace(extent=extent).as_dict(),
+                       "fig5_es": list(FIG5_ES), "fig5_gaps": N_GAPS,
+                       "lubrication_models_extent": BASE.extent})
+    paths = {f"fig{n}": Path(p) for n, p in
+             paper_figures(out, mesh=mesh, extent=extent, echo=echo).items()}
+    paths["models"] = cross_models([fem_model(mesh, extent), lubrication_model("spring"),
                                     lubrication_model("sls"), thin_layer_model()], out)
     echo(f"models: {paths['models']}")
     return paths

@@ -115,11 +115,17 @@ def test_newton_converges_quadratically_at_a_positive_gap():
     assert all(t == 1.0 for t in res.damping)
 
 
-def test_base_case_reached_and_landing_is_one_or_two_newton_steps(base_trace):
+def test_base_case_reached_and_the_landing_newton_converges_quadratically(base_trace):
     assert base_trace.completed
     r = base_trace.results[-1]
     assert r.h0 == -2e-3 and r.converged
-    assert r.newton_iterations <= 4
+    # the landing starts from the interpolated arclength points (residual ~10 with the
+    # rescaled state, steps of ~1e-3 in H0/R) and converges in a few full Newton steps
+    assert r.newton_iterations <= 6
+    assert all(d == 1.0 for d in r.newton.damping)
+    norms = np.array(r.newton.residual_norms)
+    orders = convergence_orders(norms[norms > 1e-11])
+    assert orders.size and orders[-1] > 1.7, orders
     s = r.summary()
     for key in ("q_star", "load", "p_max", "x_p_max", "h_min", "h0", "converged",
                 "newton_iterations", "film_min", "nip_width"):
@@ -307,8 +313,12 @@ def test_paper_figure_7_is_written_with_its_data(tmp_path):
     pytest.importorskip("matplotlib")
     from rollnip.ehl._figures import paper_figures
 
-    paths = paper_figures(tmp_path, mesh="coarse", which=(7,))
+    lines: list[str] = []
+    paths = paper_figures(tmp_path, mesh="coarse", which=(7,), echo=lines.append)
     assert paths[7].exists() and paths[7].stat().st_size > 1000
+    # progress: the base case, the ratio trace and the written file, with elapsed times
+    assert len(lines) == 3 and all(line.startswith("[") for line in lines)
+    assert "base case" in lines[0] and "fig7" in lines[1] and str(paths[7]) in lines[2]
     data = np.loadtxt(tmp_path / "fig7.csv", delimiter=",", skiprows=1)
     assert np.all(np.diff(data[:, 0]) > 0) and np.all(np.diff(data[:, 1]) > 0)
 

@@ -14,6 +14,8 @@ Each figure is traced by continuation (:func:`trace_nip` in H0, then
 
 from __future__ import annotations
 
+import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -22,10 +24,11 @@ import numpy as np
 from .._errors import ConvergenceError
 from ._solve import NipResult, trace_nip, trace_parameter
 
-__all__ = ["paper_figures", "FIGURES"]
+__all__ = ["paper_figures", "FIGURES", "FIG5_ES", "N_GAPS"]
 
 FIGURES = (5, 6, 7, 8, 9)
 BASE_H0, BASE_ES, BASE_DE, L_R = -2e-3, 1e-4, 1e-2, 0.05
+FIG5_ES, N_GAPS = (1e-5, 1e-4, 1e-3), 31
 
 
 def _write_csv(path: Path, header: list[str], columns: list[np.ndarray]) -> None:
@@ -42,9 +45,19 @@ def _base(ratio: float, mesh: Any, extent: float) -> NipResult:
 
 
 def paper_figures(out: str | Path = "figures", *, mesh: Any = "coarse", extent: float = 0.3,
-                  which: tuple[int, ...] = FIGURES, n_gaps: int = 31,
-                  es_values: tuple[float, ...] = (1e-5, 1e-4, 1e-3)) -> dict[int, Path]:
-    """Recompute and plot the paper's figures ``which``; returns ``{N: path of figN.png}``."""
+                  which: tuple[int, ...] = FIGURES, n_gaps: int = N_GAPS,
+                  es_values: tuple[float, ...] = FIG5_ES,
+                  echo: Callable[[str], None] | None = None) -> dict[int, Path]:
+    """Recompute and plot the paper's figures ``which``; returns ``{N: path of figN.png}``.
+
+    ``echo`` receives a progress line (elapsed seconds first) as each curve is traced
+    and each figure written: the default-mesh set takes minutes.
+    """
+    t_start = time.perf_counter()
+
+    def note(msg: str) -> None:
+        if echo is not None:
+            echo(f"[{time.perf_counter() - t_start:6.1f} s] {msg}")
     import matplotlib
 
     matplotlib.use("Agg")
@@ -60,6 +73,7 @@ def paper_figures(out: str | Path = "figures", *, mesh: Any = "coarse", extent: 
     def base(ratio: float) -> NipResult:
         """The base case at this ratio, traced once and shared by Figs. 7-9."""
         if ratio not in bases:
+            note(f"base case at ratio {ratio}: traced from H0/R = 4e-3")
             bases[ratio] = _base(ratio, mesh, extent)
         return bases[ratio]
 
@@ -67,12 +81,14 @@ def paper_figures(out: str | Path = "figures", *, mesh: Any = "coarse", extent: 
         _write_csv(outdir / f"fig{n}.csv", names, cols)
         paths[n] = outdir / f"fig{n}.png"
         fig.savefig(paths[n], dpi=120, bbox_inches="tight")
+        note(f"fig{n}: {paths[n]}")
 
     if 5 in which:
         gaps = np.linspace(5e-3, -5e-3, n_gaps)
         fig, ax = plt.subplots(figsize=(6, 4.2))
         cols, names = [gaps], ["h0"]
         for es in es_values:
+            note(f"fig5: Es = {es:g}, {n_gaps} gaps from {gaps[0]:g} to {gaps[-1]:g}")
             try:
                 tr = trace_nip(gaps, es, ratio=0.0, thickness=L_R, mesh=mesh, extent=extent,
                                start_h0=float(gaps[0]))
@@ -84,6 +100,7 @@ def paper_figures(out: str | Path = "figures", *, mesh: Any = "coarse", extent: 
             cols.append(q)
             names.append(f"q_star_es_{es:g}")
         pos = gaps[gaps > 2.5e-4]
+        note(f"fig5: rigid rolls, {pos.size} gaps")
         q_rig = np.array([solve_rigid_fem(float(h), extent).q_star for h in pos])
         ax.plot(pos, q_rig, "k-", label="rigid rolls")
         cols.append(q_rig)
@@ -98,6 +115,7 @@ def paper_figures(out: str | Path = "figures", *, mesh: Any = "coarse", extent: 
 
     if 6 in which:
         gaps6 = [4e-3, 1e-3, -1e-3, -3e-3]
+        note("fig6: deformed domains at H0/R = 4e-3, 1e-3, -1e-3, -3e-3")
         tr = trace_nip(gaps6, BASE_ES, ratio=0.0, thickness=L_R, mesh=mesh, extent=extent)
         fig, axes = plt.subplots(len(gaps6), 1, figsize=(7, 2.0 * len(gaps6)), sharex=True)
         rows: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = []
@@ -134,6 +152,7 @@ def paper_figures(out: str | Path = "figures", *, mesh: Any = "coarse", extent: 
 
     if 7 in which:
         b = base(0.3)
+        note("fig7: ratio from 0.3 to 0 and to 0.5")
         ratios = np.array([0.3, 0.25, 0.2, 0.15, 0.1, 0.05, 0.0])
         tr = trace_parameter(b, "ratio", ratios[1:])
         q = np.array([b.q_star] + [r.q_star for r in tr.results])
@@ -156,6 +175,7 @@ def paper_figures(out: str | Path = "figures", *, mesh: Any = "coarse", extent: 
         curves: dict[float, list[NipResult]] = {}
         for ratio in (0.1, 0.3):
             b = base(ratio)
+            note(f"fig8: De from {des[0]:g} to {des[-1]:g} at ratio {ratio}")
             lower = trace_parameter(b, "de", des[des < BASE_DE][::-1]).results[::-1]
             upper = trace_parameter(b, "de", des[des > BASE_DE]).results
             res = [*lower, b, *upper]

@@ -279,7 +279,8 @@ def trace_nip(h0_values: Any, es: float, ratio: float = 0.0, de: float | None = 
                                    f"{res0.message}", None)
         y = res0.x
     opts = options or ContinuationOptions(initial_step=0.1, max_step=1.0, min_step=1e-4,
-                                          newton=DEFAULT_NEWTON, easy_iterations=5)
+                                          newton=DEFAULT_NEWTON, easy_iterations=5,
+                                          rescale_state=True)
     results: list[NipResult] = []
     timings: dict[str, float] = {}
 
