@@ -55,8 +55,8 @@ class ContinuationOptions:
     #: measure the state in the arclength by max(y_scale, ||y||) at the current point
     #: instead of the start's scale: for branches whose state grows by orders of
     #: magnitude (the coupled nip's pressures at interference with a stiff cover grow
-    #: 200x from H0/R = 5e-3 to -5e-3; with a fixed scale the steps shrank to ~3e-5 in
-    #: H0/R and a spurious fold turned the trace back)
+    #: 200x from H0/R = 5e-3 to -5e-3 at Es = 1e-5; with the start's scale the trace took
+    #: 300 steps instead of 48)
     rescale_state: bool = False
     newton: NewtonOptions = field(default_factory=NewtonOptions)
 
