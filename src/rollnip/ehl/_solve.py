@@ -278,7 +278,9 @@ def trace_nip(h0_values: Any, es: float, ratio: float = 0.0, de: float | None = 
             raise ConvergenceError(f"coupled Newton failed at the start gap H0/R = {lam:g}: "
                                    f"{res0.message}", None)
         y = res0.x
-    opts = options or ContinuationOptions(initial_step=0.1, max_step=1.0, min_step=1e-4,
+    # max_step 0.5 with the rescaled state: a step changes the state by at most ~half
+    # its norm (1.0: the landing Newton started from residual 47, damped, 8 iterations)
+    opts = options or ContinuationOptions(initial_step=0.1, max_step=0.5, min_step=1e-4,
                                           newton=DEFAULT_NEWTON, easy_iterations=5,
                                           rescale_state=True)
     results: list[NipResult] = []
