@@ -235,6 +235,18 @@ def test_failure_names_the_last_converged_gap_and_keeps_the_points():
     assert err.trace.results[0].h0 == 4e-3  # type: ignore[attr-defined]
 
 
+def test_a_branch_that_turns_back_is_named_in_the_error():
+    # a stiff cover (Es = 1e-5) on a very coarse mesh: the discrete branch has a turning
+    # point near H0/R = -2.9e-3 (it moves to -4.5e-3 on "coarse"; "default" passes -5e-3)
+    with pytest.raises(ConvergenceError) as exc:
+        trace_nip([4e-3, -5e-3], 1e-5, ratio=0.0, mesh=(20, 2, 2))
+    err = exc.value
+    folds = err.trace.folds  # type: ignore[attr-defined]
+    assert folds and -5e-3 < folds[0] < 0.0
+    assert f"turned back at H0/R = {folds[0]:.4g}" in str(err)
+    assert err.trace.results[0].h0 == 4e-3  # type: ignore[attr-defined]
+
+
 def test_inputs_are_validated():
     with pytest.raises(InputError):
         make_material("plastic", 0.3, 1.0)  # type: ignore[arg-type]

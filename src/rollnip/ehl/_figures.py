@@ -89,14 +89,18 @@ def paper_figures(out: str | Path = "figures", *, mesh: Any = "coarse", extent: 
         cols, names = [gaps], ["h0"]
         for es in es_values:
             note(f"fig5: Es = {es:g}, {n_gaps} gaps from {gaps[0]:g} to {gaps[-1]:g}")
+            label = f"Es = {es:g}"
             try:
                 tr = trace_nip(gaps, es, ratio=0.0, thickness=L_R, mesh=mesh, extent=extent,
                                start_h0=float(gaps[0]))
                 h, q = tr.h0, tr.q_star
-            except ConvergenceError as exc:
+            except ConvergenceError as exc:  # plot what was reached, and say so
                 part = exc.trace  # type: ignore[attr-defined]
                 h, q = part.h0, part.q_star
-            ax.plot(h, q, "o-", ms=3, label=f"Es = {es:g}")
+                if len(h):
+                    label += f" (to H0/R = {h[-1]:.3g})"
+                note(f"fig5: Es = {es:g} stopped: {exc}")
+            ax.plot(h, q, "o-", ms=3, label=label)
             cols.append(q)
             names.append(f"q_star_es_{es:g}")
         pos = gaps[gaps > 2.5e-4]

@@ -302,6 +302,9 @@ def trace_nip(h0_values: Any, es: float, ratio: float = 0.0, de: float | None = 
                     "or the cover is squeezed too far for this mesh)")
         strain = (f"; max cover strain {results[-1].max_strain:.2f} at H0/R = "
                   f"{results[-1].h0:.6g}" if results else "")
+        if cres.folds:  # the branch turned back: the last point is past the turning point
+            strain += (f"; the branch turned back at H0/R = {cres.folds[0]:.4g} (no solution "
+                       f"beyond it on this mesh; a finer mesh may pass)")
         err = ConvergenceError(
             f"coupled nip: continuation in H0/R stopped; last converged gap H0/R = "
             f"{cres.last_converged:.6g}{strain} ({why})", cres.last_converged)
