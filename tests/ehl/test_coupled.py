@@ -82,6 +82,14 @@ def test_one_pass_assembly_equals_the_block_formula_and_drops_only_structural_ze
     r1, J1 = P.residual_and_jacobian(y, -1e-3)
     r2, J2 = P.residual_and_jacobian_blocks(y, -1e-3)
     assert np.array_equal(r1, r2)
+    # dF/dH0 reuses the shape element matrices of this point: same as the assembled one
+    shift = np.tile([0.0, -2.0], P.n_columns)
+    uL = P.split(y)[0]
+    d_ref = P.liquid.shape_jacobian(uL, P.bottom(y, -1e-3)) @ shift
+    d = P.dF_dh0(y, -1e-3)[: P.n_liquid]
+    off_b = np.setdiff1d(np.arange(P.n_liquid), P.b_dofs)
+    assert np.allclose(d[off_b], d_ref[off_b], rtol=1e-12, atol=1e-12 * np.abs(d_ref).max())
+    assert np.abs(d_ref[off_b]).max() > 0
     scale = abs(J2).max()
     assert abs(J1 - J2).max() <= 1e-13 * scale
     # the one-pass pattern leaves out no non-zero of the block formula ...

@@ -231,6 +231,7 @@ class CoupledNipProblem:
         self.timings: dict[str, float] = {}
         self._scatter: Any = None
         self._csc: Any = None
+        self._last_shape: tuple[bytes, Any] = (b"", None)
 
     # ------------------------------------------------------------------ geometry
     def _bottom(self, us: np.ndarray, h0: float) -> np.ndarray:
@@ -312,6 +313,7 @@ class CoupledNipProblem:
         lq, cov = self.liquid, self.cover
         rL, kv, kb = lq.residual_and_element_jacobians(uL, bottom)
         ks = lq.shape_element_jacobians(uL, bottom)
+        self._last_shape = (self._state_key(uL, bottom), ks)  # dF/dH0 at this point reuses it
         d_vals = lq.shape_dirichlet(bottom)[2]
         rc_e, kc = cov.element_arrays(xc)
         t1 = time.perf_counter()
@@ -326,6 +328,10 @@ class CoupledNipProblem:
         self.timings["element_arrays"] = self.timings.get("element_arrays", 0.0) + t1 - t0
         self.timings["assembly"] = self.timings.get("assembly", 0.0) + t2 - t1
         return np.concatenate([rL, rc]), J
+
+    @staticmethod
+    def _state_key(uL: np.ndarray, bottom: np.ndarray) -> bytes:
+        return np.asarray(uL, dtype=float).tobytes() + np.asarray(bottom, dtype=float).tobytes()
 
     def _couple_residuals(self, rL: np.ndarray, rc: np.ndarray, uL: np.ndarray,
                           us: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -409,7 +415,9 @@ class CoupledNipProblem:
         """``dF/dH0`` at fixed y: the shape sensitivity to the rigid shift (0, -2) of roll B."""
         uL, xc = self.split(y)
         bottom = self._bottom(self.surface_displacement(xc), h0)
-        d = self.liquid.shape_jacobian(uL, bottom) @ self._shift_dir
+        key, mats = self._last_shape
+        d = self.liquid.shape_derivative(uL, self._shift_dir, bottom,
+                                         mats if key == self._state_key(uL, bottom) else None)
         fc = np.zeros(self.n_cover)
         keep = self.s_free >= 0
         np.add.at(fc, self.s_free[keep], self.es * d[self.b_dofs][keep])

@@ -433,6 +433,23 @@ class NavierStokesProblem:
         empty = np.zeros(0, dtype=np.int64)
         return empty, empty, np.zeros(0)
 
+    def shape_derivative(self, u: np.ndarray, db: np.ndarray, bottom: np.ndarray | None = None,
+                         mats: np.ndarray | None = None) -> np.ndarray:
+        """``(d residual / d bottom) @ db`` without assembling the matrix.
+
+        ``mats``: :meth:`shape_element_jacobians` at the same ``u`` and ``bottom`` if
+        the caller has them (a coupled model's Jacobian just computed them).
+        """
+        if mats is None:
+            mats = self.shape_element_jacobians(u, bottom)
+        db = np.asarray(db, dtype=float).reshape(-1)
+        d = assemble_vector(np.einsum("erc,ec->er", mats, db[self.shape_columns]),
+                            np.concatenate([self.rows, self.rows[self.edge_elements]]),
+                            self.n_dofs)
+        d_rows, d_cols, d_vals = self.shape_dirichlet(bottom)
+        np.add.at(d, d_rows, d_vals * db[d_cols])
+        return d
+
     def shape_jacobian(self, u: np.ndarray, bottom: np.ndarray | None = None) -> sp.csr_matrix:
         """``d residual / d bottom`` ``(n_dofs, 2 (2 n_x + 1))``.
 
