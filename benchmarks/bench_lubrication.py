@@ -23,7 +23,7 @@ import time
 import numpy as np
 
 from rollnip import LubricationProblem, NipParameters, trace_lubrication
-from rollnip import _lubrication_continuation as lc
+from rollnip.lubrication import _trace as lc
 
 VALUES = np.linspace(4e-3, -4e-3, 33)
 BASE = NipParameters(h0=4e-3, es=1e-4, ratio=0.3, de=1e-2, extent=0.25)

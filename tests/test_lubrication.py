@@ -17,7 +17,7 @@ from rollnip import (
     rigid_flow_rate_quadrature,
     solve_lubrication,
 )
-from rollnip._lubrication import rigid_gap
+from rollnip.lubrication import rigid_gap
 
 PARABOLA = LubricationOptions(gap_shape="parabola")
 
@@ -150,7 +150,7 @@ def test_newton_converges_quadratically(cover: str):
     # restart from a perturbed solution, far enough to see several iterations
     neighbour = solve_lubrication(params.replace(h0=-1.6e-3), cover)
     prob = LubricationProblem(cover, params.extent, scale_h0=params.h0)
-    from rollnip._lubrication import solve_state
+    from rollnip.lubrication import solve_state
 
     res = solve_state(prob, params, neighbour.state)
     assert res.converged

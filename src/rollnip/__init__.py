@@ -10,15 +10,12 @@ from __future__ import annotations
 from importlib import import_module
 from typing import Any
 
-from ._continuation import (
-    ContinuationOptions,
-    ContinuationPoint,
-    ContinuationResult,
-    continuation,
-)
 from ._errors import ConvergenceError, InputError, RollnipError, StoreError
-from ._lubrication import (
+from ._params import DimensionalCase, NipParameters
+from ._version import __version__
+from .lubrication import (
     COVERS,
+    Branch,
     LubricationOptions,
     LubricationProblem,
     LubricationResult,
@@ -26,12 +23,18 @@ from ._lubrication import (
     rigid_flow_rate_closed_form,
     rigid_flow_rate_quadrature,
     rigid_gap,
+    solve_for_load,
     solve_lubrication,
+    trace_lubrication,
 )
-from ._lubrication_continuation import Branch, solve_for_load, trace_lubrication
-from ._newton import NewtonOptions, NewtonResult, convergence_orders, newton
-from ._params import DimensionalCase, NipParameters
-from ._study import (
+from .numerics.continuation import (
+    ContinuationOptions,
+    ContinuationPoint,
+    ContinuationResult,
+    continuation,
+)
+from .numerics.newton import NewtonOptions, NewtonResult, convergence_orders, newton
+from .studies import (
     StudyResult,
     StudySpec,
     StudyStore,
@@ -39,7 +42,6 @@ from ._study import (
     parse_values,
     run_study,
 )
-from ._version import __version__
 
 __all__ = [
     "COVERS",

@@ -92,7 +92,7 @@ def _resolve(case: str | None, model: str | None, cover: str | None,
 
 def _lubrication_options(numerics: dict[str, Any]) -> Any:
     from ._errors import InputError
-    from ._lubrication import LubricationOptions
+    from .lubrication import LubricationOptions
 
     known = {"n_cells", "grading", "gap_shape"}
     bad = set(numerics) - known
@@ -112,7 +112,7 @@ def _lubrication_cover(cover: str) -> str:
 
 
 def _single(name: str, value: str | float) -> float:
-    from ._study import parse_values
+    from .studies import parse_values
 
     v = parse_values(name, value)
     if len(v) != 1:
@@ -157,9 +157,8 @@ def solve(case: str | None, model: str | None, cover: str | None, n_cells: int |
         from ._errors import InputError
 
         raise InputError("modes", "a relaxation spectrum needs the 2D model (--model fem)")
-    from ._lubrication import solve_lubrication
-    from ._lubrication_continuation import solve_for_load
     from ._params import NipParameters
+    from .lubrication import solve_for_load, solve_lubrication
 
     cover = _lubrication_cover(cover)
     params = NipParameters(**{k: _single(k, v) for k, v in values.items()})
@@ -235,7 +234,7 @@ def _solve_fem(cover: str, values: dict[str, str | float], load: float | None, a
     else:
         if params.radius_ratio != 1.0:
             raise InputError("radius_ratio", "the coupled 2D model has equal radii for now")
-        from ._lubrication import check_cover_can_absorb
+        from .lubrication import check_cover_can_absorb
 
         check_cover_can_absorb(params, cover)  # 2 H0 must stay below the cover thickness
         from . import ehl
@@ -352,7 +351,7 @@ def sweep(case: str | None, model: str | None, cover: str | None, n_cells: int |
     """
     from ._errors import ConvergenceError, InputError
     from ._params import NipParameters
-    from ._study import StudySpec, parse_values, run_study
+    from .studies import StudySpec, parse_values, run_study
 
     model, cover, values, dim, numerics = _resolve(case, model, cover, flags, n_cells)
     if model == "fem":
@@ -387,7 +386,7 @@ def sweep(case: str | None, model: str | None, cover: str | None, n_cells: int |
 @click.argument("study", type=click.Path(file_okay=False))
 def plot(study: str) -> None:
     """Draw q*, load and peak pressure (curves or maps) of a stored study."""
-    from ._study import StudyStore, write_tables
+    from .studies import StudyStore, write_tables
 
     files = write_tables(StudyStore(study), plot=True, quantities=("q_star", "load", "p_max"))
     if not files:

@@ -15,8 +15,8 @@ from pathlib import Path
 from typing import Any
 
 from ._io import atomic_write_text, csv_text, to_json, write_inputs
-from ._lubrication import LubricationResult, solve_lubrication
 from ._params import NipParameters
+from .lubrication import LubricationResult, solve_lubrication
 
 BASE_CASE = NipParameters(h0=-2e-3, es=1e-4, ratio=0.3, de=1e-2, thickness=0.05,
                           speed_ratio=1.0, extent=0.25)

@@ -47,7 +47,7 @@ def _lubrication_branch(cover: str, params: NipParameters, parameter: str,
                         values: Sequence[float]) -> list[Any]:
     """The branch up to where it stops (a figure shows what exists, and says so)."""
     from ._errors import RollnipError
-    from ._lubrication_continuation import trace_lubrication
+    from .lubrication import trace_lubrication
 
     found: list[Any] = []
     try:
@@ -74,8 +74,8 @@ def _save_pair(out: Path, name: str, fig: Any, columns: Mapping[str, Sequence[An
 
 
 def fig5(model: FigureModel, out: Path) -> Path:
-    from ._lubrication import rigid_flow_rate_quadrature
     from ._plotting import _figure
+    from .lubrication import rigid_flow_rate_quadrature
 
     fig = _figure()
     ax = fig.subplots()
@@ -161,8 +161,8 @@ def fig9(model: FigureModel, out: Path) -> Path:
 def cross_models(models: Sequence[FigureModel], out: Path) -> Path:
     """q* against H0/R at Es = 1e-4, ratio 0.3, De = 1e-2 for every model given."""
     from ._errors import RollnipError
-    from ._lubrication import rigid_flow_rate_quadrature
     from ._plotting import _figure
+    from .lubrication import rigid_flow_rate_quadrature
 
     h0 = FIG5_H0
     fig = _figure()

@@ -8,8 +8,6 @@ import numpy as np
 import pytest
 
 from rollnip import ConvergenceError, InputError
-from rollnip._continuation import ContinuationOptions
-from rollnip._newton import convergence_orders
 from rollnip.cover import PronySeries
 from rollnip.ehl import (
     DEFAULT_NEWTON,
@@ -25,6 +23,8 @@ from rollnip.ehl import (
     trace_parameter,
 )
 from rollnip.fem import solve_rigid_fem
+from rollnip.numerics.continuation import ContinuationOptions
+from rollnip.numerics.newton import convergence_orders
 
 ES = 1e-4
 BASE = {"ratio": 0.3, "de": 1e-2, "thickness": 0.05, "mesh": "coarse"}

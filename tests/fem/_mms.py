@@ -7,7 +7,6 @@ import jax.numpy as jnp
 import numpy as np
 
 import rollnip.fem  # noqa: F401  (float64)
-from rollnip._newton import NewtonOptions, newton
 from rollnip.fem import (
     FlowOptions,
     GapMesh,
@@ -18,6 +17,7 @@ from rollnip.fem import (
     shape_q2,
     shape_q2_grad,
 )
+from rollnip.numerics.newton import NewtonOptions, newton
 
 K = 1.3
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rollnip._newton import NewtonOptions, newton
 from rollnip.fem import FlowOptions, GapMesh, NavierStokesProblem
+from rollnip.numerics.newton import NewtonOptions, newton
 
 H, L, X0 = 0.8, 2.0, -0.5
 U_B, U_T = 1.0, 0.35

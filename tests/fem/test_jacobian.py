@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from rollnip import InputError
-from rollnip._newton import convergence_orders
 from rollnip.fem import (
     FlowOptions,
     NavierStokesProblem,
@@ -15,6 +14,7 @@ from rollnip.fem import (
     solve_flow,
     solve_rigid_fem,
 )
+from rollnip.numerics.newton import convergence_orders
 
 RNG = np.random.default_rng(11)
 H0 = 1e-2
@@ -131,8 +131,8 @@ def test_free_roll_b_rows_hold_the_weak_form_and_the_reaction():
 def test_moving_roll_b_nodes_drives_the_mesh_and_the_solution():
     # moving roll B's boundary nodes down by 2d is the symmetric nip of H0 + d
     # translated by -d: the discrete solutions must coincide
-    from rollnip._newton import newton
     from rollnip.fem import rigid_rotation, roll_b_surface
+    from rollnip.numerics.newton import newton
 
     h0, d, length = 1e-3, 2e-4, 0.05
     mesh = nip_mesh(h0, 0.25, 40, 2, nip_length=length)

@@ -112,7 +112,7 @@ def test_bad_inputs_give_rollnip_errors():
         solve_rigid_fem(1e-3, EXTENT, re=-1.0)
     with pytest.raises(InputError, match="solver"):
         solve_rigid_fem(1e-3, EXTENT, solver="magic", mesh="coarse")
-    from rollnip._newton import NewtonOptions
+    from rollnip.numerics.newton import NewtonOptions
 
     with pytest.raises(ConvergenceError):
         solve_rigid_fem(1e-3, EXTENT, re=1e4, mesh="coarse",

@@ -60,7 +60,6 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._errors import InputError
-from .._newton import NewtonOptions, NewtonResult, newton
 from ..fem._assembly import ElementKernel, assemble_vector, build_scatter
 from ..fem._element import (
     Q2,
@@ -70,6 +69,7 @@ from ..fem._element import (
     pressure_basis_physical,
 )
 from ..fem._mesh import element_connectivity, mesh_is_valid, nip_stations
+from ..numerics.newton import NewtonOptions, NewtonResult, newton
 from . import _jax  # noqa: F401
 from ._christensen import cofactor, green_strain, history_coefficients, piola_stress
 from ._materials import PronySeries

@@ -24,11 +24,11 @@ import jax.numpy as jnp
 import numpy as np
 import scipy.sparse as sp
 
-from .._continuation import ContinuationOptions, continuation
 from .._errors import ConvergenceError, InputError
-from .._newton import newton
 from ..fem import gauss_legendre, pressure_basis_physical, shape_q2, shape_q2_grad
 from ..fem._linear import vector_norm
+from ..numerics.continuation import ContinuationOptions, continuation
+from ..numerics.newton import newton
 from ._coupled import CoupledNipProblem
 from ._liquid import roll_a_slope
 

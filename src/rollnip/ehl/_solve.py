@@ -24,12 +24,12 @@ from typing import Any, Literal
 
 import numpy as np
 
-from .._continuation import ContinuationOptions, continuation
 from .._errors import ConvergenceError, InputError
-from .._newton import NewtonOptions, NewtonResult, newton
 from .._summary import core_summary
 from ..cover import PronySeries
 from ..fem._linear import vector_norm
+from ..numerics.continuation import ContinuationOptions, continuation
+from ..numerics.newton import NewtonOptions, NewtonResult, newton
 from ._coupled import CoupledNipProblem, NipMesh, nip_mesh_spec
 
 CoverKind = Literal["rigid", "elastic", "viscoelastic"]

@@ -13,7 +13,7 @@ Backends (``make_linear_solver(name)``):
 
 Every solve is followed by a residual check ``||A x - b|| <= tol ||b||``;
 if it fails, up to ``refine`` steps of iterative refinement with the same
-factors, then :class:`RuntimeError` (which :func:`rollnip._newton.newton`
+factors, then :class:`RuntimeError` (which :func:`rollnip.numerics.newton`
 reports as a failed linear solve). Measured numbers: ``docs/fem.md``.
 """
 
@@ -106,7 +106,7 @@ def factorizer(name: str) -> Callable[[sp.spmatrix], Factorization]:
 
 def make_linear_solver(name: str = "superlu", *, tol: float = 1e-9, refine: int = 3,
                        timings: dict[str, float] | None = None) -> LinearSolver:
-    """A checked direct solver ``solve(A, b)`` for :func:`rollnip._newton.newton`.
+    """A checked direct solver ``solve(A, b)`` for :func:`rollnip.numerics.newton`.
 
     ``timings`` (if given) accumulates ``"factor"``, ``"backsolve"`` and ``"check"`` seconds.
     """

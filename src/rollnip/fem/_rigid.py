@@ -1,7 +1,7 @@
 """Rigid rolls with the full 2D Navier-Stokes model: :func:`solve_rigid_fem`.
 
 Builds the graded gap mesh (:mod:`._mesh`), the rigid-rotation no-slip data,
-runs the shared Newton core :func:`rollnip._newton.newton` with a checked
+runs the shared Newton core :func:`rollnip.numerics.newton` with a checked
 sparse direct solver (:mod:`._linear`), and reduces the solution to the
 scalar outputs of the lubrication models (q* = Q / 2 in V R, load = int p dx on
 roll A in mu V, p_max in mu V / R, lengths in R).
@@ -16,8 +16,8 @@ from typing import Any
 import numpy as np
 
 from .._errors import InputError
-from .._newton import NewtonOptions, NewtonResult, newton
 from .._summary import core_summary
+from ..numerics.newton import NewtonOptions, NewtonResult, newton
 from ._linear import make_linear_solver, vector_norm
 from ._mesh import GapMesh, nip_mesh
 from ._navier_stokes import FlowOptions, NavierStokesProblem, rigid_roll_velocities

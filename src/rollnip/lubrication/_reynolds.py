@@ -39,10 +39,10 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg  # noqa: F401  (sp.linalg)
 
-from ._errors import ConvergenceError, InputError
-from ._newton import NewtonOptions, NewtonResult, default_linear_solver, newton
-from ._params import NipParameters
-from ._summary import core_summary
+from .._errors import ConvergenceError, InputError
+from .._params import NipParameters
+from .._summary import core_summary
+from ..numerics.newton import NewtonOptions, NewtonResult, default_linear_solver, newton
 
 Cover = Literal["rigid", "spring", "sls", "thin-layer"]
 COVERS: tuple[str, ...] = ("rigid", "spring", "sls", "thin-layer")
@@ -470,44 +470,22 @@ def solve_state(problem: LubricationProblem, params: NipParameters, y0: np.ndarr
                   y0, problem.options.newton, admissible=problem.admissible(params))
 
 
-def solve_lubrication(params: NipParameters, cover: str = "sls",
-                      options: LubricationOptions | None = None,
-                      guess: LubricationResult | None = None) -> LubricationResult:
-    """Solve one nip with a lubrication model.
-
-    From ``guess`` if given; otherwise from the rigid solution at a positive gap, and,
-    where Newton cannot start there (interference, a soft cover), by continuation from
-    rigid rolls at a positive gap. Raises :class:`InputError` for an interference the
-    cover cannot take and :class:`ConvergenceError` if no solution is found.
-    """
+def solve_direct(params: NipParameters, cover: str, options: LubricationOptions | None = None,
+                 guess: LubricationResult | None = None) -> LubricationResult | None:
+    """Newton from ``guess`` (if it fits) or, at a positive gap, from the rigid solution;
+    None where Newton cannot start there (:func:`rollnip.lubrication.solve_lubrication`
+    then continues from a nearly rigid cover)."""
     check_cover_can_absorb(params, cover)
     problem = LubricationProblem(cover, params.extent, options, scale_h0=params.h0)
+    starts = []
     if guess is not None and guess.state.size == problem.size:
-        res = solve_state(problem, params, guess.state)
-        if res.converged:
-            out = problem.result(res.x, params, res)
-            check_result_is_physical(out)
-            return out
+        starts.append(lambda: guess.state)
     if params.h0 > 0.0:
-        res = solve_state(problem, params, problem.rigid_state(params))
+        starts.append(lambda: problem.rigid_state(params))
+    for start in starts:
+        res = solve_state(problem, params, start())
         if res.converged:
             out = problem.result(res.x, params, res)
             check_result_is_physical(out)
             return out
-    # continuation from a nearly rigid cover at a positive gap: in log(Es) up to Es, then in H0
-    from ._lubrication_continuation import trace_lubrication
-
-    start = params.replace(h0=max(params.h0, 2e-3), es=params.es * 1e-6)
-    start_problem = LubricationProblem(cover, start.extent, options, scale_h0=start.h0)
-    first = solve_state(start_problem, start, start_problem.rigid_state(start))
-    if not first.converged:
-        raise ConvergenceError(f"{cover} cover: no solution even for a nearly rigid cover at "
-                               f"H0/R = {start.h0:g} ({first.message})")
-    branch = trace_lubrication(start, cover, "es", [params.es], options=options,
-                               guess=start_problem.result(first.x, start, first),
-                               raise_on_failure=True)
-    if start.h0 != params.h0:
-        branch = trace_lubrication(params.replace(h0=start.h0), cover, "h0", [params.h0],
-                                   options=options, guess=branch.results[-1],
-                                   raise_on_failure=True)
-    return branch.results[-1]
+    return None

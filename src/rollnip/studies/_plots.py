@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from ._plotting import _figure, _save
+from .._plotting import _figure, _save
 
 LABELS = {"h0": "$H_0/R$", "es": "Es", "de": "De", "ratio": r"$\beta_1/(\beta_0+\beta_1)$",
           "speed_ratio": "S", "thickness": "L/R", "extent": "extent", "re": "Re",

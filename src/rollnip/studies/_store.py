@@ -41,8 +41,8 @@ from typing import Any
 
 import numpy as np
 
-from ._errors import InputError, RollnipError, StoreError
-from ._io import (
+from .._errors import InputError, RollnipError, StoreError
+from .._io import (
     atomic_write_bytes,
     atomic_write_text,
     csv_text,
@@ -51,8 +51,8 @@ from ._io import (
     write_inputs,
     write_netcdf_grid,
 )
-from ._params import GROUP_NAMES, NipParameters
-from ._version import __version__
+from .._params import GROUP_NAMES, NipParameters
+from .._version import __version__
 
 SCALARS = ("q_star", "load", "p_max", "x_p_max", "h_min", "x_h_min", "residual_norm",
            "newton_iterations", "converged", "wall_time")
@@ -98,7 +98,7 @@ class StudySpec:
     def __post_init__(self) -> None:
         if self.model not in ("lubrication", "fem"):
             raise InputError("model", f"must be lubrication or fem, got {self.model!r}")
-        from ._lubrication import COVERS
+        from ..lubrication._reynolds import COVERS
 
         if self.model == "lubrication" and self.cover not in COVERS:
             raise InputError("cover", f"unknown lubrication cover {self.cover!r}")
@@ -120,7 +120,7 @@ class StudySpec:
                 raise InputError(name, "lists a value twice")
             grid[name] = vals
         object.__setattr__(self, "grid", grid)
-        from ._lubrication_continuation import CONTINUABLE
+        from ..lubrication._trace import CONTINUABLE
 
         axes = CONTINUABLE if self.model == "lubrication" else FEM_AXES
         if self.axis not in axes:
@@ -321,8 +321,8 @@ def solve_branch(spec_dict: dict[str, Any], indices: Sequence[int],
     spec = StudySpec.from_dict(spec_dict)
     if spec.model == "fem":
         return _solve_branch_fem(spec, indices, start, directory, run_id)
-    from ._lubrication import LubricationOptions, LubricationResult
-    from ._lubrication_continuation import trace_lubrication
+    from ..lubrication._reynolds import LubricationOptions, LubricationResult
+    from ..lubrication._trace import trace_lubrication
 
     options = LubricationOptions(**spec.numerics)
     store = StudyStore(directory) if directory else None
@@ -347,12 +347,12 @@ def solve_branch(spec_dict: dict[str, Any], indices: Sequence[int],
     if start is not None:
         s_index, state = start
         s_params = spec.params(s_index)
-        from ._lubrication import LubricationProblem
+        from ..lubrication._reynolds import LubricationProblem
 
         problem = LubricationProblem(spec.cover, s_params.extent, options)
         if state.size == problem.size:
             first = s_params
-            from ._lubrication import solve_state
+            from ..lubrication._reynolds import solve_state
 
             res = solve_state(problem, s_params, state)
             if res.converged:
@@ -374,8 +374,8 @@ def _solve_branch_fem(spec: StudySpec, indices: Sequence[int],
                       run_id: str) -> list[dict[str, Any]]:
     """:func:`solve_branch` for the 2D model: ``trace_nip`` along H0, ``trace_parameter``
     along Es, ratio or De; resumed from a stored state by one Newton solve."""
-    from . import ehl
-    from .ehl._solve import _problem, _result, newton_at
+    from .. import ehl
+    from ..ehl._solve import _problem, _result, newton_at
 
     store = StudyStore(directory) if directory else None
     records: list[dict[str, Any]] = []
@@ -688,7 +688,7 @@ def write_tables(store: StudyStore, plot: bool = True,
     atomic_write_text(files["csv"], csv_text(cols))
     if plot:
         try:
-            from ._study_plots import plot_study
+            from ._plots import plot_study
 
             files.update(plot_study(spec, data, d, quantities))
         except RollnipError:

@@ -33,8 +33,8 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
-from ._errors import InputError, RollnipError
-from ._newton import NewtonOptions, NewtonResult, default_linear_solver, newton
+from .._errors import InputError, RollnipError
+from .newton import NewtonOptions, NewtonResult, default_linear_solver, newton
 
 Array = np.ndarray
 

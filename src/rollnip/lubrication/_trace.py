@@ -15,22 +15,22 @@ from dataclasses import dataclass, replace
 import numpy as np
 import scipy.sparse as sp
 
-from ._continuation import (
+from .._errors import ConvergenceError, InputError
+from .._params import GROUP_NAMES, NipParameters
+from ..numerics.continuation import (
     ContinuationOptions,
     ContinuationPoint,
     ContinuationResult,
     continuation,
 )
-from ._errors import ConvergenceError, InputError
-from ._lubrication import (
+from ._reynolds import (
     LubricationOptions,
     LubricationProblem,
     LubricationResult,
     check_cover_can_absorb,
     check_result_is_physical,
-    solve_lubrication,
+    solve_state,
 )
-from ._params import GROUP_NAMES, NipParameters
 
 CONTINUABLE = tuple(g for g in GROUP_NAMES if g not in ("extent", "re", "radius_ratio"))
 
@@ -217,3 +217,46 @@ def solve_for_load(params: NipParameters, cover: str, load: float, *,
     res = problem.result(y, p, pt.newton)
     check_result_is_physical(res)
     return res
+
+
+def solve_lubrication(params: NipParameters, cover: str = "sls",
+                      options: LubricationOptions | None = None,
+                      guess: LubricationResult | None = None) -> LubricationResult:
+    """Solve one nip with a lubrication model.
+
+    From ``guess`` if given; otherwise from the rigid solution at a positive gap, and,
+    where Newton cannot start there (interference, a soft cover), by continuation from
+    rigid rolls at a positive gap. Raises :class:`InputError` for an interference the
+    cover cannot take and :class:`ConvergenceError` if no solution is found.
+    """
+    check_cover_can_absorb(params, cover)
+    problem = LubricationProblem(cover, params.extent, options, scale_h0=params.h0)
+    if guess is not None and guess.state.size == problem.size:
+        res = solve_state(problem, params, guess.state)
+        if res.converged:
+            out = problem.result(res.x, params, res)
+            check_result_is_physical(out)
+            return out
+    if params.h0 > 0.0:
+        res = solve_state(problem, params, problem.rigid_state(params))
+        if res.converged:
+            out = problem.result(res.x, params, res)
+            check_result_is_physical(out)
+            return out
+    # continuation from a nearly rigid cover at a positive gap: in log(Es) up to Es, then in H0
+    from ._trace import trace_lubrication
+
+    start = params.replace(h0=max(params.h0, 2e-3), es=params.es * 1e-6)
+    start_problem = LubricationProblem(cover, start.extent, options, scale_h0=start.h0)
+    first = solve_state(start_problem, start, start_problem.rigid_state(start))
+    if not first.converged:
+        raise ConvergenceError(f"{cover} cover: no solution even for a nearly rigid cover at "
+                               f"H0/R = {start.h0:g} ({first.message})")
+    branch = trace_lubrication(start, cover, "es", [params.es], options=options,
+                               guess=start_problem.result(first.x, start, first),
+                               raise_on_failure=True)
+    if start.h0 != params.h0:
+        branch = trace_lubrication(params.replace(h0=start.h0), cover, "h0", [params.h0],
+                                   options=options, guess=branch.results[-1],
+                                   raise_on_failure=True)
+    return branch.results[-1]

@@ -28,7 +28,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from ._errors import InputError
+from .._errors import InputError
 
 Array = np.ndarray
 Residual = Callable[[Array], Array]

@@ -1,0 +1,33 @@
+"""rollnip.lubrication: Reynolds-equation models of the nip (milliseconds per case).
+
+* :mod:`._reynolds`: the discrete equations (:class:`LubricationProblem`, one per cover
+  and grid), :func:`solve_lubrication` for one nip.
+* :mod:`._trace`: :func:`trace_lubrication` (continuation in any group) and
+  :func:`solve_for_load` (prescribed load, H0 an unknown).
+
+Equations and limits: ``docs/physics.md``; decisions: ``docs/architecture.md``.
+"""
+
+from __future__ import annotations
+
+from ._reynolds import (
+    COVERS,
+    LubricationOptions,
+    LubricationProblem,
+    LubricationResult,
+    check_cover_can_absorb,
+    check_result_is_physical,
+    graded_nodes,
+    rigid_flow_rate_closed_form,
+    rigid_flow_rate_quadrature,
+    rigid_gap,
+    solve_direct,
+    solve_state,
+)
+from ._trace import CONTINUABLE, Branch, solve_for_load, solve_lubrication, trace_lubrication
+
+__all__ = ["CONTINUABLE", "COVERS", "Branch", "LubricationOptions", "LubricationProblem",
+           "LubricationResult", "check_cover_can_absorb", "check_result_is_physical",
+           "graded_nodes", "rigid_flow_rate_closed_form", "rigid_flow_rate_quadrature",
+           "rigid_gap", "solve_direct", "solve_for_load", "solve_lubrication", "solve_state",
+           "trace_lubrication"]
