@@ -27,6 +27,30 @@ def test_viscoelastic_example_runs_between_its_elastic_limits():
     assert abs(ex.q_star[-1] / ex.q_elastic - 1) < 5e-3
 
 
+def test_dma_fit_example_recovers_the_rubber_and_solves_the_2d_nip():
+    ex = load("fit_dma")
+    # the fitted spectrum reproduces the noisy data to about the noise (2%)
+    assert ex.fit.rms_relative_error < 0.03
+    # and the rubber's relaxed and instantaneous shear moduli within a few per cent
+    assert abs(ex.fit.series.beta0 / ex.TRUE.beta0 - 1) < 0.05
+    g0_fit = ex.fit.series.instantaneous_shear_modulus
+    assert abs(g0_fit / ex.TRUE.instantaneous_shear_modulus - 1) < 0.05
+    assert ex.result.converged and ex.result.model == "fem"
+    assert abs(sum(ex.modes.betas) + ex.modes.beta0 - 1) < 1e-12
+
+
+def test_shipped_toml_files_are_valid_cases_and_studies():
+    import rollnip
+    from rollnip._case import read_case_file, read_modes
+
+    si = rollnip.Case.from_toml(EXAMPLES / "case_si.toml")
+    assert si.model == "fem" and si.dimensional is not None
+    lub = rollnip.Case.from_toml(EXAMPLES / "case_lubrication_si.toml")
+    assert lub.model == "lubrication" and lub.cover == "sls"
+    assert read_modes(EXAMPLES / "spectrum.toml").n_modes == 2
+    assert set(read_case_file(EXAMPLES / "study.toml")["grid"]) == {"h0", "es"}
+
+
 def test_demo_runs_the_2d_model_prints_q_star_and_writes_the_plot(tmp_path: Path):
     from rollnip._demo import run_demo
 

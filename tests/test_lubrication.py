@@ -1,4 +1,4 @@
-"""Lubrication models against the exact limits of PHYSICS.md section 4."""
+"""Lubrication models against the exact limits of docs/physics.md, section 2."""
 
 from __future__ import annotations
 

@@ -1,5 +1,12 @@
 """rollnip: deformable roll-coating nips, from lubrication theory to the 2D viscoelastic model.
 
+One interface for every model::
+
+    import rollnip
+    case = rollnip.Case(model="lubrication", cover="sls", h0=-2e-3, es=1e-4)
+    result = rollnip.solve(case)            # a rollnip.Result
+    branch = rollnip.trace(case, "h0", [4e-3, 0.0, -2e-3])   # a rollnip.Trace
+
 Public names live here. Light-weight models (lubrication theory) are imported
 eagerly; the FEM stack (JAX) is imported only when one of its names is used,
 so that the CLI and the lubrication models start fast.
@@ -10,8 +17,11 @@ from __future__ import annotations
 from importlib import import_module
 from typing import Any
 
+from ._case import Case
 from ._errors import ConvergenceError, InputError, RollnipError, StoreError
+from ._models import MODELS, resume, solve, trace
 from ._params import DimensionalCase, NipParameters
+from ._result import Result, Trace
 from ._version import __version__
 from .lubrication import (
     COVERS,
@@ -45,6 +55,13 @@ from .studies import (
 
 __all__ = [
     "COVERS",
+    "MODELS",
+    "Case",
+    "Result",
+    "Trace",
+    "resume",
+    "solve",
+    "trace",
     "Branch",
     "ContinuationOptions",
     "ContinuationPoint",
@@ -81,11 +98,11 @@ __all__ = [
 
 # name -> private module that defines it, imported on first use (heavy dependencies).
 _LAZY: dict[str, str] = {
-    name: ".cover"
-    for name in ("PronySeries", "PronyFit", "fit_prony", "prony_from_toml", "shore_a_to_modulus",
-                 "cover_mesh", "CoverMesh", "RollingCoverProblem", "RollingCoverResult",
-                 "solve_rolling_cover")
+    name: ".materials"
+    for name in ("PronySeries", "PronyFit", "fit_prony", "prony_from_toml", "shore_a_to_modulus")
 }
+_LAZY.update({name: ".cover" for name in ("cover_mesh", "CoverMesh", "RollingCoverProblem",
+                                          "RollingCoverResult", "solve_rolling_cover")})
 _LAZY.update({name: ".fem" for name in ("solve_rigid_fem", "FemResult")})
 _LAZY.update({name: ".ehl" for name in ("solve_nip", "trace_nip", "trace_parameter",
                                         "NipResult", "NipTrace")})

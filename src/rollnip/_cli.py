@@ -8,6 +8,8 @@ need them, so a lubrication job starts fast.
 
 from __future__ import annotations
 
+import contextlib
+import os
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -16,10 +18,11 @@ from typing import Any
 import click
 
 from ._errors import RollnipError
+from ._models import FEM_MESHES, MODELS
 from ._version import __version__
 
-COVER_CHOICES = ("rigid", "spring", "sls", "thin-layer", "elastic", "viscoelastic")
-MODEL_CHOICES = ("lubrication", "fem")
+COVER_CHOICES = tuple(dict.fromkeys(c for m in MODELS.values() for c in m.covers))
+MODEL_CHOICES = tuple(MODELS)
 
 # CLI flag -> group name
 GROUP_FLAGS = {
@@ -54,7 +57,8 @@ def model_options(func: Callable[..., Any]) -> Callable[..., Any]:
         click.option("--model", type=click.Choice(MODEL_CHOICES), default=None,
                      help="lubrication (Reynolds equation) or fem (2D). Default lubrication."),
         click.option("--cover", type=click.Choice(COVER_CHOICES), default=None,
-                     help="Cover model. Default sls."),
+                     help="Cover model. Lubrication: rigid, spring, sls (default), thin-layer; "
+                          "2D: rigid, elastic, viscoelastic (default)."),
         click.option("--n-cells", "n_cells", type=int, default=None,
                      help="Lubrication grid cells (default 400)."),
     ]
@@ -64,62 +68,83 @@ def model_options(func: Callable[..., Any]) -> Callable[..., Any]:
 
 
 def _resolve(case: str | None, model: str | None, cover: str | None,
-             flags: dict[str, str | None], n_cells: int | None
-             ) -> tuple[str, str, dict[str, str | float], Any, dict[str, Any]]:
-    """Merge the case file and the flags (flags win): model, cover, group values, the
-    dimensional case if any, numerics."""
-    from ._io import groups_from_case, read_case
+             flags: dict[str, str | None], n_cells: int | None, mesh: str | None,
+             modes: str | None, *, grid: bool = False) -> tuple[Any, dict[str, list[float]]]:
+    """The case of a command: the TOML file (if any) with the flags over it.
 
-    data = read_case(case) if case else {"model": {}, "groups": {}, "dimensional": {},
-                                         "numerics": {}}
-    model = model or data["model"].get("name", "lubrication")
-    cover = cover or data["model"].get("cover", "sls")
-    if model not in MODEL_CHOICES:
-        raise click.BadParameter(f"unknown model {model!r}", param_hint="model")
-    if cover not in COVER_CHOICES:
-        raise click.BadParameter(f"unknown cover {cover!r}", param_hint="cover")
-    groups, dim = groups_from_case(data, cover)
-    values: dict[str, str | float] = dict(groups)
-    values.update(data.get("grid", {}))
-    for flag, name in GROUP_FLAGS.items():
-        if flags.get(flag) is not None:
-            values[name] = flags[flag]  # type: ignore[assignment]
-    numerics = dict(data["numerics"])
-    if n_cells is not None:
-        numerics["n_cells"] = n_cells
-    return model, cover, values, dim, numerics
-
-
-def _lubrication_options(numerics: dict[str, Any]) -> Any:
+    Returns the :class:`rollnip.Case` at the first value of every group and the values
+    of each group given (``grid``: lists and ranges allowed, and a TOML ``[grid]``).
+    """
+    from ._case import case_from_tables, read_case_file, read_modes
     from ._errors import InputError
-    from .lubrication import LubricationOptions
-
-    known = {"n_cells", "grading", "gap_shape"}
-    bad = set(numerics) - known
-    if bad:
-        raise InputError(f"numerics.{sorted(bad)[0]}",
-                         f"unknown option; known: {', '.join(sorted(known))}")
-    return LubricationOptions(**numerics)
-
-
-def _lubrication_cover(cover: str) -> str:
-    from ._errors import InputError
-
-    if cover in ("elastic", "viscoelastic"):
-        raise InputError("cover", f"the {cover} cover belongs to the 2D model (--model fem); "
-                                  "the lubrication covers are rigid, spring, sls, thin-layer")
-    return cover
-
-
-def _single(name: str, value: str | float) -> float:
     from .studies import parse_values
 
-    v = parse_values(name, value)
-    if len(v) != 1:
-        from ._errors import InputError
+    tables: dict[str, dict[str, Any]] = (read_case_file(case) if case else {})
+    if tables.get("grid") and not grid:
+        raise InputError("case [grid]", "a [grid] table belongs to a study: rollnip sweep")
+    values: dict[str, list[float]] = {k: parse_values(k, v)
+                                      for k, v in tables.get("grid", {}).items()}
+    for flag, name in GROUP_FLAGS.items():
+        if flags.get(flag) is not None:
+            values[name] = parse_values(name, flags[flag])  # type: ignore[arg-type]
+    if not grid:
+        for name, vals in values.items():
+            if len(vals) != 1:
+                raise InputError(name, f"takes one value here, got {len(vals)} "
+                                       "(a list or range is a study: rollnip sweep)")
+    numerics: dict[str, Any] = {}
+    chosen = model or tables.get("model", {}).get("name", "lubrication")
+    if n_cells is not None:
+        if chosen == "fem":
+            raise InputError("n_cells", "sets the lubrication grid; the 2D model's mesh is "
+                                        "--mesh coarse|default|fine")
+        numerics["n_cells"] = n_cells
+    if mesh is not None:
+        if chosen != "fem":
+            raise InputError("mesh", "sets the 2D model's mesh (--model fem); the "
+                                     "lubrication grid is --n-cells")
+        numerics["mesh"] = mesh
+    overrides: dict[str, Any] = {k: v[0] for k, v in values.items()}
+    series = read_modes(modes, "modes") if modes is not None else None
+    base = case_from_tables(tables, Path(case).parent if case else None, model=model,
+                            cover=cover, numerics=numerics, modes=series, **overrides)
+    return base, values
 
-        raise InputError(name, f"takes one value here, got {len(v)} (use rollnip sweep)")
-    return v[0]
+
+def _notices(case: Any, given: set[str]) -> list[str]:
+    """One line for each input given that this model and cover do not use."""
+    out = []
+    for name in sorted(given):
+        if name not in case.used_groups:
+            why = ("the relaxation spectrum (--modes) replaces it" if case.modes is not None
+                   and name in ("ratio", "de") else
+                   f"the {case.model} model's {case.cover} cover does not use it")
+            out.append(f"rollnip: note: {name} has no effect here ({why})")
+    return out
+
+
+def _prepare_out(out: str | None) -> Path | None:
+    """The output directory, checked before any work: writable, and not a study store."""
+    if out is None:
+        return None
+    from ._errors import InputError
+
+    if not out.strip():
+        raise InputError("out", "is empty; give a directory")
+    path = Path(out)
+    if path.exists() and not path.is_dir():
+        raise InputError("out", f"{out} exists and is not a directory")
+    if (path / "study.json").exists():
+        raise InputError("out", f"{out} is a study directory (rollnip sweep); choose another "
+                                "directory for one result")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        probe = path / f".rollnip-write-test-{os.getpid()}"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise InputError("out", f"cannot write into {out}: {exc.strerror or exc}") from None
+    return path
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -136,195 +161,87 @@ def cli() -> None:
 @model_options
 @group_options
 @click.option("--load", type=float, default=None,
-              help="Prescribed load per unit width W/(mu V): solve for H0 instead.")
+              help="Prescribed load per unit width W/(mu V) > 0: solve for H0 instead.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
-@click.option("--out", type=click.Path(file_okay=False), default=None,
-              help="Directory for the result files (summary, profiles, inputs, plot).")
-@click.option("--mesh", type=click.Choice(["coarse", "default", "fine"]), default="default",
-              help="Mesh of the 2D model.")
+@click.option("--out", default=None,
+              help="Directory for the result files (result.json, profile.csv, inputs.json, "
+                   "pressure_gap.png; VTU for the 2D model).")
+@click.option("--mesh", type=click.Choice(FEM_MESHES), default=None,
+              help="Mesh of the 2D model (default: default).")
 @click.option("--modes", type=click.Path(dir_okay=False), default=None,
-              help="2D viscoelastic cover: a TOML relaxation spectrum (beta0, betas relative, "
-                   "times as Deborah numbers) instead of --ratio/--de.")
+              help="2D viscoelastic cover: a TOML relaxation spectrum (beta0, betas relative "
+                   "to the total, times as Deborah numbers) instead of --ratio/--de.")
 def solve(case: str | None, model: str | None, cover: str | None, n_cells: int | None,
-          load: float | None, as_json: bool, out: str | None, mesh: str, modes: str | None,
-          **flags: str | None) -> None:
+          load: float | None, as_json: bool, out: str | None, mesh: str | None,
+          modes: str | None, **flags: str | None) -> None:
     """Solve one nip (CASE: optional TOML case file; flags override it)."""
-    model, cover, values, dim, numerics = _resolve(case, model, cover, flags, n_cells)
-    if model == "fem":
-        _solve_fem(cover, values, load, as_json, out, mesh, numerics, modes)
-        return
-    if modes is not None:
-        from ._errors import InputError
+    from ._models import solve as solve_case
 
-        raise InputError("modes", "a relaxation spectrum needs the 2D model (--model fem)")
-    from ._params import NipParameters
-    from .lubrication import solve_for_load, solve_lubrication
-
-    cover = _lubrication_cover(cover)
-    params = NipParameters(**{k: _single(k, v) for k, v in values.items()})
-    options = _lubrication_options(numerics)
-    if load is not None:
-        res = solve_for_load(params, cover, load, options=options)
-    else:
-        res = solve_lubrication(params, cover, options)
-    if not res.converged:
-        from ._errors import ConvergenceError
-
-        raise ConvergenceError(f"Newton did not converge: {res.newton.message}")
-    summary = res.summary()
-    if out is not None:
-        _write_solve(Path(out), res, summary, cover, dim, numerics, load)
+    the_case, _ = _resolve(case, model, cover, flags, n_cells, mesh, modes)
+    for line in _notices(the_case, {k for k, v in flags.items() if v is not None}):
+        click.echo(line, err=True)
+    directory = _prepare_out(out)
+    with _progress_on_terminal():
+        res = solve_case(the_case, load=load)
+    if directory is not None:
+        res.write(directory, inputs={"command": "solve", "load": load, "case_file": case,
+                                     "modes_file": modes})
     if as_json:
         from ._io import to_json
 
-        click.echo(to_json(summary))
+        click.echo(to_json(res.summary()))
     else:
-        _print_case(res.params, dim)
-        _print_summary(summary)
+        _print_case(res.case)
+        _print_summary(res)
+        if directory is not None:
+            click.echo(f"files: {directory}")
 
 
-def _write_solve(out: Path, res: Any, summary: dict[str, Any], cover: str, dim: Any,
-                 numerics: dict[str, Any], load: float | None) -> None:
-    from ._io import atomic_write_text, csv_text, to_json, write_inputs
-    from ._plotting import plot_pressure_and_gap
+def _progress_on_terminal() -> Any:
+    """Progress lines on stderr while a solve runs, when stderr is a terminal."""
+    from .numerics.progress import report_to
 
-    write_inputs(out, {"command": "solve", "model": "lubrication", "cover": cover,
-                       "groups": res.params.as_dict(), "load": load,
-                       "dimensional": dim.as_dict() if dim else None, "numerics": numerics})
-    atomic_write_text(out / "result.json", to_json(summary) + "\n")
-    atomic_write_text(out / "profile.csv", csv_text({"x": res.x, "p": res.p, "h": res.h,
-                                                     "d": res.d}))
-    plot_pressure_and_gap([res], out / "pressure_gap.png",
-                          title=f"lubrication, {cover} cover, H0/R = {res.params.h0:g}")
+    if not sys.stderr.isatty():
+        return contextlib.nullcontext()
+    return report_to(lambda line: click.echo(f"\r{line}\033[K", err=True, nl=False),
+                     after=2.0, done=lambda: click.echo("", err=True))
 
 
-FEM_EXTENT = 0.3  # the 2D model's default domain (q* within ~0.5% of extent 0.5 at the base case)
-
-
-def _solve_fem(cover: str, values: dict[str, str | float], load: float | None, as_json: bool,
-               out: str | None, mesh: str, numerics: dict[str, Any],
-               modes: str | None = None) -> None:
-    """The 2D model: rigid rolls (Navier-Stokes only), or the coupled nip with an
-    elastic or viscoelastic Christensen cover."""
-    from ._errors import InputError
-    from ._params import NipParameters
-
-    if cover in ("spring", "sls", "thin-layer"):
-        raise InputError("cover", f"the {cover} cover is a lubrication model (--model "
-                                  "lubrication); the 2D covers are rigid, elastic, viscoelastic")
-    if numerics:
-        raise InputError(f"numerics.{sorted(numerics)[0]}", "the 2D model takes --mesh only")
-    values = {"extent": FEM_EXTENT, **values}
-    params = NipParameters(**{k: _single(k, v) for k, v in values.items()})
-    if cover == "rigid":
-        if load is not None:
-            raise InputError("load", "rigid rolls: the gap sets the load; give --h0")
-        if params.h0 <= 0.0:
-            raise InputError("h0", f"rigid rolls cannot interfere: H0/R = {params.h0:g} "
-                                   "must be > 0")
-        from .fem import solve_rigid_fem
-
-        rigid = solve_rigid_fem(params.h0, params.extent, re=params.re,
-                                speed_ratio=params.speed_ratio, radius_a=params.radius_ratio,
-                                mesh=mesh)
-        summary = rigid.summary()
-        profile = {"x": rigid.x_wall, "p": rigid.p_wall}
-        write_vtu: Any = lambda prefix: rigid.write_vtu(f"{prefix}_liquid.vtu")  # noqa: E731
-        plotted = None
-    else:
-        if params.radius_ratio != 1.0:
-            raise InputError("radius_ratio", "the coupled 2D model has equal radii for now")
-        from .lubrication import check_cover_can_absorb
-
-        check_cover_can_absorb(params, cover)  # 2 H0 must stay below the cover thickness
-        from . import ehl
-
-        material = None
-        if modes is not None:
-            material = _read_modes(modes)
-        de = None if cover == "elastic" else params.de
-        kwargs: dict[str, Any] = dict(cover=cover, extent=params.extent, re=params.re,
-                                      speed_ratio=params.speed_ratio, mesh=mesh,
-                                      modes=material)
-        if load is not None:
-            nip = ehl.solve_for_load(load, params.es, params.ratio, de, params.thickness,
-                                     h0_guess=params.h0, **kwargs)
-        else:
-            nip = ehl.solve_nip(params.h0, params.es, params.ratio, de, params.thickness,
-                                **kwargs)
-        summary = nip.summary()
-        profile = {"x": nip.x, "p": nip.pressure, "h": nip.film,
-                   "surface_normal_displacement": nip.surface_normal_displacement}
-        write_vtu = nip.write_vtu
-        plotted = _NipProfile(nip, f"2D, {cover} cover")
-    if out is not None:
-        from ._io import atomic_write_text, csv_text, to_json, write_inputs
-
-        directory = Path(out)
-        write_inputs(directory, {"command": "solve", "model": "fem", "cover": cover,
-                                 "groups": params.as_dict(), "mesh": mesh, "load": load,
-                                 "modes": modes})
-        atomic_write_text(directory / "result.json", to_json(summary) + "\n")
-        atomic_write_text(directory / "profile.csv", csv_text(profile))
-        write_vtu(str(directory / "nip"))
-        if plotted is not None:
-            from ._plotting import plot_pressure_and_gap
-
-            plot_pressure_and_gap([plotted], directory / "pressure_gap.png",
-                                  title=f"2D model, {cover} cover, H0/R = {summary['h0']:g}")
-    if as_json:
-        from ._io import to_json
-
-        click.echo(to_json(summary))
-    else:
-        _print_case(params, None)
-        _print_summary(summary)
-
-
-def _read_modes(path: str) -> Any:
-    """A relaxation spectrum from TOML: beta0, betas, times at the top level or in a
-    [cover.material] table (dimensionless: moduli relative, times as Deborah numbers)."""
-    import tomllib
-
-    from ._errors import InputError
-    from .cover import prony_from_toml
-
-    try:
-        with open(path, "rb") as fh:
-            data = tomllib.load(fh)
-    except (OSError, tomllib.TOMLDecodeError) as exc:
-        raise InputError("modes", f"cannot read {path}: {exc}") from None
-    table = data if "beta0" in data else data.get("cover", {}).get("material", data)
-    try:
-        return prony_from_toml(table)
-    except InputError as exc:
-        raise InputError("modes", f"{path}: {exc}") from None
-
-
-class _NipProfile:
-    """A 2D result seen as a pressure/film profile (for the plots)."""
-
-    def __init__(self, nip: Any, label: str) -> None:
-        self.label, self.cover = label, nip.cover
-        self.x, self.p, self.h, self.q_star = nip.x, nip.pressure, nip.film, nip.q_star
-
-
-def _print_case(params: Any, dim: Any) -> None:
-    if dim is not None:
+def _print_case(case: Any) -> None:
+    if case.dimensional is not None:
         click.echo("inputs (SI):")
-        for k, v in dim.as_dict().items():
+        for k, v in case.dimensional.as_dict().items():
             if v is not None:
-                click.echo(f"  {k:18s} {v:.6g}")
+                click.echo(f"  {k:18s} {_fmt(v)}")
+    click.echo(f"model: {case.model}, {case.cover} cover")
     click.echo("groups:")
-    for k, v in params.as_dict().items():
+    for k, v in case.groups().items():
         click.echo(f"  {k:18s} {v:.6g}")
+    spectrum = case.describe_modes()
+    if spectrum is not None:
+        click.echo(f"  {'relaxation modes':18s} {spectrum}")
 
 
-def _print_summary(summary: dict[str, Any]) -> None:
+def _fmt(v: Any) -> str:
+    if isinstance(v, (tuple, list)):
+        return ", ".join(f"{x:.6g}" for x in v)
+    return f"{v:.6g}"
+
+
+def _print_summary(res: Any) -> None:
+    summary = res.summary()
     click.echo("results:")
-    for k in ("q_star", "load", "p_max", "x_p_max", "h_min", "x_h_min", "newton_iterations"):
+    for k in ("q_star", "load", "p_max", "x_p_max", "h_min", "x_h_min", "h0",
+              "newton_iterations"):
         v = summary[k]
         click.echo(f"  {k:18s} {v:.6g}" if isinstance(v, float) else f"  {k:18s} {v}")
+    si = summary.get("si")
+    if si:
+        from ._result import SI_UNITS
+
+        click.echo("results (SI):")
+        for k, v in si.items():
+            click.echo(f"  {k:18s} {v:.6g} {SI_UNITS[k]}")
 
 
 @cli.command()
@@ -338,36 +255,31 @@ def _print_summary(summary: dict[str, Any]) -> None:
 @click.option("--engine", type=click.Choice(["serial", "processes", "dask"]), default=None,
               help="serial, processes (default) or dask (implied by --workers/--scheduler).")
 @click.option("--retry-failed", is_flag=True, help="Solve again the points that failed before.")
-@click.option("--mesh", type=click.Choice(["coarse", "default", "fine"]), default="coarse",
-              show_default=True, help="Mesh of the 2D model.")
+@click.option("--mesh", type=click.Choice(FEM_MESHES), default=None,
+              help="Mesh of the 2D model (default: coarse in a study).")
 @click.option("--progress/--no-progress", default=True, help="Progress bar on stderr.")
 def sweep(case: str | None, model: str | None, cover: str | None, n_cells: int | None,
           out: str, workers: int | None, scheduler: str | None, engine: str | None,
-          retry_failed: bool, mesh: str, progress: bool, **flags: str | None) -> None:
+          retry_failed: bool, mesh: str | None, progress: bool, **flags: str | None) -> None:
     """Sweep a grid of groups: each flag takes a value, a list a,b,c or a range START:STOP:N.
 
     The grid is the product; branches along H0 (or the first swept group) are solved by
     continuation, in parallel. CASE may be a TOML study file with a [grid] table.
     """
     from ._errors import ConvergenceError, InputError
-    from ._params import NipParameters
-    from .studies import StudySpec, parse_values, run_study
+    from .studies import StudySpec, run_study
 
-    model, cover, values, dim, numerics = _resolve(case, model, cover, flags, n_cells)
-    if model == "fem":
-        if cover not in ("elastic", "viscoelastic"):
-            raise InputError("cover", "studies of the 2D model take the elastic or "
-                                      "viscoelastic cover")
-        values = {"extent": FEM_EXTENT, **values}
-        numerics = {"mesh": mesh, **numerics}
-    else:
-        cover = _lubrication_cover(cover)
-        _lubrication_options(numerics)  # check the numerics before any work
-    grid = {k: parse_values(k, v) for k, v in values.items()}
-    base = NipParameters(**{k: v[0] for k, v in grid.items()})
-    spec = StudySpec(cover=cover, grid={k: tuple(v) for k, v in grid.items() if len(v) > 1
-                                        or k == "h0"}, base=base, model=model,
-                     numerics=numerics)
+    base, values = _resolve(case, model, cover, flags, n_cells, mesh, None, grid=True)
+    if base.model == "fem" and "mesh" not in base.numerics:  # studies default to coarse
+        base = base.replace(numerics={**base.numerics, "mesh": "coarse"})
+    if base.modes is not None:
+        raise InputError("modes", "a study sweeps ratio and De; a relaxation spectrum is for "
+                                  "rollnip solve")
+    for line in _notices(base, set(values)):
+        click.echo(line, err=True)
+    spec = StudySpec(cover=str(base.cover), grid={k: tuple(v) for k, v in values.items()
+                                                  if len(v) > 1 or k == "h0"},
+                     base=base.params, model=base.model, numerics=dict(base.numerics))
     if engine is None:
         engine = "dask" if (workers is not None or scheduler) else "processes"
     if engine != "dask" and scheduler:

@@ -10,7 +10,7 @@
 S = 1 and L/R = 0.05 throughout, as in the paper. The model that computes a figure is
 a :class:`FigureModel`: a name and a ``branch(params, parameter, values)`` callable
 returning results with ``q_star``, ``x``, ``p`` and ``h``. The lubrication stand-in
-uses the ``sls`` cover with the same groups (PHYSICS.md section 4); the 2D model
+uses the ``sls`` cover with the same groups (docs/physics.md, section 2); the 2D model
 plugs in the same way. (Fig. 6, the deformed domains, needs the 2D model.)
 """
 

@@ -1,29 +1,13 @@
-"""Input files and result files (the edges of the program).
-
-* Case files are TOML (parsed with :mod:`tomllib`, nothing hand-rolled)::
-
-      [model]
-      name = "lubrication"        # or "fem"
-      cover = "sls"
-
-      [groups]                    # dimensionless groups (rollnip.NipParameters)
-      h0 = -2e-3
-      es = 1e-4
-
-      [dimensional]               # or SI units (rollnip.DimensionalCase); not both
-      viscosity = 0.1
-      ...
-
-      [numerics]                  # model options, e.g. n_cells = 400
-
-      [grid]                      # studies (rollnip sweep): group = "START:STOP:N",
-      h0 = "4e-3:-4e-3:41"        # "a,b,c", a number or a list
+"""Result files (the output edge of the program): JSON, CSV, netCDF-3, atomic writes.
 
 * Every run writes ``inputs.json`` (fully resolved inputs, package version, date)
   next to its results; files are written atomically (temporary file + rename),
-  so an interrupted run never leaves a half-written result.
+  so an interrupted run never leaves a half-written result, and with the
+  permissions the user's umask gives any new file.
 * Tables are CSV and netCDF-3 (written with :mod:`scipy.io`, readable by
   ``xarray.open_dataset``), so a lubrication run needs no heavy import.
+
+Case files (TOML) are read by :mod:`rollnip._case`.
 """
 
 from __future__ import annotations
@@ -35,72 +19,14 @@ import json
 import math
 import os
 import tempfile
-import tomllib
 from collections.abc import Mapping, Sequence
-from dataclasses import fields
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ._errors import InputError
-from ._params import DimensionalCase, NipParameters
 from ._version import __version__
-
-CASE_SECTIONS = ("model", "groups", "dimensional", "numerics", "grid")
-
-
-def read_case(path: str | os.PathLike[str]) -> dict[str, dict[str, Any]]:
-    """Read and check the sections of a TOML case file (values are checked later)."""
-    p = Path(path)
-    try:
-        with p.open("rb") as fh:
-            data = tomllib.load(fh)
-    except FileNotFoundError:
-        raise InputError("case", f"no such file: {p}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError("case", f"{p} is not valid TOML: {exc}") from None
-    except OSError as exc:
-        raise InputError("case", f"cannot read {p}: {exc.strerror}") from None
-    unknown = set(data) - set(CASE_SECTIONS)
-    if unknown:
-        raise InputError(f"case [{sorted(unknown)[0]}]",
-                         f"unknown section in {p}; known: {', '.join(CASE_SECTIONS)}")
-    for name, section in data.items():
-        if not isinstance(section, dict):
-            raise InputError(f"case {name}", f"must be a [{name}] table in {p}")
-    for name, value in data.get("grid", {}).items():
-        if isinstance(value, list):
-            data["grid"][name] = ",".join(repr(float(v)) for v in value)
-    if "groups" in data and "dimensional" in data:
-        raise InputError("case [dimensional]", "give [groups] or [dimensional], not both")
-    return {k: dict(data.get(k, {})) for k in CASE_SECTIONS}
-
-
-
-def groups_from_case(case: Mapping[str, Mapping[str, Any]], cover: str
-                     ) -> tuple[dict[str, float], DimensionalCase | None]:
-    """Group values from a case's [groups] or [dimensional] section."""
-    if case.get("dimensional"):
-        known = {f.name for f in fields(DimensionalCase)}
-        bad = set(case["dimensional"]) - known
-        if bad:
-            raise InputError(f"dimensional.{sorted(bad)[0]}",
-                             f"unknown input; known: {', '.join(sorted(known))}")
-        try:
-            dim = DimensionalCase(**case["dimensional"])
-        except TypeError as exc:
-            raise InputError("dimensional", str(exc)) from None
-        cover_kind = {"rigid": "rigid", "spring": "spring", "sls": "sls",
-                      "thin-layer": "thin-layer"}.get(cover, "christensen")
-        return dim.to_parameters(cover_kind).as_dict(), dim
-    groups = dict(case.get("groups", {}))
-    known = {f.name for f in fields(NipParameters)}
-    bad = set(groups) - known
-    if bad:
-        raise InputError(f"groups.{sorted(bad)[0]}", f"unknown group; known: {', '.join(known)}")
-    return groups, None
 
 
 def jsonable(v: Any) -> Any:
@@ -125,14 +51,24 @@ def provenance() -> dict[str, Any]:
             "written": datetime.now(UTC).isoformat(timespec="seconds")}
 
 
+def _file_mode() -> int:
+    """The mode a new file gets here (0666 less the umask): temporary files start as
+    0600, and a result must not stay private when the user's umask says otherwise."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
 def atomic_write_bytes(path: Path, data: bytes) -> None:
-    """Write a file so that it is either complete or absent (temp file + rename)."""
+    """Write a file so that it is either complete or absent (temp file + rename), with
+    the permissions of any other new file."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
             fh.flush()
+            os.fchmod(fh.fileno(), _file_mode())
             os.fsync(fh.fileno())
         os.replace(tmp, path)
     except BaseException:
@@ -197,6 +133,7 @@ def write_netcdf_grid(path: Path, dims: Sequence[str], coords: Mapping[str, Sequ
                 kind = "b" if a.dtype == np.int8 else "f8"
                 var = nc.createVariable(name, kind, vdims)
                 var[...] = a
+        os.chmod(tmp, _file_mode())
         os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(OSError):

@@ -1,6 +1,6 @@
 """Dimensionless groups of a forward-roll nip, and their dimensional origin.
 
-Scales (PHYSICS.md section 1): length R = R_B (radius of the covered roll B),
+Scales (docs/physics.md, section 1): length R = R_B (radius of the covered roll B),
 velocity V = V_B, liquid stress mu V / R. The groups:
 
 =============  =====================================================
@@ -106,7 +106,7 @@ class DimensionalCase:
       of the thin incompressible layer.
     * ``spring_stiffness`` K [Pa/m]: Winkler stiffness per unit area (K0 + K1) of the
       ``spring`` and ``sls`` covers. An incompressible bonded layer has none
-      (PHYSICS.md section 3), so it is not derived from G.
+      (docs/physics.md, section 3.3), so it is not derived from G.
 
     ``gap`` is the clearance 2 H0 between the undeformed rolls [m]; negative for an
     interference.
@@ -120,29 +120,55 @@ class DimensionalCase:
     speed_a: float | None = None     # V_A [m/s]; default V_B
     radius_a: float | None = None    # R_A [m]; default R_B
     shear_modulus: float | None = None      # G [Pa]
+    shore_a: float | None = None            # Shore A hardness, instead of G (Gent 1958)
     spring_stiffness: float | None = None   # K0 + K1 [Pa/m]
     ratio: float = 0.0
-    relaxation_time: float = math.inf       # lambda [s]
+    relaxation_time: float | tuple[float, ...] = math.inf  # lambda [s]; several: a spectrum
     density: float = 1000.0                 # rho [kg/m^3]
-    extent: float = 0.25                    # inlet/outlet at -/+ extent R_B
+    extent: float | None = None             # inlet/outlet at -/+ extent R_B (model default)
 
     def __post_init__(self) -> None:
-        positive = ("viscosity", "speed_b", "radius_b", "cover_thickness", "density",
-                    "relaxation_time")
+        positive = ("viscosity", "speed_b", "radius_b", "cover_thickness", "density")
         for f in fields(self):
             v = getattr(self, f.name)
             if v is None:
                 continue
+            if f.name == "relaxation_time" and isinstance(v, (list, tuple)):
+                times = tuple(_finite(f.name, t) for t in v)
+                if not times or any(not t > 0.0 for t in times):
+                    raise InputError(f.name, f"every relaxation time must be > 0, got {v}")
+                object.__setattr__(self, f.name, times[0] if len(times) == 1 else times)
+                continue
             v = _finite(f.name, v)
             object.__setattr__(self, f.name, v)
-            if f.name in positive and not v > 0.0:
+            if f.name in positive + ("relaxation_time",) and not v > 0.0:
                 raise InputError(f.name, f"must be > 0, got {v}")
-        for name in ("speed_a", "radius_a", "shear_modulus", "spring_stiffness"):
+        for name in ("speed_a", "radius_a", "shear_modulus", "spring_stiffness", "extent"):
             v = getattr(self, name)
             if v is not None and not v > 0.0:
                 raise InputError(name, f"must be > 0, got {v}")
+        if self.shore_a is not None and not 0.0 < self.shore_a < 100.0:
+            raise InputError("shore_a", f"a Shore A hardness is in (0, 100), got {self.shore_a}")
+        if self.shore_a is not None and self.shear_modulus is not None:
+            raise InputError("shore_a", "give shear_modulus or shore_a, not both")
+        if not 0.0 <= self.ratio < 1.0:
+            raise InputError("ratio", f"beta1/(beta0+beta1) must be in [0, 1), got {self.ratio}")
         if self.cover_thickness >= self.radius_b:
             raise InputError("cover_thickness", "must be smaller than the roll radius radius_b")
+
+    @property
+    def modulus(self) -> float | None:
+        """The small-strain shear modulus G [Pa]: given, or from the Shore A hardness by
+        Gent's relation (G = E/3 for an incompressible rubber)."""
+        if self.shore_a is not None:
+            from .materials import shore_a_to_modulus
+
+            return float(shore_a_to_modulus(self.shore_a)) * 1e6 / 3.0
+        return self.shear_modulus
+
+    @property
+    def speed_a_value(self) -> float:
+        return self.speed_a if self.speed_a is not None else self.speed_b
 
     def to_parameters(self, cover: str = "christensen") -> NipParameters:
         """The groups for a cover model: ``christensen`` (2D), ``thin-layer``,
@@ -158,25 +184,46 @@ class DimensionalCase:
                                  "not derived from the shear modulus (or use cover thin-layer)")
             es = mu * v / (self.spring_stiffness * r * r)
         elif cover in ("thin-layer", "christensen", "elastic", "viscoelastic"):
-            if self.shear_modulus is None:
+            g = self.modulus
+            if g is None:
                 raise InputError("shear_modulus", f"the {cover} cover needs the rubber's "
-                                                  "shear modulus G [Pa]")
-            stiffness = (self.shear_modulus if cover == "thin-layer"
-                         else self.shear_modulus / (1.0 - self.ratio / 2.0))
+                                                  "shear modulus G [Pa] (or shore_a)")
+            stiffness = g if cover == "thin-layer" else g / (1.0 - self.ratio / 2.0)
             es = mu * v / (stiffness * r)
         else:
             raise InputError("cover", f"unknown cover {cover!r}")
+        times = self.relaxation_times
         return NipParameters(
             h0=self.gap / 2.0 / r,
             es=es,
             ratio=self.ratio,
-            de=self.relaxation_time * v / r,
+            de=times[0] * v / r if len(times) == 1 else 1.0,
             thickness=self.cover_thickness / r,
             speed_ratio=(self.speed_a if self.speed_a is not None else v) / v,
             re=self.density * v * r / mu,
             radius_ratio=(self.radius_a if self.radius_a is not None else r) / r,
-            extent=self.extent,
+            extent=0.25 if self.extent is None else self.extent,
         )
+
+    @property
+    def relaxation_times(self) -> tuple[float, ...]:
+        t = self.relaxation_time
+        return tuple(t) if isinstance(t, tuple) else (float(t),)
+
+    def to_groups(self, cover: str) -> tuple[dict[str, float], Any]:
+        """The groups for a cover kind (:meth:`to_parameters`; ``extent`` left out when
+        not given, so the model's default applies) and, for several relaxation times,
+        the dimensionless spectrum (``ratio`` split equally over the modes)."""
+        groups = self.to_parameters(cover).as_dict()
+        if self.extent is None:
+            del groups["extent"]
+        times = self.relaxation_times
+        if len(times) == 1:
+            return groups, None
+        from .materials import PronySeries
+
+        v, r = self.speed_b, self.radius_b
+        return groups, PronySeries.from_ratio(self.ratio, tuple(t * v / r for t in times))
 
     def flow_rate(self, q_star: float) -> float:
         """Volume flow per unit width Q [m^2/s] from q* = Q / (2 V R)."""

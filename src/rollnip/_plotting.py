@@ -31,24 +31,34 @@ def _save(fig: Any, path: Path) -> Path:
 
 
 def plot_pressure_and_gap(results: Sequence[Any], path: Path, title: str = "") -> Path:
-    """Pressure (top) and film thickness (bottom) along the nip, one line per result.
+    """Pressure (top), film thickness (middle) and cover deflection (bottom, where a
+    result has one) along the nip, one line per result.
 
-    Each result has ``x``, ``p``, ``h`` arrays and a ``label`` attribute or ``cover``.
+    Each result has ``x``, ``p``, ``h`` (and ``deflection``) arrays and a ``label``
+    attribute or ``cover``.
     """
-    fig = _figure(7.0, 6.0)
-    ax_p, ax_h = fig.subplots(2, 1, sharex=True)
+    deformable = [r for r in results if np.any(np.asarray(getattr(r, "deflection", 0.0)))]
+    rows = 3 if deformable else 2
+    fig = _figure(7.0, 7.5 if deformable else 6.0)
+    axes = fig.subplots(rows, 1, sharex=True)
+    ax_p, ax_h = axes[0], axes[1]
     for r in results:
         label = getattr(r, "label", None) or r.cover
         ax_p.plot(r.x, r.p, label=f"{label}: q* = {r.q_star:.4g}")
         ax_h.plot(r.x, r.h, label=label)
+        if r in deformable:
+            axes[2].plot(r.x, r.deflection, label=label)
     ax_p.set_ylabel(r"pressure $p R/(\mu V)$")
     ax_h.set_ylabel(r"film thickness $h/R$")
-    ax_h.set_xlabel(r"$x/R$")
+    axes[-1].set_xlabel(r"$x/R$")
     ax_h.set_yscale("log")
     ax_p.axhline(0.0, color="0.6", lw=0.5)
     ax_p.legend(fontsize=8)
     ax_p.set_title(title, fontsize=9)
-    for ax in (ax_p, ax_h):
+    if deformable:
+        axes[2].set_ylabel("cover deflection / R\n(> 0: opens the gap)", fontsize=9)
+        axes[2].axhline(0.0, color="0.6", lw=0.5)
+    for ax in axes:
         ax.grid(alpha=0.3)
     # zoom on the nip: where the film is within 20x its minimum
     h = np.concatenate([np.asarray(r.h) for r in results])

@@ -1,4 +1,4 @@
-"""Pure-function checks of the cover's constitutive laws (PHYSICS.md section 3)."""
+"""Pure-function checks of the cover's constitutive laws (docs/physics.md, section 3.3)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Structural checks of the rolling cover (PHYSICS.md section 3, issue 4)."""
+"""Structural checks of the rolling cover (docs/physics.md, section 3.3, issue 4)."""
 
 from __future__ import annotations
 
@@ -165,7 +165,7 @@ def test_short_wave_shear_and_pressure_give_exact_layer_displacements() -> None:
 
 
 def test_dry_indentation_pressure_reproduces_the_indenter_as_the_contact_widens() -> None:
-    # PHYSICS.md section 3: p = G (a^2 - x^2)^2 / (8 R_eff L^3), a = sqrt(6 R_eff d), a/L >> 1,
+    # docs/physics.md 3.3: p = G (a^2 - x^2)^2 / (8 R_eff L^3), a = sqrt(6 R_eff d), a/L >> 1,
     # must press the layer into the indenter's shape w = x^2 / (2 R_eff) - d. Loads scaled
     # by eps (small strain, the formula is linear theory).
     G, r_eff, L = 0.8, 0.5, 0.005

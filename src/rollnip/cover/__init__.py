@@ -15,6 +15,14 @@ See ``docs/cover.md``.
 
 from __future__ import annotations
 
+from ..materials import (
+    PronyFit,
+    PronySeries,
+    fit_prony,
+    plot_spectrum,
+    prony_from_toml,
+    shore_a_to_modulus,
+)
 from . import _jax  # noqa: F401  (first: float64 and the compilation cache)
 from ._christensen import (
     christensen_extra_stress,
@@ -33,14 +41,6 @@ from ._christensen import (
     polar_basis,
     to_polar,
     update_history,
-)
-from ._materials import (
-    PronyFit,
-    PronySeries,
-    fit_prony,
-    plot_spectrum,
-    prony_from_toml,
-    shore_a_to_modulus,
 )
 from ._rolling import (
     CoverMesh,

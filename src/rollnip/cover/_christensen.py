@@ -7,7 +7,7 @@ shape (element, quadrature point, ...). Tensors are 2x2 (plane strain,
 before them in history arrays, shaped ``(..., K, 2, 2)``.
 
 Christensen (1980), the paper's eq. 3, written for steady rolling on the
-stress-free reference annulus (PHYSICS.md section 3)::
+stress-free reference annulus (docs/physics.md, section 3.3)::
 
     sigma = -pi I + Fh [beta0 I + sum_k beta_k (Eh - Hh_k)] Fh^T
     Eh    = (Fh^T Fh - I) / 2
@@ -41,7 +41,7 @@ In the weak form the first Piola stress is ``P = Fh S - pi cof(Fh)`` with
 ``S = beta0 I + sum beta_k (Eh - Hh_k)`` and ``cof(F) = det(F) F^-T``
 (:func:`piola_stress`); ``P Fh^T = sigma`` where ``det Fh = 1``.
 
-Scales: stresses in units of ``beta0 + sum beta_k`` (PHYSICS.md section 1),
+Scales: stresses in units of ``beta0 + sum beta_k`` (docs/physics.md, section 1),
 times in R/V (so lambda_k is the Deborah number De_k); any consistent units
 work, nothing here depends on the scaling.
 """

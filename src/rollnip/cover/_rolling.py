@@ -1,6 +1,6 @@
 r"""Steady rolling of the viscoelastic cover on its stress-free reference sector.
 
-PHYSICS.md section 3. Lengths in R_B, stresses in ``beta0 + sum beta_k``,
+docs/physics.md, section 3.3. Lengths in R_B, stresses in ``beta0 + sum beta_k``,
 times in R_B/V (relaxation times are Deborah numbers ``De_k``). Roll B's
 centre is the origin of the cover's frame (the coupled model shifts it to
 ``(0, -H0 - 1)``); the nip is at the top, the surface moves in +x there.
@@ -69,10 +69,10 @@ from ..fem._element import (
     pressure_basis_physical,
 )
 from ..fem._mesh import element_connectivity, mesh_is_valid, nip_stations
+from ..materials import PronySeries
 from ..numerics.newton import NewtonOptions, NewtonResult, newton
 from . import _jax  # noqa: F401
 from ._christensen import cofactor, green_strain, history_coefficients, piola_stress
-from ._materials import PronySeries
 
 Array = Any
 LoadFunction = Callable[[np.ndarray], np.ndarray]
@@ -741,6 +741,34 @@ class RollingCoverProblem:
                                   self.gauss_points,
                                   mesh.stations.copy(), Xs + us, un, ut, vel, max_strain,
                                   newton_result, steps)
+
+    def quadrature_fields(self, x: np.ndarray, material: PronySeries | None = None
+                          ) -> dict[str, np.ndarray]:
+        """Fields at the 3x3 Gauss points of every element (for output; numpy arrays).
+
+        ``F (ne, 9, 2, 2)`` (``Fh``), ``cauchy (ne, 9, 2, 2)`` (``P Fh^T / det Fh``,
+        in-plane), ``history (ne, 9, K, 3)`` (local ``(tt, tR, RR)`` components, the
+        row march of the residual), ``Q (ne, 9, 2, 2)`` the local basis, ``pi (ne, 9)``,
+        ``points (ne, 9, 2)`` reference positions and ``weights (ne, 9)`` (Gauss weight
+        times the reference Jacobian determinant: ``sum weights = `` reference area).
+        ``material`` (same number of modes) replaces :attr:`material` for this call only
+        (a result of a parameter continuation that shares this problem).
+        """
+        m = self.material if material is None else _as_material(material)
+        if m.n_modes != self.n_modes:
+            raise InputError("material", f"need {self.n_modes} mode(s), got {m.n_modes}")
+        params = {"beta0": jnp.asarray(m.beta0), "betas": jnp.asarray(m.betas, dtype=float),
+                  "lams": jnp.asarray(m.times, dtype=float),
+                  "load": jnp.asarray(self.load, dtype=float)}
+        z = self.full(x)
+        F, sigma, H = (np.asarray(v) for v in _FIELDS(jnp.asarray(z), self._jdofs,
+                                                      *self._data[:6], params))
+        pc = z[self.n_u: self.n_u + self.n_p].reshape(-1, 3)
+        psi = pressure_basis_physical(self.gauss_points, self.X, np)  # (ne, 9, 3)
+        _, _, det, _ = map_to_physical(self.X, _SHAPE, _DSHAPE, np)
+        return {"F": F, "cauchy": sigma, "history": H, "Q": self.Q.copy(),
+                "pi": np.einsum("eqm,em->eq", psi, pc), "points": self.gauss_points.copy(),
+                "weights": _WQ * det}
 
     def _surface_velocity(self, x: np.ndarray) -> np.ndarray:
         """``Fh . W_h`` at the surface nodes, averaged over the (one or two) adjacent elements."""

@@ -24,6 +24,7 @@ from ._solve import (
     NipTrace,
     make_material,
     newton_at,
+    resume_nip,
     solve_nip,
     trace_nip,
     trace_parameter,
@@ -31,5 +32,5 @@ from ._solve import (
 
 __all__ = ["DEFAULT_NEWTON", "MESH_PRESETS", "CoupledNipProblem", "LoadedNip", "NipMesh",
            "NipResult", "NipTrace", "load_and_gradient", "make_material", "newton_at",
-           "nip_mesh_spec", "solve_for_load", "solve_nip", "trace_nip", "trace_parameter",
-           "PARAMETER_GROUPS"]
+           "nip_mesh_spec", "resume_nip", "solve_for_load", "solve_nip", "trace_nip",
+           "trace_parameter", "PARAMETER_GROUPS"]

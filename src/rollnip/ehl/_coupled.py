@@ -1,6 +1,6 @@
 r"""The monolithic elastohydrodynamic nip: liquid (Navier-Stokes) + rolling cover (Christensen).
 
-PHYSICS.md sections 2-3. One unknown vector ``y = [u_L | x_c]``:
+docs/physics.md, section 3. One unknown vector ``y = [u_L | x_c]``:
 
 * ``u_L``: every dof of the liquid (:class:`._liquid.SlidingGapProblem`, a
   :class:`~rollnip.fem.NavierStokesProblem` whose roll-A nodes stay above the
@@ -111,7 +111,7 @@ def nip_mesh_spec(mesh: str | tuple[int, int, int] = "default", extent: float = 
 
     ``nip_length`` grades the stations (``x = l sinh t``): element size ~``l dt``
     at the nip, growing like ``|x|``; the default 0.05 keeps the cover's surface
-    elements below L/2 (PHYSICS.md / docs/cover.md) across the contact at
+    elements below L/2 (docs/physics.md, docs/cover.md) across the contact at
     L/R = 0.05 on the default mesh.
     """
     if not 0.0 < extent < 0.9:

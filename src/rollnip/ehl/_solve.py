@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -28,13 +29,14 @@ from .._errors import ConvergenceError, InputError
 from .._summary import core_summary
 from ..cover import PronySeries
 from ..fem._linear import vector_norm
+from ..numerics import progress
 from ..numerics.continuation import ContinuationOptions, continuation
 from ..numerics.newton import NewtonOptions, NewtonResult, newton
 from ._coupled import CoupledNipProblem, NipMesh, nip_mesh_spec
 
 CoverKind = Literal["rigid", "elastic", "viscoelastic"]
 
-__all__ = ["NipResult", "NipTrace", "make_material", "solve_nip", "trace_nip",
+__all__ = ["NipResult", "NipTrace", "make_material", "resume_nip", "solve_nip", "trace_nip",
            "trace_parameter", "PARAMETER_GROUPS", "DEFAULT_NEWTON"]
 
 #: Newton tolerances of the coupled solve (absolute floor set by the pressure's round-off)
@@ -123,8 +125,24 @@ class NipResult:
         }
 
     def write_vtu(self, prefix: str) -> tuple[str, str]:
-        """``prefix_liquid.vtu`` (deformed gap) and ``prefix_cover.vtu`` (deformed cover)."""
+        """``prefix_liquid.vtu`` (deformed gap) and ``prefix_cover.vtu`` (deformed cover).
+
+        Liquid: point data ``velocity``, ``pressure`` (P1-disc at the nodes, averaged),
+        cell data ``pressure_centre``; units V, mu V / R. Cover (liquid frame, deformed
+        positions): point data ``displacement`` (nodal, Q2); cell data, the
+        quadrature-weighted element means of the Gauss-point fields
+        (:mod:`rollnip.ehl._fields`), tensors as 9 components (3x3 row-major, plane
+        strain): ``cauchy_stress`` (true stress, deformed configuration, zz =
+        ``beta0 / J - pi``), ``green_lagrange_strain`` ``(F^T F - I) / 2`` (reference
+        configuration), ``history_mode_k`` (the history ``H_k`` of relaxation mode k,
+        Cartesian components, a strain of the reference configuration; zeros for an
+        elastic mode), ``solid_pressure`` (the incompressibility multiplier ``pi``;
+        ``beta0`` when unloaded). **Cover stresses are in units of the cover's modulus
+        beta0 + sum beta_k** (divide by Es for mu V / R: the cover carries Es times
+        the liquid traction).
+        """
         from ..fem import VTK_QUAD9
+        from ._fields import cell_data, cover_fields
 
         if self.problem is None or self.state is None:
             raise InputError("vtu", "this result carries no solution fields")
@@ -145,9 +163,11 @@ class NipResult:
         cm = P.cover.mesh
         u = P.cover.displacement(xc)
         pts = cm.nodes + u + np.array([0.0, -1.0 - 2.0 * self.h0])
+        cells = cell_data(cover_fields(P.cover, xc, self.material))
         meshio.Mesh(np.column_stack([pts, np.zeros(cm.n_nodes)]),
                     [("quad9", cm.elements[:, VTK_QUAD9])],
                     point_data={"displacement": np.column_stack([u, np.zeros(cm.n_nodes)])},
+                    cell_data={k: [v] for k, v in cells.items()},
                     ).write(f_c)
         return f_l, f_c
 
@@ -173,9 +193,14 @@ class NipTrace:
         return np.array([r.q_star for r in self.results])
 
 
-def _nip_width(x: np.ndarray, p: np.ndarray, level: float = 0.1) -> float:
-    """Length of the x-range where p >= level * p_max (linear interpolation at the ends)."""
-    pm = float(np.max(p))
+def _nip_width(x: np.ndarray, p: np.ndarray, level: float = 0.1,
+               p_max: float | None = None) -> float:
+    """Length of the x-range where p >= level * p_max (linear interpolation at the ends).
+
+    ``p_max`` defaults to the largest nodal value (give the interpolated peak to
+    measure the level from it).
+    """
+    pm = float(np.max(p)) if p_max is None else float(p_max)
     if not pm > 0:
         return 0.0
     above = np.flatnonzero(p >= level * pm)
@@ -197,18 +222,22 @@ def _result(P: CoupledNipProblem, y: np.ndarray, h0: float, res: NewtonResult, c
     q = 0.5 * lq.section_fluxes(uL, b)
     k0 = int(np.argmin(np.abs(P.stations[0::2])))  # element end nearest x = 0
     x_w, p_w = lq.wall_pressure_a(uL, b)
-    kp = int(np.argmax(p_w))
     film = lq.gap(b)
-    kh = int(np.argmin(film))
+    # extremes between the nodes (parabolas, the lubrication models' _parabolic_peak):
+    # the pressure through the element ends (its P1 vertices), the film per element
+    from ._fields import film_minimum, wall_pressure_peak
+
+    x_pk, p_pk = wall_pressure_peak(x_w, p_w)
+    x_hk, h_mn = film_minimum(x_w, film)
     cres = P.cover.result(xc, res)
     spec = P.spec
     return NipResult(
         h0=float(h0), cover=cover, es=P.es, material=P.material, thickness=P.thickness,
         extent=spec.extent, re=P.re, speed_ratio=P.speed_ratio,
         mesh=(spec.n_x, spec.n_y, spec.n_r), q_star=float(q[k0]), q_star_sections=q,
-        load=lq.load_a(uL, b), force_a=lq.wall_force(uL, "a", b), p_max=float(p_w[kp]),
-        x_p_max=float(x_w[kp]), h_min=float(film[kh]), x_h_min=float(x_w[kh]),
-        nip_width=_nip_width(x_w, p_w), surface_flux=P.surface_flux(y, h0),
+        load=lq.load_a(uL, b), force_a=lq.wall_force(uL, "a", b), p_max=p_pk,
+        x_p_max=x_pk, h_min=h_mn, x_h_min=x_hk,
+        nip_width=_nip_width(x_w, p_w, p_max=p_pk), surface_flux=P.surface_flux(y, h0),
         max_strain=cres.max_strain, converged=res.converged,
         newton_iterations=res.iterations, newton=res, x=x_w, pressure=p_w, film=film,
         surface=b, surface_normal_displacement=cres.surface_normal_displacement,
@@ -246,7 +275,8 @@ def trace_nip(h0_values: Any, es: float, ratio: float = 0.0, de: float | None = 
               nip_length: float | None = None, modes: PronySeries | None = None,
               start_h0: float | None = None, guess: NipResult | None = None,
               options: ContinuationOptions | None = None, y_scale: float = 1.0,
-              raise_on_failure: bool = True) -> NipTrace:
+              raise_on_failure: bool = True,
+              on_result: Callable[[NipResult], None] | None = None) -> NipTrace:
     """Continue the coupled nip in H0 through ``h0_values`` (in the order given).
 
     Starts from ``guess`` (a converged :class:`NipResult` of the same problem) or
@@ -257,7 +287,8 @@ def trace_nip(h0_values: Any, es: float, ratio: float = 0.0, de: float | None = 
     (larger: steps measured more in H0). On failure raises
     :class:`ConvergenceError` naming the last converged gap,
     with the points already computed in ``.trace`` (or returns the partial
-    trace if ``raise_on_failure=False``).
+    trace if ``raise_on_failure=False``). ``on_result`` receives each result as
+    soon as it is solved (a study stores it at once).
     """
     t0 = time.perf_counter()
     values = [float(v) for v in np.atleast_1d(np.asarray(h0_values, dtype=float))]
@@ -288,10 +319,13 @@ def trace_nip(h0_values: Any, es: float, ratio: float = 0.0, de: float | None = 
 
     def on_point(pt: Any) -> None:
         results.append(_result(P, pt.y, pt.lam, pt.newton, kind, timings))
+        if on_result is not None:
+            on_result(results[-1])
 
-    cres = continuation(P.residual, P.jacobian, P.dF_dh0, y, lam, values, opts,
-                        admissible=P.admissible, linear_solver=P.linear_solver(),
-                        on_point=on_point, y_scale=y_scale * float(np.linalg.norm(y)))
+    with progress.stage("H0/R"):
+        cres = continuation(P.residual, P.jacobian, P.dF_dh0, y, lam, values, opts,
+                            admissible=P.admissible, linear_solver=P.linear_solver(),
+                            on_point=on_point, y_scale=y_scale * float(np.linalg.norm(y)))
     timings["total"] = time.perf_counter() - t0
     trace = NipTrace(tuple(results), cres.completed, cres.message, cres.last_converged,
                      cres.folds, cres.steps, cres.rejected_steps)
@@ -320,7 +354,7 @@ def solve_nip(h0: float, es: float, ratio: float = 0.0, de: float | None = None,
               nip_length: float | None = None, modes: PronySeries | None = None,
               guess: NipResult | None = None, start_h0: float = 4e-3,
               vtu: str | None = None) -> NipResult:
-    """The coupled elastohydrodynamic nip at H0/R = ``h0`` (PHYSICS.md sections 2-3).
+    """The coupled elastohydrodynamic nip at H0/R = ``h0`` (docs/physics.md, section 3).
 
     Newton directly (from ``guess`` or, at a positive gap, from the liquid at
     rest); if that fails or the gap is not positive, continuation in H0 from
@@ -361,13 +395,32 @@ def solve_nip(h0: float, es: float, ratio: float = 0.0, de: float | None = None,
     return out
 
 
+def resume_nip(state: np.ndarray, h0: float, es: float, ratio: float = 0.0,
+               de: float | None = None, thickness: float = 0.05, *,
+               cover: CoverKind | None = None, extent: float = 0.3, re: float = 0.0,
+               speed_ratio: float = 1.0, mesh: str | tuple[int, int, int] | NipMesh = "default",
+               nip_length: float | None = None, modes: PronySeries | None = None
+               ) -> NipResult | None:
+    """Newton at H0/R = ``h0`` from a stored state vector of the same problem (a study
+    resuming a branch); None if the state does not fit the problem or Newton fails."""
+    kind: CoverKind = cover or ("viscoelastic" if (de is not None or modes is not None)
+                                else "elastic")
+    P = _problem(kind, es, ratio, de, thickness, extent, re, speed_ratio, mesh, nip_length,
+                 modes)
+    if np.asarray(state).shape != (P.n,):
+        return None
+    res = newton_at(P, h0, np.asarray(state, dtype=float))
+    return _result(P, res.x, h0, res, kind, {}) if res.converged else None
+
+
 #: groups :func:`trace_parameter` continues in (Es and De in log scale)
 PARAMETER_GROUPS = ("es", "ratio", "de")
 
 
 def trace_parameter(start: NipResult, group: str, values: Any, *,
                     options: ContinuationOptions | None = None,
-                    raise_on_failure: bool = True) -> NipTrace:
+                    raise_on_failure: bool = True,
+                    on_result: Callable[[NipResult], None] | None = None) -> NipTrace:
     """Continue a converged nip at fixed H0 in ``es``, ``ratio`` or ``de`` through ``values``.
 
     ``es`` and ``de`` are continued in their logarithm (uniform steps per decade).
@@ -443,12 +496,15 @@ def trace_parameter(start: NipResult, group: str, values: Any, *,
     def on_point(pt: Any) -> None:
         setv(pt.lam)
         results.append(_result(P, pt.y, h0, pt.newton, kind, {}))
+        if on_result is not None:
+            on_result(results[-1])
 
     es0 = P.es
     try:
-        cres = continuation(F, J, F_lam, start.state, lam0, targets, opts,
-                            admissible=lambda y, lam: P.admissible(y, h0),
-                            linear_solver=P.linear_solver(), on_point=on_point)
+        with progress.stage(group, math.exp if log else float):
+            cres = continuation(F, J, F_lam, start.state, lam0, targets, opts,
+                                admissible=lambda y, lam: P.admissible(y, h0),
+                                linear_solver=P.linear_solver(), on_point=on_point)
     finally:  # the start's problem is the start's again
         P.es, P.material, P.cover.material = es0, mat0, mat0
     last = math.exp(cres.last_converged) if log else cres.last_converged

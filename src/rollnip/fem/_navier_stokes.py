@@ -17,7 +17,7 @@ Boundary conditions:
   isoparametric Q2 interpolation reproduces *exactly* on the discrete walls
   (it is linear in x), so no liquid leaks through them; roll B's nodal
   velocity is an input so the coupled model can pass the cover's.
-* inlet/outlet, ``outflow="traction_free"`` (default, PHYSICS.md section 2):
+* inlet/outlet, ``outflow="traction_free"`` (default, docs/physics.md, section 3.2):
   ``T n = -p_amb n``, the natural condition of the symmetric-stress form;
   ``p_amb = 0`` at both ends (fully submerged rolls). It also sets the shear
   stress to zero there, a thin boundary layer in the sheared film far from the

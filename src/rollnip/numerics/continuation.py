@@ -34,6 +34,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .._errors import InputError, RollnipError
+from . import progress
 from .newton import NewtonOptions, NewtonResult, default_linear_solver, newton
 
 Array = np.ndarray
@@ -238,6 +239,7 @@ def continuation(
                 y, lam = res.x, target
                 record(y, lam, res)
                 path.append(lam)
+                progress.step(lam)
                 prob.rescale(y, ys)
                 t = _toward_next(prob.unit(np.concatenate([y, [lam]]) - x_old), targets, k + 1,
                                  lam)
@@ -290,6 +292,7 @@ def continuation(
         if k > k_before:  # this step landed on a target: head for the next one
             t = _toward_next(t, targets, k, lam)
         path.append(lam)
+        progress.step(lam)
         if res.iterations <= opts.easy_iterations:
             ds = min(ds * opts.growth, opts.max_step)
     if k < len(targets):

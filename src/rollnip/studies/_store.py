@@ -41,6 +41,7 @@ from typing import Any
 
 import numpy as np
 
+from .._case import Case
 from .._errors import InputError, RollnipError, StoreError
 from .._io import (
     atomic_write_bytes,
@@ -51,14 +52,14 @@ from .._io import (
     write_inputs,
     write_netcdf_grid,
 )
+from .._models import get_model, resume, trace
 from .._params import GROUP_NAMES, NipParameters
+from .._result import PROFILES, Result
 from .._version import __version__
 
 SCALARS = ("q_star", "load", "p_max", "x_p_max", "h_min", "x_h_min", "residual_norm",
            "newton_iterations", "converged", "wall_time")
 ENGINES = ("serial", "processes", "dask")
-FEM_COVERS = ("elastic", "viscoelastic")
-FEM_AXES = ("h0", "es", "ratio", "de")
 STATUS_CODES = {"missing": 0, "done": 1, "failed": 2}
 
 
@@ -96,19 +97,7 @@ class StudySpec:
     numerics: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        if self.model not in ("lubrication", "fem"):
-            raise InputError("model", f"must be lubrication or fem, got {self.model!r}")
-        from ..lubrication._reynolds import COVERS
-
-        if self.model == "lubrication" and self.cover not in COVERS:
-            raise InputError("cover", f"unknown lubrication cover {self.cover!r}")
-        if self.model == "fem":
-            if self.cover not in FEM_COVERS:
-                raise InputError("cover", f"studies of the 2D model take the covers "
-                                          f"{', '.join(FEM_COVERS)}, got {self.cover!r}")
-            bad = set(self.numerics) - {"mesh"}
-            if bad:
-                raise InputError(f"numerics.{sorted(bad)[0]}", "the 2D model takes mesh only")
+        model = get_model(self.model)
         grid = {}
         for name, values in self.grid.items():
             if name not in GROUP_NAMES:
@@ -120,14 +109,11 @@ class StudySpec:
                 raise InputError(name, "lists a value twice")
             grid[name] = vals
         object.__setattr__(self, "grid", grid)
-        from ..lubrication._trace import CONTINUABLE
-
-        axes = CONTINUABLE if self.model == "lubrication" else FEM_AXES
-        if self.axis not in axes:
-            raise InputError(self.axis, f"cannot be the branch axis; sweep one of "
-                                        f"{', '.join(axes)}")
-        for i in range(self.size):  # every point's groups are valid before any work
-            self.params(i)
+        if self.axis not in model.continuable:
+            raise InputError(self.axis, f"cannot be the branch axis of the {model.name} "
+                                        f"model; sweep one of {', '.join(model.continuable)}")
+        for i in range(self.size):  # every point is a valid case before any work
+            self.case(i)
 
     @property
     def dims(self) -> tuple[str, ...]:
@@ -156,6 +142,14 @@ class StudySpec:
 
     def params(self, index: int) -> NipParameters:
         return self.base.replace(**self.coords(index))
+
+    def case(self, index: int) -> Case:
+        """The :class:`rollnip.Case` of one grid point (validated)."""
+        p = self.params(index)
+        return Case(model=self.model, cover=self.cover, numerics=self.numerics, h0=p.h0,
+                    es=p.es, ratio=p.ratio, de=p.de, thickness=p.thickness,
+                    speed_ratio=p.speed_ratio, re=p.re, extent=p.extent,
+                    radius_ratio=p.radius_ratio)
 
     def branches(self) -> list[list[int]]:
         """Flat indices of each branch, in the order the axis values are given."""
@@ -311,121 +305,38 @@ def _alive(pid: int) -> bool:
 def solve_branch(spec_dict: dict[str, Any], indices: Sequence[int],
                  start: tuple[int, np.ndarray] | None = None,
                  directory: str | None = None, run_id: str = "") -> list[dict[str, Any]]:
-    """Solve the points ``indices`` of one branch in order, by continuation.
+    """Solve the points ``indices`` of one branch in order, by continuation along the
+    study's axis (:func:`rollnip.trace`, the same for every model).
 
     ``start``: (index, state) of an already finished point of the branch to continue
-    from. With ``directory`` each point is written to the store as soon as it is
-    solved. Returns the records (also of failed points). Runs in a worker: plain
-    arguments, no shared state.
+    from (one Newton solve confirms it). With ``directory`` each point is written to
+    the store as soon as it is solved. Returns the records (also of failed points).
+    Runs in a worker: plain arguments, no shared state.
     """
     spec = StudySpec.from_dict(spec_dict)
-    if spec.model == "fem":
-        return _solve_branch_fem(spec, indices, start, directory, run_id)
-    from ..lubrication._reynolds import LubricationOptions, LubricationResult
-    from ..lubrication._trace import trace_lubrication
-
-    options = LubricationOptions(**spec.numerics)
     store = StudyStore(directory) if directory else None
-    axis = spec.axis
     records: list[dict[str, Any]] = []
     todo = list(indices)
-    clock = [time.perf_counter()]
 
     def emit(rec: dict[str, Any]) -> None:
         records.append(rec)
         if store is not None:
             store.write_point(rec)
 
-    def on_result(res: LubricationResult) -> None:
-        index = todo[len(records)]
-        now = time.perf_counter()
-        emit(_record(spec, index, res, now - clock[0], run_id))
-        clock[0] = now
+    def on_result(res: Result) -> None:
+        emit(_record(spec, todo[len(records)], res, run_id))
 
-    guess = None
-    first = spec.params(todo[0])
-    if start is not None:
-        s_index, state = start
-        s_params = spec.params(s_index)
-        from ..lubrication._reynolds import LubricationProblem
-
-        problem = LubricationProblem(spec.cover, s_params.extent, options)
-        if state.size == problem.size:
-            first = s_params
-            from ..lubrication._reynolds import solve_state
-
-            res = solve_state(problem, s_params, state)
-            if res.converged:
-                guess = problem.result(res.x, s_params, res)
-    values = [getattr(spec.params(i), axis) for i in todo]
-    try:
-        branch = trace_lubrication(first, spec.cover, axis, values, options=options,
-                                   guess=guess, on_result=on_result)
-        message = "" if branch.completed else branch.continuation.message
-    except RollnipError as exc:
-        message = str(exc)
-    for index in todo[len(records):]:
-        emit(_failed_record(spec, index, message, run_id))
-    return records
-
-
-def _solve_branch_fem(spec: StudySpec, indices: Sequence[int],
-                      start: tuple[int, np.ndarray] | None, directory: str | None,
-                      run_id: str) -> list[dict[str, Any]]:
-    """:func:`solve_branch` for the 2D model: ``trace_nip`` along H0, ``trace_parameter``
-    along Es, ratio or De; resumed from a stored state by one Newton solve."""
-    from .. import ehl
-    from ..ehl._solve import _problem, _result, newton_at
-
-    store = StudyStore(directory) if directory else None
-    records: list[dict[str, Any]] = []
-    todo = list(indices)
-    axis = spec.axis
-    mesh = spec.numerics.get("mesh", "coarse")
-
-    def nip_kwargs(p: NipParameters) -> dict[str, Any]:
-        return {"cover": spec.cover, "extent": p.extent, "re": p.re,
-                "speed_ratio": p.speed_ratio, "mesh": mesh}
-
-    def de_of(p: NipParameters) -> float | None:
-        return None if spec.cover == "elastic" else p.de
-
-    def emit(rec: dict[str, Any]) -> None:
-        records.append(rec)
-        if store is not None:
-            store.write_point(rec)
-
-    clock = [time.perf_counter()]
     message = ""
     try:
-        guess = None
+        first, guess = spec.case(todo[0]), None
         if start is not None:
-            s_params = spec.params(start[0])
-            P = _problem(spec.cover,  # type: ignore[arg-type]
-                         s_params.es, s_params.ratio, de_of(s_params),
-                         s_params.thickness, s_params.extent, s_params.re,
-                         s_params.speed_ratio, mesh, None, None)
-            if start[1].size == P.n:
-                res = newton_at(P, s_params.h0, start[1])
-                if res.converged:
-                    guess = _result(P, res.x, s_params.h0, res, spec.cover, {})
-        first = spec.params(todo[0])
-        values = [getattr(spec.params(i), axis) for i in todo]
-        if axis == "h0":
-            trace = ehl.trace_nip(values, first.es, first.ratio, de_of(first), first.thickness,
-                                  guess=guess, raise_on_failure=False, **nip_kwargs(first))
-            found = list(trace.results)
-        else:
-            if guess is None:
-                guess = ehl.solve_nip(first.h0, first.es, first.ratio, de_of(first),
-                                      first.thickness, **nip_kwargs(first))
-            trace = ehl.trace_parameter(guess, axis, values, raise_on_failure=False)
-            found = list(trace.results)
-        if not trace.completed:
-            message = trace.message
-        for index, nip in zip(todo, found, strict=False):
-            now = time.perf_counter()
-            emit(_fem_record(spec, index, nip, (now - clock[0]) / max(len(found), 1), run_id))
+            resumed = resume(spec.case(start[0]), start[1])
+            if resumed is not None:
+                first, guess = resumed.case, resumed
+        values = [getattr(spec.params(i), spec.axis) for i in todo]
+        branch = trace(first, spec.axis, values, start=guess, on_result=on_result,
+                       raise_on_failure=False)
+        message = "" if branch.completed else branch.message
     except RollnipError as exc:
         message = str(exc)
     for index in todo[len(records):]:
@@ -440,22 +351,17 @@ def _failed_record(spec: StudySpec, index: int, message: str, run_id: str) -> di
             "run_id": run_id, "wall_time": 0.0}
 
 
-def _fem_record(spec: StudySpec, index: int, nip: Any, wall: float, run_id: str
-                ) -> dict[str, Any]:
-    s = nip.summary()
-    return {"index": index, "status": "done", "reason": "",
-            "params": spec.params(index).as_dict(), "rollnip_version": __version__,
-            "run_id": run_id, "wall_time": wall, **{k: s[k] for k in SCALARS if k in s},
-            "x": nip.x, "p": nip.pressure, "h": nip.film,
-            "d": nip.surface_normal_displacement, "state": nip.state}
-
-
-def _record(spec: StudySpec, index: int, res: Any, wall: float, run_id: str) -> dict[str, Any]:
+def _record(spec: StudySpec, index: int, res: Result, run_id: str) -> dict[str, Any]:
+    """A solved point: its groups, every scalar, the profiles and the solver state."""
     s = res.summary()
-    return {"index": index, "status": "done", "reason": "", "params": res.params.as_dict(),
-            "rollnip_version": __version__, "run_id": run_id, "wall_time": wall,
-            **{k: s[k] for k in SCALARS if k in s},
-            "x": res.x, "p": res.p, "h": res.h, "d": res.d, "state": res.state}
+    record = {"index": index, "status": "done", "reason": "",
+              "params": spec.params(index).as_dict(), "rollnip_version": __version__,
+              "run_id": run_id, "wall_time": res.wall_time,
+              **{k: s[k] for k in SCALARS if k in s},
+              **{k: np.asarray(getattr(res, k)) for k in PROFILES}}
+    if res.state is not None:
+        record["state"] = res.state
+    return record
 
 
 @dataclass(frozen=True)
@@ -646,8 +552,8 @@ def collect(store: StudyStore) -> Collected:
             continue
         for k in SCALARS:
             scalars[k][pos] = float(rec[k])
-        for k in ("x", "p", "h", "d"):
-            arr = np.asarray(rec[k], dtype=float)
+        for k in PROFILES:  # stores written before "deflection" called it "d"
+            arr = np.asarray(rec[k] if k in rec or k != "deflection" else rec["d"], dtype=float)
             if k not in profiles:
                 profiles[k] = np.full(shape + arr.shape, np.nan)
             if profiles[k].shape[len(shape):] == arr.shape:

@@ -1,6 +1,6 @@
 r"""Cover materials: Christensen relaxation spectra (Prony series) and where they come from.
 
-A :class:`PronySeries` holds Christensen's constants (PHYSICS.md section 3)::
+A :class:`PronySeries` holds Christensen's constants (docs/physics.md, section 3)::
 
     sigma = -pi I + F [beta0 I + sum_k beta_k (E - H_k)] F^T,   H_k with time lambda_k
 
@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from .._errors import InputError
+from ._errors import InputError
 
 __all__ = [
     "PronyFit",
@@ -112,7 +112,7 @@ class PronySeries:
         return cls(2.0 * (c1 + c2))
 
     def elasticity_number(self, viscosity: float, speed: float, radius: float) -> float:
-        """``Es = mu V / ((beta0 + sum beta_k) R)`` (PHYSICS.md section 1), SI or any units."""
+        """``Es = mu V / ((beta0 + sum beta_k) R)`` (docs/physics.md, section 1), any units."""
         if not (viscosity > 0 and speed > 0 and radius > 0):
             raise InputError("viscosity", "viscosity, speed and radius must be > 0")
         return viscosity * speed / (self.total * radius)
@@ -123,7 +123,7 @@ class PronySeries:
 
     @property
     def total(self) -> float:
-        """``beta0 + sum beta_k``: the stress scale of PHYSICS.md."""
+        """``beta0 + sum beta_k``: the stress scale of the 2D model."""
         return self.beta0 + sum(self.betas)
 
     @property

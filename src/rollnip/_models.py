@@ -1,0 +1,438 @@
+"""The model registry: the one seam between the user surface and the models.
+
+The CLI, studies, figures and the demo call only :func:`solve`, :func:`trace` and
+:func:`resume` (and read a model's description: its covers, defaults, numerics and
+the groups each cover uses). Data flows one way::
+
+    Case -> model -> residual/Jacobian -> Newton/continuation -> Result -> writers, plots
+
+A model is an object with the attributes and methods of :class:`Model`; adding one
+means writing such an object and listing it in :data:`MODELS`. The solvers are
+imported only when a model runs, so reading the registry costs nothing.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING, Any, Protocol
+
+import numpy as np
+
+from ._errors import ConvergenceError, InputError, RollnipError
+from ._result import Result, Trace
+
+if TYPE_CHECKING:
+    from ._case import Case
+
+OnResult = Callable[[Result], None] | None
+
+#: meshes of the 2D model (elements along x, across the gap, across the cover)
+FEM_MESHES = ("coarse", "default", "fine")
+
+
+class Model(Protocol):
+    """What the registry needs of a model."""
+
+    name: str
+    covers: tuple[str, ...]
+    default_cover: str
+    default_extent: float
+    #: groups a trace may follow
+    continuable: tuple[str, ...]
+
+    def uses(self, cover: str) -> tuple[str, ...]: ...
+    def takes_modes(self, cover: str) -> bool: ...
+    def check_numerics(self, numerics: dict[str, Any]) -> dict[str, Any]: ...
+    def check(self, case: Case) -> None: ...
+    def solve(self, case: Case, load: float | None, start: Result | None) -> Result: ...
+    def trace(self, case: Case, parameter: str, values: Sequence[float],
+              start: Result | None, on_result: OnResult) -> Trace: ...
+    def resume(self, case: Case, state: np.ndarray) -> Result | None: ...
+
+
+def _check_load(load: float | None) -> None:
+    if load is None:
+        return
+    if isinstance(load, bool) or not isinstance(load, (int, float)):
+        raise InputError("load", f"expected a number, got {load!r}")
+    if not (math.isfinite(load) and load > 0.0):
+        raise InputError("load", f"the load per unit width W/(mu V) must be > 0 and finite "
+                                 f"(the liquid pushes the rolls apart), got {load:g}")
+
+
+def _numeric_option(key: str, value: Any, kind: type) -> Any:
+    if isinstance(value, bool) or not isinstance(value, kind if kind is not float
+                                                  else (int, float)):
+        want = {int: "an integer", float: "a number", str: "a string"}[kind]
+        raise InputError(f"numerics.{key}", f"expected {want}, got {value!r}")
+    return value
+
+
+def _groups_of(case: Case, **solved: float) -> Case:
+    """The case with the groups a solve changed (the gap under load, a traced group)."""
+    changed = {k: float(v) for k, v in solved.items() if getattr(case, k) != v}
+    return case.replace(**changed) if changed else case
+
+
+# ----------------------------------------------------------------- lubrication
+class LubricationModel:
+    """Reynolds-equation models (:mod:`rollnip.lubrication`)."""
+
+    name = "lubrication"
+    covers: tuple[str, ...] = ("rigid", "spring", "sls", "thin-layer")
+    default_cover = "sls"
+    default_extent = 0.25
+    continuable: tuple[str, ...] = ("h0", "es", "ratio", "de", "thickness", "speed_ratio")
+    _numerics = {"n_cells": int, "grading": float, "gap_shape": str}
+    _uses = {
+        "rigid": ("h0", "speed_ratio", "radius_ratio", "extent"),
+        "spring": ("h0", "es", "thickness", "speed_ratio", "radius_ratio", "extent"),
+        "sls": ("h0", "es", "ratio", "de", "thickness", "speed_ratio", "radius_ratio",
+                "extent"),
+        "thin-layer": ("h0", "es", "thickness", "speed_ratio", "radius_ratio", "extent"),
+    }
+
+    def uses(self, cover: str) -> tuple[str, ...]:
+        return self._uses[cover]
+
+    def takes_modes(self, cover: str) -> bool:
+        return False
+
+    def check_numerics(self, numerics: dict[str, Any]) -> dict[str, Any]:
+        for key, value in numerics.items():
+            if key not in self._numerics:
+                raise InputError(f"numerics.{key}", f"not an option of the lubrication model;"
+                                                    f" known: {', '.join(self._numerics)}")
+            _numeric_option(key, value, self._numerics[key])
+        self._options(numerics)  # validates the values
+        return numerics
+
+    @staticmethod
+    def _options(numerics: Any) -> Any:
+        from .lubrication import LubricationOptions
+
+        try:
+            return LubricationOptions(**dict(numerics))
+        except InputError as exc:
+            raise InputError(f"numerics.{exc.parameter}", str(exc).split(": ", 1)[-1]) from None
+
+    def check(self, case: Case) -> None:
+        from .lubrication import check_cover_can_absorb
+
+        check_cover_can_absorb(case.params, str(case.cover))
+
+    def _result(self, case: Case, res: Any, wall: float) -> Result:
+        s = res.summary()
+        solved = _groups_of(case, **{k: getattr(res.params, k) for k in self.continuable})
+        return Result(case=solved, q_star=res.q_star, load=res.load, p_max=res.p_max,
+                      x_p_max=res.x_p_max, h_min=res.h_min, x_h_min=res.x_h_min,
+                      converged=res.converged, newton_iterations=res.newton.iterations,
+                      residual_norm=res.newton.residual_norm, x=res.x, p=res.p, h=res.h,
+                      deflection=res.d,
+                      extras={k: s[k] for k in ("n_cells", "nip_half_width_over_thickness",
+                                                "resolved")},
+                      state=res.state, native=res, wall_time=wall)
+
+    def solve(self, case: Case, load: float | None, start: Result | None) -> Result:
+        from .lubrication import solve_for_load, solve_lubrication
+
+        t0 = time.perf_counter()
+        options = self._options(case.numerics)
+        if load is not None:
+            res = solve_for_load(case.params, str(case.cover), load, options=options)
+        else:
+            guess = start.native if start is not None else None
+            res = solve_lubrication(case.params, str(case.cover), options, guess=guess)
+        if not res.converged:
+            raise ConvergenceError(f"Newton did not converge: {res.newton.message}")
+        return self._result(case, res, time.perf_counter() - t0)
+
+    def trace(self, case: Case, parameter: str, values: Sequence[float],
+              start: Result | None, on_result: OnResult) -> Trace:
+        from .lubrication import trace_lubrication
+
+        found: list[Result] = []
+        clock = [time.perf_counter()]
+
+        def collect(res: Any) -> None:
+            now = time.perf_counter()
+            out = self._result(case, res, now - clock[0])
+            clock[0] = now
+            found.append(out)
+            if on_result is not None:
+                on_result(out)
+
+        guess = start.native if start is not None else None
+        try:
+            branch = trace_lubrication(case.params, str(case.cover), parameter, values,
+                                       options=self._options(case.numerics), guess=guess,
+                                       on_result=collect)
+        except ConvergenceError as exc:
+            return _partial(case, parameter, values, found, exc)
+        cres = branch.continuation
+        return Trace(case, parameter, tuple(values), tuple(found), cres.completed,
+                     cres.message, _last_value(found, parameter), cres.folds)
+
+    def resume(self, case: Case, state: np.ndarray) -> Result | None:
+        from .lubrication import LubricationProblem, solve_state
+
+        t0 = time.perf_counter()
+        params = case.params
+        problem = LubricationProblem(str(case.cover), params.extent,
+                                     self._options(case.numerics))
+        if state.size != problem.size:
+            return None
+        res = solve_state(problem, params, state)
+        if not res.converged:
+            return None
+        return self._result(case, problem.result(res.x, params, res), time.perf_counter() - t0)
+
+
+def _last_value(found: Sequence[Result], parameter: str) -> float | None:
+    return float(getattr(found[-1].case, parameter)) if found else None
+
+
+def _partial(case: Case, parameter: str, values: Sequence[float], found: list[Result],
+             exc: RollnipError) -> Trace:
+    """The points a trace reached before it stopped, and why it stopped."""
+    return Trace(case, parameter, tuple(values), tuple(found), False, str(exc),
+                 _last_value(found, parameter))
+
+
+# ------------------------------------------------------------------- 2D model
+class FemModel:
+    """The 2D model: Navier-Stokes in the gap coupled with the Christensen cover
+    (:mod:`rollnip.ehl`); rigid rolls solve Navier-Stokes alone (:mod:`rollnip.fem`)."""
+
+    name = "fem"
+    covers: tuple[str, ...] = ("rigid", "elastic", "viscoelastic")
+    default_cover = "viscoelastic"
+    default_extent = 0.3
+    continuable: tuple[str, ...] = ("h0", "es", "ratio", "de")
+    _uses = {
+        "rigid": ("h0", "re", "speed_ratio", "radius_ratio", "extent"),
+        "elastic": ("h0", "es", "ratio", "thickness", "re", "speed_ratio", "extent"),
+        "viscoelastic": ("h0", "es", "ratio", "de", "thickness", "re", "speed_ratio",
+                         "extent"),
+    }
+
+    def uses(self, cover: str) -> tuple[str, ...]:
+        return self._uses[cover]
+
+    def takes_modes(self, cover: str) -> bool:
+        return cover == "viscoelastic"
+
+    def check_numerics(self, numerics: dict[str, Any]) -> dict[str, Any]:
+        for key, value in numerics.items():
+            if key != "mesh":
+                raise InputError(f"numerics.{key}", "not an option of the 2D model; known: "
+                                                    "mesh")
+            _numeric_option(key, value, str)
+            if value not in FEM_MESHES:
+                raise InputError("numerics.mesh", f"one of {', '.join(FEM_MESHES)}, "
+                                                  f"got {value!r}")
+        return numerics
+
+    def check(self, case: Case) -> None:
+        p = case.params
+        if case.cover == "rigid":
+            if p.h0 <= 0.0:
+                raise InputError("h0", f"rigid rolls cannot interfere: H0/R = {p.h0:g} must "
+                                       "be > 0 (choose a deformable cover)")
+            return
+        if p.radius_ratio != 1.0:
+            raise InputError("radius_ratio", "the coupled 2D model has equal radii")
+        from .lubrication import check_cover_can_absorb
+
+        check_cover_can_absorb(p, str(case.cover))
+
+    @staticmethod
+    def _mesh(case: Case) -> str:
+        return str(case.numerics.get("mesh", "default"))
+
+    def _kwargs(self, case: Case) -> dict[str, Any]:
+        p = case.params
+        return {"cover": case.cover, "extent": p.extent, "re": p.re,
+                "speed_ratio": p.speed_ratio, "mesh": self._mesh(case), "modes": case.modes}
+
+    @staticmethod
+    def _de(case: Case) -> float | None:
+        return None if case.cover == "elastic" or case.modes is not None else case.de
+
+    def _result(self, case: Case, nip: Any, wall: float) -> Result:
+        if hasattr(nip, "p_wall"):  # Navier-Stokes alone (rigid rolls)
+            from .lubrication import rigid_gap
+
+            x = nip.x_wall
+            h = rigid_gap(x, nip.h0, case.radius_ratio)
+            s = nip.summary()
+            extras = {k: s[k] for k in ("n_cells", "n_unknowns", "q_star_spread")}
+            return Result(case=_groups_of(case, h0=nip.h0), q_star=nip.q_star, load=nip.load,
+                          p_max=nip.p_max, x_p_max=nip.x_p_max, h_min=nip.h_min,
+                          x_h_min=nip.x_h_min, converged=nip.converged,
+                          newton_iterations=nip.newton_iterations,
+                          residual_norm=nip.newton.residual_norm, x=x, p=nip.p_wall, h=h,
+                          deflection=np.zeros_like(x), extras=extras, state=nip.state,
+                          native=nip, wall_time=wall)
+        s = nip.summary()
+        solved: dict[str, float] = {"h0": nip.h0, "es": nip.es}
+        if case.modes is None:
+            solved["ratio"] = nip.material.ratio
+            if case.cover == "viscoelastic":
+                solved["de"] = nip.material.times[0]
+        extras = {k: s[k] for k in ("nip_width", "mesh", "n_unknowns", "q_star_spread",
+                                    "surface_flux", "max_strain")}
+        return Result(case=_groups_of(case, **solved), q_star=nip.q_star, load=nip.load,
+                      p_max=nip.p_max, x_p_max=nip.x_p_max, h_min=nip.h_min,
+                      x_h_min=nip.x_h_min, converged=nip.converged,
+                      newton_iterations=nip.newton_iterations,
+                      residual_norm=nip.newton.residual_norm, x=nip.x, p=nip.pressure,
+                      h=nip.film, deflection=-np.asarray(nip.surface_normal_displacement),
+                      extras=extras, state=nip.state, native=nip, wall_time=wall)
+
+    def solve(self, case: Case, load: float | None, start: Result | None) -> Result:
+        t0 = time.perf_counter()
+        p = case.params
+        if case.cover == "rigid":
+            if load is not None:
+                raise InputError("load", "rigid rolls: the gap sets the load; give h0")
+            from .fem import solve_rigid_fem
+
+            rigid = solve_rigid_fem(p.h0, p.extent, re=p.re, speed_ratio=p.speed_ratio,
+                                    radius_a=p.radius_ratio, mesh=self._mesh(case))
+            return self._result(case, rigid, time.perf_counter() - t0)
+        from . import ehl
+
+        if load is not None:
+            nip = ehl.solve_for_load(load, p.es, p.ratio, self._de(case), p.thickness,
+                                     h0_guess=p.h0, **self._kwargs(case))
+        else:
+            guess = start.native if start is not None else None
+            nip = ehl.solve_nip(p.h0, p.es, p.ratio, self._de(case), p.thickness, guess=guess,
+                                **self._kwargs(case))
+        return self._result(case, nip, time.perf_counter() - t0)
+
+    def trace(self, case: Case, parameter: str, values: Sequence[float],
+              start: Result | None, on_result: OnResult) -> Trace:
+        from . import ehl
+
+        p = case.params
+        found: list[Result] = []
+        clock = [time.perf_counter()]
+
+        def collect(nip: Any) -> None:
+            now = time.perf_counter()
+            out = self._result(case, nip, now - clock[0])
+            clock[0] = now
+            found.append(out)
+            if on_result is not None:
+                on_result(out)
+
+        if case.cover == "rigid" and parameter != "h0":
+            raise InputError("parameter", "rigid rolls are traced in h0 only")
+        try:
+            if parameter == "h0":  # rigid rolls: the coupled system with Es = 0
+                guess = start.native if start is not None and case.cover != "rigid" else None
+                nt = ehl.trace_nip(values, p.es, p.ratio, self._de(case), p.thickness,
+                                   guess=guess, on_result=collect, **self._kwargs(case))
+            else:
+                first = start if start is not None else self.solve(case, None, None)
+                nt = ehl.trace_parameter(first.native, parameter, values, on_result=collect)
+        except ConvergenceError as exc:
+            return _partial(case, parameter, values, found, exc)
+        return Trace(case, parameter, tuple(values), tuple(found), nt.completed, nt.message,
+                     _last_value(found, parameter), nt.folds)
+
+    def resume(self, case: Case, state: np.ndarray) -> Result | None:
+        from .ehl import resume_nip
+
+        t0 = time.perf_counter()
+        p = case.params
+        nip = resume_nip(state, p.h0, p.es, p.ratio, self._de(case), p.thickness,
+                         **self._kwargs(case))
+        return None if nip is None else self._result(case, nip, time.perf_counter() - t0)
+
+
+#: every model, by name (the one place a model is added)
+MODELS: dict[str, Model] = {"lubrication": LubricationModel(), "fem": FemModel()}
+
+
+def get_model(name: Any) -> Model:
+    """The model called ``name`` (InputError naming ``model`` otherwise)."""
+    model = MODELS.get(name) if isinstance(name, str) else None
+    if model is None:
+        raise InputError("model", f"unknown model {name!r}; choose one of {', '.join(MODELS)}")
+    return model
+
+
+def cover_hint(cover: str, model: str) -> str:
+    """Where a cover that this model lacks lives."""
+    for other in MODELS.values():
+        if other.name != model and cover in other.covers:
+            flag = "fem" if other.name == "fem" else "lubrication"
+            return f" (the {cover} cover belongs to the {other.name} model: --model {flag})"
+    return ""
+
+
+def si_cover_kind(model: str, cover: str) -> str:
+    """Which stiffness an SI case's cover needs (:meth:`DimensionalCase.to_parameters`)."""
+    if model == "fem":
+        return "rigid" if cover == "rigid" else "christensen"
+    return cover
+
+
+# -------------------------------------------------------------- the interface
+def solve(case: Case, load: float | None = None, *, start: Result | None = None) -> Result:
+    """Solve one nip: ``case`` at its gap, or, with ``load`` (W/(mu V) > 0), the gap that
+    carries that load per unit width.
+
+    ``start``: a solved nip of the same model and cover to start Newton from.
+    Raises :class:`rollnip.InputError` (bad input, before any work) or
+    :class:`rollnip.ConvergenceError` (no solution found).
+
+    >>> import rollnip
+    >>> res = rollnip.solve(rollnip.Case(cover="rigid", h0=1e-3))
+    >>> round(res.q_star / 1e-3, 3)  # about 4 H0/3 for rigid rolls at a small gap
+    1.302
+    """
+    _check_load(load)
+    return get_model(case.model).solve(case, load, start)
+
+
+def trace(case: Case, parameter: str, values: Sequence[float] | np.ndarray, *,
+          start: Result | None = None, on_result: OnResult = None,
+          raise_on_failure: bool = True) -> Trace:
+    """Follow ``case`` through ``values`` of one group by continuation (natural steps,
+    pseudo-arclength through folds, landing on every value).
+
+    The trace starts at ``case`` itself (from ``start`` if given). ``on_result``
+    receives each point as soon as it is solved. If the continuation stops early
+    it raises :class:`rollnip.ConvergenceError` carrying the points reached in its
+    ``trace`` attribute, or, with ``raise_on_failure=False``, returns the partial
+    :class:`Trace` (``completed`` False, ``message`` says why).
+    """
+    model = get_model(case.model)
+    if parameter not in model.continuable:
+        raise InputError("parameter", f"the {model.name} model follows one of "
+                                      f"{', '.join(model.continuable)}, not {parameter!r}")
+    vals = [float(v) for v in np.atleast_1d(np.asarray(values, dtype=float))]
+    if not vals:
+        raise InputError(parameter, "needs at least one value")
+    for v in vals:  # every point is valid before any work
+        if not math.isfinite(v):
+            raise InputError(parameter, f"needs finite values, got {v}")
+        case.replace(**{parameter: v})
+    out = model.trace(case, parameter, vals, start, on_result)
+    if not out.completed and raise_on_failure:
+        err = ConvergenceError(out.message, out.last_converged)
+        err.trace = out  # type: ignore[attr-defined]
+        raise err
+    return out
+
+
+def resume(case: Case, state: np.ndarray) -> Result | None:
+    """Newton from a stored state vector of the same case (a study resuming a branch);
+    None if the state does not fit or Newton does not converge from it."""
+    return get_model(case.model).resume(case, np.asarray(state, dtype=float))
