@@ -169,7 +169,7 @@ class LubricationModel:
             branch = trace_lubrication(case.params, str(case.cover), parameter, values,
                                        options=self._options(case.numerics), guess=guess,
                                        on_result=collect)
-        except ConvergenceError as exc:
+        except RollnipError as exc:  # stopped, or a point the model refuses
             return _partial(case, parameter, values, found, exc)
         cres = branch.continuation
         return Trace(case, parameter, tuple(values), tuple(found), cres.completed,
@@ -340,7 +340,7 @@ class FemModel:
             else:
                 first = start if start is not None else self.solve(case, None, None)
                 nt = ehl.trace_parameter(first.native, parameter, values, on_result=collect)
-        except ConvergenceError as exc:
+        except RollnipError as exc:  # stopped, or a point the model refuses
             return _partial(case, parameter, values, found, exc)
         return Trace(case, parameter, tuple(values), tuple(found), nt.completed, nt.message,
                      _last_value(found, parameter), nt.folds)
