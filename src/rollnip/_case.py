@@ -93,7 +93,7 @@ class Case:
             value = getattr(self, name)
             if isinstance(value, bool):
                 raise InputError(name, f"expected a number, got {value!r}")
-        self.params  # noqa: B018  (validates every group)
+        _check_extent(self.params)
         if self.modes is not None:
             if not model.takes_modes(cover):
                 raise InputError("modes", "a relaxation spectrum needs the 2D viscoelastic "
@@ -175,6 +175,21 @@ class Case:
         """
         data = read_case_file(path)
         return case_from_tables(data, Path(path).parent, **overrides)
+
+
+def _check_extent(params: NipParameters) -> None:
+    """The synthetic inlet and outlet must lie where the undeformed rolls are apart."""
+    import numpy as np
+
+    from .lubrication import rigid_gap
+
+    ends = rigid_gap(np.array([params.extent]), params.h0, params.radius_ratio)[0]
+    if not ends > 0.0:
+        overlap = float(np.sqrt(-2.0 * params.h0))
+        raise InputError("extent", f"the inlet and outlet at x = -/+{params.extent:g} R lie "
+                                   f"inside the interference: the undeformed rolls overlap for "
+                                   f"|x| < {overlap:.3g} R at H0/R = {params.h0:g}; give "
+                                   f"extent > {overlap:.3g} (default 0.25, 2D model 0.3)")
 
 
 def _from_si(si: Mapping[str, Any], model: str, cover: str | None,

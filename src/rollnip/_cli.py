@@ -328,22 +328,14 @@ def demo(out: str) -> None:
 @click.option("--mesh", type=click.Choice(["coarse", "default", "fine"]), default="coarse",
               show_default=True, help="Mesh of the 2D model.")
 @click.option("--only", default=None,
-              help="Lubrication model: comma-separated subset of fig5,fig7,fig8,fig9,models.")
+              help="Comma-separated subset of fig5,fig6,fig7,fig8,fig9,models (fig6: 2D "
+                   "model only).")
 def figures(out: str, model: str, mesh: str, only: str | None) -> None:
     """Recompute the reference paper's Figs. 5-9 and the cross-model view (PNG + CSV)."""
-    from ._errors import InputError
-    from ._figures import FIGURES, make_fem_figures, make_figures
+    from ._figures import figure_case, make_figures, select_figures
 
-    if model == "fem":
-        if only is not None:
-            raise InputError("only", "selects lubrication figures (--model lubrication)")
-        make_fem_figures(Path(out), mesh=mesh, echo=click.echo)
-        return
-    which = FIGURES if only is None else tuple(w.strip() for w in only.split(",") if w)
-    bad = [w for w in which if w not in FIGURES]
-    if bad:
-        raise InputError("only", f"unknown figure {bad[0]!r}; choose from {', '.join(FIGURES)}")
-    make_figures(Path(out), which=which, echo=click.echo)
+    which = select_figures(model, only)
+    make_figures(Path(out), figure_case(model, mesh), which=which, echo=click.echo)
 
 
 def main(argv: list[str] | None = None) -> None:

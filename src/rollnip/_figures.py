@@ -1,273 +1,555 @@
-"""The reference paper's figures, recomputed: each a PNG with its data beside it (CSV).
+"""The reference paper's figures, recomputed by either model: each a PNG with its data (CSV).
 
-* ``fig5``: q* against H0/R, elastic cover (De -> inf), several Es, with the rigid line.
-* ``fig7``: q* against the ratio beta1/(beta0+beta1) at H0/R = -2e-3, Es = 1e-4, De = 1e-2.
-* ``fig8``: q* against De at the same point, ratio 0.1 and 0.3.
-* ``fig9``: pressure on roll A at several De, H0/R = -2e-3, Es = 1e-4, ratio 0.3.
-* ``models``: the cross-model view, q* against H0/R for every lubrication cover (and
-  the 2D model when it is available), so a user sees where the cheap models hold.
+* ``fig5``: q* against H0/R, elastic cover (De -> inf, ratio 0), several Es, with the
+  rigid-roll line.
+* ``fig6``: the deformed liquid and cover domains near the nip at several gaps (the 2D
+  model only: it needs the model's fields, :attr:`rollnip.Result.native`).
+* ``fig7``: q* against the ratio beta1/(beta0+beta1) at the base case (H0/R = -2e-3,
+  Es = 1e-4, De = 1e-2).
+* ``fig8``: q* against De at the base case, ratio 0.1 and 0.3, with the elastic values
+  (De -> inf) dashed.
+* ``fig9``: pressure on roll A at several De, base case, ratio 0.3.
+* ``models``: the cross-model view, q* against H0/R at the base case for every cover of
+  the lubrication models, and of the 2D model when it draws the figures, so a user sees
+  where the cheap models hold.
 
-S = 1 and L/R = 0.05 throughout, as in the paper. The model that computes a figure is
-a :class:`FigureModel`: a name and a ``branch(params, parameter, values)`` callable
-returning results with ``q_star``, ``x``, ``p`` and ``h``. The lubrication stand-in
-uses the ``sls`` cover with the same groups (docs/physics.md, section 2); the 2D model
-plugs in the same way. (Fig. 6, the deformed domains, needs the 2D model.)
+S = 1 and L/R = 0.05 throughout, as in the paper. Every figure is computed from a
+:class:`rollnip.Case` template (:func:`figure_case`: the model, its numerics and the
+base case) through :func:`rollnip.solve` and :func:`rollnip.trace` only, so the same
+code draws them for either model. The base cases are solved once and shared: Figs. 7-9
+trace ratio and De from them (``start=``), and Fig. 6 reuses the Fig. 5 curve at its Es.
+The values each figure runs through are a :class:`FigureValues` per model
+(:data:`VALUES`; the 2D model's are the paper's). The lubrication models' Es of the
+spring and sls covers is mu V/(K R^2), a spring constant per unit area, not the 2D Es.
 """
 
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from ._case import Case
+from ._errors import InputError, RollnipError
 from ._io import atomic_write_text, csv_text, write_inputs
-from ._params import NipParameters
+from ._models import solve, trace
+from ._result import Result, Trace
 
-BASE = NipParameters(h0=-2e-3, es=1e-4, ratio=0.3, de=1e-2, thickness=0.05, speed_ratio=1.0)
-FIG5_H0 = tuple(float(v) for v in np.round(np.linspace(1e-2, -5e-3, 31), 12))
-FIGURES = ("fig5", "fig7", "fig8", "fig9", "models")
+#: every figure, in the order they are computed (a later one reuses what an earlier traced)
+FIGURES = ("fig5", "fig6", "fig7", "fig8", "fig9", "models")
+#: figures that need the 2D model's fields
+FEM_ONLY = ("fig6",)
+#: the cover each model calls elastic (the lubrication spring is the sls cover at De -> inf)
+ELASTIC_COVER = {"lubrication": "spring", "fem": "elastic"}
 
-Branch = Callable[[NipParameters, str, Sequence[float]], Sequence[Any]]
+
+def _gaps(start: float, stop: float, n: int) -> tuple[float, ...]:
+    return tuple(float(v) for v in np.round(np.linspace(start, stop, n), 15))
+
+
+def _decades(lo: int, hi: int, n: int) -> tuple[float, ...]:
+    return tuple(float(f"{v:.12g}") for v in np.logspace(lo, hi, n))
 
 
 @dataclass(frozen=True)
-class FigureModel:
-    """What computes the figures: ``branch(params, parameter, values)`` -> results."""
+class FigureValues:
+    """The values each figure runs through."""
 
-    name: str
-    branch: Branch
-    fig5_es: tuple[float, ...] = (1e-5, 1e-4, 1e-3)
-
-
-def _lubrication_branch(cover: str, params: NipParameters, parameter: str,
-                        values: Sequence[float]) -> list[Any]:
-    """The branch up to where it stops (a figure shows what exists, and says so)."""
-    from ._errors import RollnipError
-    from .lubrication import trace_lubrication
-
-    found: list[Any] = []
-    try:
-        trace_lubrication(params.replace(**{parameter: values[0]}), cover, parameter, values,
-                          on_result=found.append)
-    except RollnipError:  # the cover reached its core, or the model left its range
-        pass
-    return found
+    fig5_es: tuple[float, ...]
+    fig5_h0: tuple[float, ...]
+    fig7_ratio: tuple[float, ...]
+    fig8_de: tuple[float, ...]
+    fig9_de: tuple[float, ...]
+    models_h0: tuple[float, ...]
+    fig6_h0: tuple[float, ...] = (4e-3, 1e-3, -1e-3, -3e-3)
+    fig6_es: float = 1e-4
+    fig8_ratio: tuple[float, ...] = (0.1, 0.3)
+    fig9_ratio: float = 0.3
+    #: the rigid-roll line is drawn at the positive gaps above this
+    rigid_min_h0: float = 2.5e-4
 
 
-def lubrication_model(cover: str = "sls") -> FigureModel:
-    # Es of the spring/sls covers is mu V/(K R^2): Fig. 5 uses softer to stiffer covers
-    # whose curves meet the rigid line inside the H0 range shown
-    return FigureModel(f"lubrication ({cover} cover, its Es = mu V/(K R^2))",
-                       lambda params, parameter, values: _lubrication_branch(
-                           cover, params, parameter, values), fig5_es=(1e-6, 1e-5, 1e-4))
+VALUES = {
+    # Fig. 5: softer to stiffer spring covers whose curves meet the rigid line in range
+    "lubrication": FigureValues(fig5_es=(1e-6, 1e-5, 1e-4), fig5_h0=_gaps(1e-2, -5e-3, 31),
+                                fig7_ratio=_gaps(0.0, 0.6, 13), fig8_de=_decades(-4, 1, 16),
+                                fig9_de=(1e-3, 1e-2, 1e-1, 1.0),
+                                models_h0=_gaps(1e-2, -5e-3, 31)),
+    "fem": FigureValues(fig5_es=(1e-5, 1e-4, 1e-3), fig5_h0=_gaps(5e-3, -5e-3, 31),
+                        fig7_ratio=(0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.4, 0.5),
+                        fig8_de=(1e-3, 3e-3, 1e-2, 3e-2, 1e-1, 3e-1, 1.0, 3.0, 10.0, 100.0),
+                        fig9_de=(1e-2, 1e-1, 1.0, 100.0), models_h0=_gaps(1e-2, -5e-3, 31)),
+}
 
 
-def _save_pair(out: Path, name: str, fig: Any, columns: Mapping[str, Sequence[Any]]) -> Path:
-    from ._plotting import _save
-
-    atomic_write_text(out / f"{name}.csv", csv_text(columns))
-    return _save(fig, out / f"{name}.png")
-
-
-def fig5(model: FigureModel, out: Path) -> Path:
-    from ._plotting import _figure
-    from .lubrication import rigid_flow_rate_quadrature
-
-    fig = _figure()
-    ax = fig.subplots()
-    columns: dict[str, list[float]] = {"h0": list(FIG5_H0)}
-    elastic = BASE.replace(de=math.inf)
-    for es in model.fig5_es:
-        res = model.branch(elastic.replace(es=es), "h0", FIG5_H0)
-        q = [r.q_star for r in res] + [math.nan] * (len(FIG5_H0) - len(res))
-        columns[f"q_star_es_{es:g}"] = q
-        ax.plot(FIG5_H0, q, "o-", ms=3, label=f"Es = {es:g}")
-    positive = [h for h in FIG5_H0 if h > 0]
-    rigid = [rigid_flow_rate_quadrature(BASE.replace(h0=h, es=0.0)) for h in positive]
-    columns["q_star_rigid"] = rigid + [math.nan] * (len(FIG5_H0) - len(rigid))
-    ax.plot(positive, rigid, "k-", label="rigid rolls")
-    ax.set_xlabel("$H_0/R$")
-    ax.set_ylabel("q*")
-    ax.set_title(f"Fig. 5: elastic cover (De -> inf), {model.name}", fontsize=9)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    return _save_pair(out, "fig5", fig, columns)
+def figure_case(model: str = "lubrication", mesh: str = "coarse") -> Case:
+    """The template of the figures: the paper's base case for ``model`` (the 2D model on
+    ``mesh``): H0/R = -2e-3, Es = 1e-4, ratio 0.3, De = 1e-2, L/R = 0.05, S = 1."""
+    return Case(model=model, h0=-2e-3, es=1e-4, ratio=0.3, de=1e-2, thickness=0.05,
+                speed_ratio=1.0, numerics={"mesh": mesh} if model == "fem" else {})
 
 
-def fig7(model: FigureModel, out: Path) -> Path:
-    from ._plotting import _figure
-
-    ratios = tuple(float(v) for v in np.linspace(0.0, 0.6, 13))
-    res = model.branch(BASE, "ratio", ratios)
-    q = [r.q_star for r in res]
-    fig = _figure()
-    ax = fig.subplots()
-    ax.plot(ratios[: len(q)], q, "o-", ms=3)
-    ax.set_xlabel(r"$\beta_1/(\beta_0+\beta_1)$")
-    ax.set_ylabel("q*")
-    ax.set_title(f"Fig. 7: H0/R = -2e-3, Es = 1e-4, De = 1e-2; {model.name}", fontsize=9)
-    ax.grid(alpha=0.3)
-    return _save_pair(out, "fig7", fig, {"ratio": ratios[: len(q)], "q_star": q})
+def select_figures(model: str, only: str | None) -> tuple[str, ...]:
+    """The figures ``--only`` names (comma-separated), in computing order; all the
+    model can draw when ``only`` is None. InputError naming ``only`` otherwise."""
+    if only is None:
+        return _available(model)
+    return _check_names(model, [w.strip() for w in only.split(",")], "only")
 
 
-def fig8(model: FigureModel, out: Path) -> Path:
-    from ._plotting import _figure
-
-    des = tuple(float(v) for v in np.logspace(-4, 1, 16))
-    fig = _figure()
-    ax = fig.subplots()
-    columns: dict[str, Sequence[float]] = {"de": des}
-    for ratio in (0.1, 0.3):
-        res = model.branch(BASE.replace(ratio=ratio), "de", des)
-        q = [r.q_star for r in res] + [math.nan] * (len(des) - len(res))
-        columns[f"q_star_ratio_{ratio:g}"] = q
-        ax.plot(des, q, "o-", ms=3, label=f"ratio = {ratio:g}")
-        elastic = model.branch(BASE.replace(ratio=ratio, de=math.inf), "h0", [BASE.h0])
-        ax.axhline(elastic[0].q_star, ls=":", color=ax.lines[-1].get_color(), lw=1)
-    ax.set_xscale("log")
-    ax.set_xlabel("De")
-    ax.set_ylabel("q*")
-    ax.set_title(f"Fig. 8: H0/R = -2e-3, Es = 1e-4 (dotted: De -> inf); {model.name}",
-                 fontsize=9)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    return _save_pair(out, "fig8", fig, columns)
+def _available(model: str) -> tuple[str, ...]:
+    return tuple(f for f in FIGURES if model == "fem" or f not in FEM_ONLY)
 
 
-def fig9(model: FigureModel, out: Path) -> Path:
-    from ._plotting import _figure
-
-    des = (1e-3, 1e-2, 1e-1, 1.0)
-    res = model.branch(BASE, "de", des)
-    fig = _figure()
-    ax = fig.subplots()
-    columns: dict[str, Sequence[float]] = {"x": res[0].x}
-    for de, r in zip(des, res, strict=False):
-        ax.plot(r.x, r.p, label=f"De = {de:g}")
-        columns[f"p_de_{de:g}"] = r.p
-    ax.set_xlim(-0.1, 0.1)
-    ax.set_xlabel("$x/R$")
-    ax.set_ylabel(r"pressure on roll A, $p R/(\mu V)$")
-    ax.set_title(f"Fig. 9: H0/R = -2e-3, Es = 1e-4, ratio 0.3; {model.name}", fontsize=9)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    return _save_pair(out, "fig9", fig, columns)
+def _check_names(model: str, names: Sequence[str], parameter: str) -> tuple[str, ...]:
+    available = ", ".join(_available(model))
+    if not any(names):
+        raise InputError(parameter, f"names no figure; give a comma-separated subset of "
+                                    f"{available}")
+    if not all(names):
+        raise InputError(parameter, f"has an empty figure name in {','.join(names)!r}; give "
+                                    f"a comma-separated subset of {available}")
+    for name in names:
+        if name not in FIGURES:
+            raise InputError(parameter, f"unknown figure {name!r}; choose from {available}")
+        if name in FEM_ONLY and model != "fem":
+            raise InputError(parameter, f"{name} (the deformed domains) needs the 2D model's "
+                                        "fields: --model fem")
+    return tuple(f for f in FIGURES if f in names)
 
 
-def cross_models(models: Sequence[FigureModel], out: Path) -> Path:
-    """q* against H0/R at Es = 1e-4, ratio 0.3, De = 1e-2 for every model given."""
-    from ._errors import RollnipError
-    from ._plotting import _figure
-    from .lubrication import rigid_flow_rate_quadrature
+def reached_label(label: str, tr: Trace) -> str:
+    """A legend entry for a curve ``tr`` that may have stopped early: ``label``, with
+    ``" (to H0/R = X)"`` where X is the last requested value actually reached (after a
+    fold the last converged continuation value lies on the way back, not at the deepest
+    gap), or ``": no solution in range"``."""
+    if not tr.results:
+        return f"{label}: no solution in range"
+    if len(tr.results) >= len(tr.values):
+        return label
+    reached = (tr.reached if tr.reached is not None
+               else float(getattr(tr.results[-1].case, tr.parameter)))
+    symbol = {"h0": "H0/R", "ratio": "ratio", "de": "De", "es": "Es"}.get(tr.parameter,
+                                                                          tr.parameter)
+    return f"{label} (to {symbol} = {reached:.3g})"
 
-    h0 = FIG5_H0
-    fig = _figure()
-    ax = fig.subplots()
-    columns: dict[str, Sequence[float]] = {"h0": h0}
-    for m in models:
+
+def _padded(values: Sequence[float] | np.ndarray, n: int) -> list[float]:
+    out = [float(v) for v in values]
+    return out + [math.nan] * (n - len(out))
+
+
+def _index(values: Sequence[float], v: float) -> int | None:
+    hits = [i for i, w in enumerate(values) if math.isclose(w, v, rel_tol=1e-9, abs_tol=1e-15)]
+    return hits[0] if hits else None
+
+
+def _model_text(case: Case) -> str:
+    """Which model (and discretisation) drew a figure, for its title."""
+    if case.model == "fem":
+        return f"2D model, {case.numerics.get('mesh', 'default')} mesh"
+    from .lubrication import LubricationOptions
+
+    return f"lubrication model, {LubricationOptions(**dict(case.numerics)).n_cells} cells"
+
+
+def _curve_name(case: Case) -> str:
+    """A legend name for a curve of the cross-model view."""
+    if case.model == "fem":
+        return f"2D, {case.cover} cover ({case.numerics.get('mesh', 'default')} mesh)"
+    note = {"spring": " (its Es = mu V/(K R^2))", "sls": " (its Es = mu V/(K R^2))",
+            "thin-layer": " (Es_G = Es/(1 - ratio/2))"}.get(str(case.cover), "")
+    return f"lubrication, {case.cover} cover{note}"
+
+
+class _Figures:
+    """One figures run: the template, the values, what has been solved (shared)."""
+
+    def __init__(self, template: Case, out: Path, echo: Callable[[str], None]) -> None:
+        self.t = template
+        self.v = VALUES[template.model]
+        self.out = out
+        self.echo = echo
+        self.t0 = time.perf_counter()
+        self.fig5_traces: dict[float, Trace] = {}
+        self.bases: dict[float, Result] = {}
+        self.de_curves: dict[float, dict[float, Result]] = {}
+        self.paths: dict[str, Path] = {}
+
+    # ------------------------------------------------------------ the cases
+    def elastic(self, es: float, ratio: float = 0.0) -> Case:
+        return self.t.replace(cover=ELASTIC_COVER[self.t.model], es=es, ratio=ratio,
+                              de=math.inf)
+
+    def rigid(self, h0: float, case: Case | None = None) -> Case:
+        return (case or self.t).replace(cover="rigid", h0=h0)
+
+    def base_case(self, ratio: float) -> Case:
+        return self.t.replace(ratio=ratio)
+
+    def lubrication(self) -> Case:
+        """The template's nip for the lubrication models (their own domain, numerics)."""
+        if self.t.model == "lubrication":
+            return self.t
+        t = self.t
+        return Case(model="lubrication", h0=t.h0, es=t.es, ratio=t.ratio, de=t.de,
+                    thickness=t.thickness, speed_ratio=t.speed_ratio)
+
+    def model_cases(self) -> list[Case]:
+        """The deformable covers of the cross-model view (the rigid lines come apart)."""
+        lub = self.lubrication()
+        cases = [lub.replace(cover="spring"), lub.replace(cover="sls"),
+                 lub.replace(cover="thin-layer", es=lub.es / (1.0 - lub.ratio / 2.0))]
+        if self.t.model == "fem":
+            cases.insert(0, self.t)
+        return cases
+
+    def rigid_models(self) -> list[Case]:
+        return [self.lubrication()] + ([self.t] if self.t.model == "fem" else [])
+
+    def inputs(self, which: Sequence[str]) -> dict[str, Any]:
+        """The resolved inputs of the run (``inputs.json``): every figure's cases."""
+        v = self.v
+
+        def curve(case: Case, parameter: str, values: Sequence[float],
+                  label: str | None = None) -> dict[str, Any]:
+            return {"label": label or _curve_name(case), "case": case.to_dict(),
+                    "parameter": parameter, "values": list(values)}
+
+        def rigid_line(case: Case, values: Sequence[float]) -> dict[str, Any]:
+            gaps = [h for h in values if h > v.rigid_min_h0]
+            return curve(self.rigid(gaps[0], case), "h0", gaps, f"{_curve_name(case)}: rigid")
+
+        cases: dict[str, Any] = {}
+        if "fig5" in which:
+            cases["fig5"] = ([curve(self.elastic(es, 0.0).replace(h0=v.fig5_h0[0]), "h0",
+                                    v.fig5_h0, f"Es = {es:g}") for es in v.fig5_es]
+                             + [rigid_line(self.t, v.fig5_h0)])
+        if "fig6" in which:
+            cases["fig6"] = [curve(self.elastic(v.fig6_es, 0.0).replace(h0=v.fig6_h0[0]),
+                                   "h0", v.fig6_h0, f"Es = {v.fig6_es:g}")]
+        if "fig7" in which:
+            cases["fig7"] = [curve(self.base_case(self.t.ratio), "ratio", v.fig7_ratio)]
+        if "fig8" in which:
+            cases["fig8"] = ([curve(self.base_case(r), "de", v.fig8_de) for r in v.fig8_ratio]
+                             + [curve(self.elastic(self.t.es, r), "h0", [self.t.h0],
+                                      f"elastic, ratio {r:g}") for r in v.fig8_ratio])
+        if "fig9" in which:
+            cases["fig9"] = [curve(self.base_case(v.fig9_ratio), "de", v.fig9_de)]
+        if "models" in which:
+            cases["models"] = ([curve(c.replace(h0=v.models_h0[0]), "h0", v.models_h0)
+                                for c in self.model_cases()]
+                               + [rigid_line(c, v.models_h0) for c in self.rigid_models()])
+        out: dict[str, Any] = {"command": "figures", "model": self.t.model}
+        if self.t.model == "fem":
+            out["mesh"] = self.t.numerics.get("mesh", "default")
+        out.update({"numerics": dict(self.t.numerics), "figures": list(which),
+                    "base": self.t.params.as_dict(), "base_case": self.t.to_dict(),
+                    "fig5_es": list(v.fig5_es), "fig5_gaps": len(v.fig5_h0),
+                    "values": asdict(v), "cases": cases})
+        return out
+
+    # ------------------------------------------------------------ the runs
+    def note(self, msg: str) -> None:
+        self.echo(f"[{time.perf_counter() - self.t0:6.1f} s] {msg}")
+
+    def branch(self, case: Case, parameter: str, values: Sequence[float], what: str,
+              start: Result | None = None) -> Trace:
+        """The branch up to where it stops (a figure shows what exists, and says so)."""
+        found: list[Result] = []
         try:
-            res = m.branch(BASE, "h0", h0)
-        except RollnipError:
-            res = []
-        q = [r.q_star for r in res] + [math.nan] * (len(h0) - len(res))
-        columns[m.name] = q
-        reached = f" (to H0/R = {res[-1].params.h0:g})" if 0 < len(res) < len(h0) else ""
-        ax.plot(h0, q, "o-", ms=3, label=m.name + (reached if res else
-                                                    ": no solution in range"))
-    positive = [h for h in h0 if h > 0]
-    ax.plot(positive, [rigid_flow_rate_quadrature(BASE.replace(h0=h, es=0.0))
-                       for h in positive], "k-", label="rigid rolls")
-    ax.set_xlabel("$H_0/R$")
-    ax.set_ylabel("q*")
-    ax.set_title("the same nip by each model: Es = 1e-4, ratio 0.3, De = 1e-2 "
-                 "(thin layer: Es_G = Es/(1 - ratio/2))", fontsize=9)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    return _save_pair(out, "models", fig, columns)
+            tr = trace(case, parameter, list(values), start=start, on_result=found.append,
+                       raise_on_failure=False)
+        except RollnipError as exc:  # a model refusing a point (cover at its core, ...)
+            tr = Trace(case, parameter, tuple(values), tuple(found), False, str(exc),
+                       getattr(found[-1].case, parameter) if found else None)
+        if len(tr.results) < len(tr.values):
+            where = "no point" if not tr.results else f"reached {tr.reached:g}"
+            self.note(f"{what} stopped ({where}): {tr.message}")
+        return tr
+
+    def base(self, ratio: float) -> Result:
+        """The base case at this ratio, solved once and shared by Figs. 7-9."""
+        if ratio not in self.bases:
+            case = self.base_case(ratio)
+            self.note(f"base case at ratio {ratio:g}: H0/R = {case.h0:g}, Es = {case.es:g}, "
+                      f"De = {case.de:g}")
+            self.bases[ratio] = solve(case)
+        return self.bases[ratio]
+
+    def both_ways(self, ratio: float, parameter: str, values: Sequence[float], what: str
+                  ) -> list[Result | None]:
+        """The base case at ``ratio`` traced down and up through ``values`` (ascending):
+        the result at each value, None where the trace stopped short."""
+        base = self.base(ratio)
+        case = self.base_case(ratio)
+        v0 = float(getattr(case, parameter))
+        out: list[Result | None] = [base if math.isclose(v, v0) else None for v in values]
+        below = [i for i, v in enumerate(values) if v < v0 and out[i] is None][::-1]
+        above = [i for i, v in enumerate(values) if v > v0 and out[i] is None]
+        for side in (below, above):
+            if side:
+                tr = self.branch(case, parameter, [values[i] for i in side], what, start=base)
+                for i, r in zip(side, tr.results, strict=False):
+                    out[i] = r
+        return out
+
+    def de_curve(self, ratio: float) -> dict[float, Result]:
+        """q* against De at the base case (Figs. 8 and 9 share it)."""
+        if ratio not in self.de_curves:
+            des = sorted(set(self.v.fig8_de) | set(self.v.fig9_de))
+            self.base(ratio)
+            self.note(f"fig8: De from {des[0]:g} to {des[-1]:g} at ratio {ratio:g}")
+            res = self.both_ways(ratio, "de", des, f"De at ratio {ratio:g}")
+            self.de_curves[ratio] = {d: r for d, r in zip(des, res, strict=True)
+                                     if r is not None}
+        return self.de_curves[ratio]
+
+    def rigid_line(self, case: Case, values: Sequence[float], what: str
+                   ) -> tuple[list[float], list[float]]:
+        """q* of rigid rolls at the positive gaps of ``values`` (solved one by one:
+        Newton from rest at each gap, no continuation needed)."""
+        gaps = [h for h in values if h > self.v.rigid_min_h0]
+        self.note(f"{what}: rigid rolls, {len(gaps)} gaps")
+        q = []
+        for h in gaps:
+            try:
+                q.append(solve(self.rigid(h, case)).q_star)
+            except RollnipError:
+                q.append(math.nan)
+        return gaps, q
+
+    def save(self, name: str, fig: Any, columns: Mapping[str, Sequence[Any]]) -> Path:
+        from ._plotting import _save
+
+        atomic_write_text(self.out / f"{name}.csv", csv_text(columns))
+        self.paths[name] = _save(fig, self.out / f"{name}.png")
+        self.note(f"{name}: {self.paths[name]}")
+        return self.paths[name]
+
+    # ------------------------------------------------------------ the figures
+    def fig5(self) -> Path:
+        from ._plotting import _figure
+
+        gaps = self.v.fig5_h0
+        fig = _figure(6.5, 4.8)
+        ax = fig.subplots()
+        columns: dict[str, list[float]] = {"h0": list(gaps)}
+        for es in self.v.fig5_es:
+            self.note(f"fig5: Es = {es:g}, {len(gaps)} gaps from {gaps[0]:g} to {gaps[-1]:g}")
+            tr = self.branch(self.elastic(es).replace(h0=gaps[0]), "h0", gaps,
+                            f"fig5: Es = {es:g}")
+            self.fig5_traces[es] = tr
+            columns[f"q_star_es_{es:g}"] = _padded(tr.q_star, len(gaps))
+            ax.plot(tr.column("h0"), tr.q_star, "o-", ms=3,
+                    label=reached_label(f"Es = {es:g}", tr))
+        h, q = self.rigid_line(self.t, gaps, "fig5")
+        columns["q_star_rigid"] = _padded(q, len(gaps))  # the positive gaps come first
+        ax.plot(h, q, "k-", label="rigid rolls")
+        ax.set_xlabel("$H_0/R$")
+        ax.set_ylabel("$q^* = Q/(2VR)$")
+        cover = ELASTIC_COVER[self.t.model]
+        its = " (its Es = mu V/(K R^2))" if self.t.model == "lubrication" else ", ratio 0"
+        ax.set_title(f"Fig. 5: elastic cover (De -> inf), L/R = {self.t.thickness:g}, "
+                     f"S = {self.t.speed_ratio:g}\n{_model_text(self.t)}, {cover} cover{its}",
+                     fontsize=9)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+        return self.save("fig5", fig, columns)
+
+    def fig6(self) -> Path:
+        from ._plotting import _figure
+
+        gaps = self.v.fig6_h0
+        es = self.v.fig6_es
+        found: list[Result | None] = [None] * len(gaps)
+        shared = self.fig5_traces.get(es)
+        if shared is not None:  # the Fig. 5 curve at this Es passed these gaps
+            for k, g in enumerate(gaps):
+                i = _index(shared.values, g)
+                if i is not None and i < len(shared.results):
+                    found[k] = shared.results[i]
+        listed = ", ".join(f"{g:g}" for g in gaps)
+        if any(r is None for r in found):
+            self.note(f"fig6: deformed domains at H0/R = {listed}")
+            tr = self.branch(self.elastic(es).replace(h0=gaps[0]), "h0", gaps, "fig6")
+            found = _padded_results(tr.results, len(gaps))
+        else:
+            self.note(f"fig6: deformed domains at H0/R = {listed} (from the Fig. 5 curve)")
+        fig = _figure(7.0, 2.0 * len(gaps) + 0.6)
+        axes = fig.subplots(len(gaps), 1, sharex=True)
+        columns: dict[str, np.ndarray] = {}
+        for ax, gap, res in zip(axes, gaps, found, strict=True):
+            if res is None:
+                ax.set_title(f"H0/R = {gap:g}: no solution", fontsize=9)
+                continue
+            r = res.native
+            P = r.problem
+            cm = P.cover.mesh
+            xc = P.split(r.state)[1]
+            pts = cm.nodes + P.cover.displacement(xc) + np.array([0.0, -1.0 - 2.0 * r.h0])
+            nr = 2 * cm.n_r + 1
+            grid = pts.reshape(-1, nr, 2)
+            for j in range(0, nr, 2):  # cover element rows
+                ax.plot(grid[:, j, 0], grid[:, j, 1], color="tab:brown", lw=0.6)
+            for i in range(0, grid.shape[0], 2):
+                ax.plot(grid[i, :, 0], grid[i, :, 1], color="tab:brown", lw=0.4)
+            top = P.liquid.top_for(r.surface)
+            ax.fill_between(r.surface[:, 0], r.surface[:, 1], top[:, 1], color="tab:blue",
+                            alpha=0.4, lw=0)
+            ax.plot(top[:, 0], top[:, 1], "k-", lw=0.8)
+            ax.set_xlim(-0.25, 0.25)
+            ax.set_ylim(-0.06, 0.03)
+            ax.set_ylabel("$y/R$")
+            ax.set_title(f"H0/R = {gap:g}: thinnest film h_min/R = {r.h_min:.2e}", fontsize=9)
+            columns[f"x_{gap:g}"] = r.surface[:, 0]
+            columns[f"y_cover_{gap:g}"] = r.surface[:, 1]
+            columns[f"y_roll_a_{gap:g}"] = top[:, 1]
+        axes[-1].set_xlabel("$x/R$")
+        fig.suptitle(f"Fig. 6: liquid (blue) and elastic cover (brown) near the nip, "
+                     f"Es = {es:g}, ratio 0\n{_model_text(self.t)}", fontsize=10)
+        return self.save("fig6", fig, _columns(columns))
+
+    def fig7(self) -> Path:
+        from ._plotting import _figure
+
+        ratios = self.v.fig7_ratio
+        self.base(self.t.ratio)
+        self.note(f"fig7: ratio from {self.t.ratio:g} to {ratios[0]:g} and to {ratios[-1]:g}")
+        res = self.both_ways(self.t.ratio, "ratio", ratios, "fig7: ratio")
+        keep = [(v, r.q_star) for v, r in zip(ratios, res, strict=True) if r is not None]
+        x = [v for v, _ in keep]
+        q = [qq for _, qq in keep]
+        fig = _figure(6.0, 4.5)
+        ax = fig.subplots()
+        ax.plot(x, q, "o-", ms=4)
+        ax.set_xlabel(r"$\beta_1/(\beta_0+\beta_1)$")
+        ax.set_ylabel("$q^* = Q/(2VR)$")
+        ax.set_title(f"Fig. 7: H0/R = {self.t.h0:g}, Es = {self.t.es:g}, De = {self.t.de:g}"
+                     f"\n{_model_text(self.t)}, {self.t.cover} cover", fontsize=9)
+        ax.grid(alpha=0.3)
+        return self.save("fig7", fig, {"ratio": x, "q_star": q})
+
+    def fig8(self) -> Path:
+        from ._plotting import _figure
+
+        des = self.v.fig8_de
+        fig = _figure(6.0, 4.5)
+        ax = fig.subplots()
+        columns: dict[str, list[float]] = {"de": list(des)}
+        for ratio in self.v.fig8_ratio:
+            curve = self.de_curve(ratio)
+            q = [curve[d].q_star if d in curve else math.nan for d in des]
+            line = ax.semilogx(des, q, "o-", ms=4, label=f"ratio {ratio:g}")[0]
+            try:
+                el = solve(self.elastic(self.t.es, ratio)).q_star
+            except RollnipError as exc:
+                self.note(f"fig8: no elastic value at ratio {ratio:g}: {exc}")
+                el = math.nan
+            if math.isfinite(el):
+                ax.axhline(el, color=line.get_color(), ls="--", lw=0.8)
+            columns[f"q_star_ratio_{ratio:g}"] = q
+            columns[f"q_star_elastic_ratio_{ratio:g}"] = _padded([el], len(des))
+        ax.set_xlabel(r"$De = \lambda V/R$")
+        ax.set_ylabel("$q^* = Q/(2VR)$")
+        ax.set_title(f"Fig. 8: H0/R = {self.t.h0:g}, Es = {self.t.es:g} (dashed: elastic, "
+                     f"De -> inf)\n{_model_text(self.t)}, {self.t.cover} cover", fontsize=9)
+        ax.legend(fontsize=8)
+        ax.grid(alpha=0.3)
+        return self.save("fig8", fig, columns)
+
+    def fig9(self) -> Path:
+        from ._plotting import _figure
+
+        ratio = self.v.fig9_ratio
+        curve = self.de_curve(ratio)
+        fig = _figure(6.5, 4.5)
+        ax = fig.subplots()
+        columns: dict[str, np.ndarray] = {}
+        spans = []
+        for de in self.v.fig9_de:
+            r = curve.get(de)
+            if r is None:
+                continue
+            ax.plot(r.x, r.p, label=f"De = {de:g}")
+            columns[f"x_de_{de:g}"] = np.asarray(r.x)
+            columns[f"p_de_{de:g}"] = np.asarray(r.p)
+            loaded = np.asarray(r.x)[np.asarray(r.p) > 0.02 * np.max(r.p)]
+            if loaded.size:
+                spans.append((loaded.min(), loaded.max()))
+        if spans:  # zoom on the loaded part of the nip
+            lo, hi = min(s[0] for s in spans), max(s[1] for s in spans)
+            pad = 0.15 * (hi - lo)
+            x_all = np.concatenate([np.asarray(c) for k, c in columns.items()
+                                    if k.startswith("x_")])
+            ax.set_xlim(max(lo - pad, x_all.min()), min(hi + pad, x_all.max()))
+        ax.set_xlabel("$x/R$")
+        ax.set_ylabel(r"pressure on roll A, $p R/(\mu V)$")
+        ax.set_title(f"Fig. 9: H0/R = {self.t.h0:g}, Es = {self.t.es:g}, ratio {ratio:g}\n"
+                     f"{_model_text(self.t)}, {self.t.cover} cover", fontsize=9)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+        return self.save("fig9", fig, _columns(columns))
+
+    def models(self) -> Path:
+        from ._plotting import _figure
+
+        h0 = self.v.models_h0
+        fig = _figure(8.0, 5.5)
+        ax = fig.subplots()
+        columns: dict[str, list[float]] = {"h0": list(h0)}
+        for case in self.model_cases():
+            name = _curve_name(case)
+            self.note(f"models: {name}, {len(h0)} gaps from {h0[0]:g} to {h0[-1]:g}")
+            tr = self.branch(case.replace(h0=h0[0]), "h0", h0, f"models: {name}")
+            columns[f"q_star_{case.model}_{case.cover}"] = _padded(tr.q_star, len(h0))
+            ax.plot(tr.column("h0"), tr.q_star, "o-", ms=3, label=reached_label(name, tr))
+        for case, style in zip(self.rigid_models(), ("k-", "k--"), strict=False):
+            h, q = self.rigid_line(case, h0, "models")
+            columns[f"q_star_{case.model}_rigid"] = _padded(q, len(h0))
+            what = "2D" if case.model == "fem" else "lubrication"
+            ax.plot(h, q, style, lw=1.2, label=f"{what}, rigid rolls")
+        ax.set_xlabel("$H_0/R$")
+        ax.set_ylabel("$q^* = Q/(2VR)$")
+        t = self.t
+        ax.set_title(f"The same nip by each model: Es = {t.es:g}, ratio {t.ratio:g}, "
+                     f"De = {t.de:g}, L/R = {t.thickness:g}, S = {t.speed_ratio:g}\n"
+                     f"figures run: {_model_text(t)}", fontsize=9)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+        return self.save("models", fig, columns)
 
 
-def thin_layer_model() -> FigureModel:
-    """The thin incompressible layer with the 2D cover's elastic shear modulus,
-    G = (beta0 + beta1)(1 - ratio/2), so Es_G = Es/(1 - ratio/2). Its branch stops
-    where the model leaves its range (narrow nips)."""
-    return FigureModel("lubrication (thin-layer cover)",
-                       lambda params, parameter, values: _lubrication_branch(
-                           "thin-layer", params.replace(es=params.es / (1 - params.ratio / 2)),
-                           parameter, values))
+def _padded_results(results: Sequence[Result], n: int) -> list[Result | None]:
+    return [*results, *([None] * (n - len(results)))]
 
 
-def fem_model(mesh: str = "coarse", extent: float = 0.3) -> FigureModel:
-    """The 2D model (rollnip.ehl) along H0, viscoelastic cover, as a figure model."""
-
-    def branch(params: NipParameters, parameter: str, values: Sequence[float]) -> Sequence[Any]:
-        from . import ehl
-        from ._errors import ConvergenceError
-
-        if parameter != "h0":
-            raise ValueError("the 2D figure model continues in h0 only")
-        trace: Any
-        try:
-            trace = ehl.trace_nip(list(values), params.es, params.ratio, params.de,
-                                  params.thickness, cover="viscoelastic", mesh=mesh,
-                                  extent=extent)
-        except ConvergenceError as exc:  # keep the part of the branch that was found
-            trace = getattr(exc, "trace", None)
-            if trace is None:
-                return []
-        return [_HasH0(r) for r in trace.results]
-
-    return FigureModel(f"2D model ({mesh} mesh)", branch)
+def _columns(columns: Mapping[str, np.ndarray]) -> dict[str, list[float]]:
+    """Columns of different lengths, padded with NaN to the longest."""
+    n = max((len(c) for c in columns.values()), default=0)
+    return {k: _padded(c, n) for k, c in columns.items()}
 
 
-class _HasH0:
-    """A 2D result with the ``params.h0`` and ``q_star`` the figures read."""
-
-    def __init__(self, nip: Any) -> None:
-        self.q_star = nip.q_star
-        self.params = BASE.replace(h0=nip.h0)
-
-
-def make_fem_figures(out: Path, mesh: str = "coarse",
-                     echo: Callable[[str], None] = print) -> dict[str, Path]:
-    """The paper's Figs. 5-9 by the 2D model, and the cross-model view with it."""
-    from .ehl._figures import FIG5_ES, N_GAPS, paper_figures
-
-    extent = 0.3  # the 2D figures' domain (paper_figures' and fem_model's default)
-    write_inputs(out, {"command": "figures", "model": "fem", "mesh": mesh,
-                       "base": BASE.replace(extent=extent).as_dict(),
-                       "fig5_es": list(FIG5_ES), "fig5_gaps": N_GAPS,
-                       "lubrication_models_extent": BASE.extent})
-    paths = {f"fig{n}": Path(p) for n, p in
-             paper_figures(out, mesh=mesh, extent=extent, echo=echo).items()}
-    paths["models"] = cross_models([fem_model(mesh, extent), lubrication_model("spring"),
-                                    lubrication_model("sls"), thin_layer_model()], out)
-    echo(f"models: {paths['models']}")
-    return paths
-
-
-def make_figures(out: Path, model: FigureModel | None = None,
-                 which: Sequence[str] = FIGURES,
+def make_figures(out: Path, template: Case | None = None, which: Sequence[str] | None = None,
                  echo: Callable[[str], None] = print) -> dict[str, Path]:
-    """Recompute the figures in ``which`` into ``out``; returns name -> PNG path."""
-    model = model or lubrication_model("sls")
-    write_inputs(out, {"command": "figures", "model": model.name, "figures": list(which),
-                       "base": BASE.as_dict(), "fig5_es": list(model.fig5_es)})
-    makers: dict[str, Callable[[], Path]] = {
-        "fig5": lambda: fig5(model, out),
-        "fig7": lambda: fig7(model, out),
-        "fig8": lambda: fig8(model, out),
-        "fig9": lambda: fig9(model, out),
-        "models": lambda: cross_models([lubrication_model("spring"), lubrication_model("sls"),
-                                        thin_layer_model()]
-                                       + ([model] if not model.name.startswith("lubrication")
-                                          else []), out),
-    }
-    paths: dict[str, Path] = {}
-    for name in which:
-        paths[name] = makers[name]()
-        echo(f"{name}: {paths[name]}")
-    return paths
+    """Recompute the figures ``which`` (default: all the model can draw) from the
+    ``template`` case (default: :func:`figure_case` of the lubrication model) into
+    ``out``; returns name -> PNG path. ``echo`` receives a progress line (elapsed
+    seconds first) as each curve is traced and each figure written."""
+    template = template or figure_case("lubrication")
+    if template.model not in VALUES:
+        raise InputError("model", f"no figures for the {template.model} model")
+    order = (_available(template.model) if which is None
+             else _check_names(template.model, list(which), "which"))
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    run = _Figures(template, out, echo)
+    write_inputs(out, run.inputs(order))
+    for name in order:
+        getattr(run, name)()
+    return run.paths

@@ -1,4 +1,4 @@
-"""The rolling viscoelastic roll cover (issue 4): constitutive laws, materials, rolling FEM.
+"""The rolling viscoelastic roll cover: constitutive laws, materials, rolling FEM.
 
 * :mod:`._christensen`: Christensen's law, its limits (elastic, neo-Hookean),
   Mooney-Rivlin and the exact history update, as pure JAX-traceable functions.

@@ -1,4 +1,4 @@
-"""rollnip.ehl: the coupled elastohydrodynamic nip (issue 5), the paper's model end to end.
+"""rollnip.ehl: the coupled elastohydrodynamic nip, the paper's model end to end.
 
 * :mod:`._coupled`: :class:`CoupledNipProblem`, the monolithic liquid + cover
   system (residual, exact Jacobian, dF/dH0), the shared x-stations

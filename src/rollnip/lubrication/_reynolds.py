@@ -32,7 +32,7 @@ stay positive at every node and Gauss point.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
 import numpy as np
@@ -52,12 +52,29 @@ _GAUSS_XI = np.array([0.5 - math.sqrt(15.0) / 10.0, 0.5, 0.5 + math.sqrt(15.0) /
 _GAUSS_W = np.array([5.0, 8.0, 5.0]) / 18.0
 
 
+#: grading c of the grid (x = c sinh(beta s)) unless the nip is narrower than it can resolve
+DEFAULT_GRADING = 0.03
+#: automatic grading: at least this many cells across the nip half-width sqrt(h_f / curvature)
+#: (measured on rigid rolls: 1 cell -> q* error 1e-3, 2 -> 1e-5, 3.4 -> 5e-9, 5.6 -> 1e-14,
+#: whatever n_cells and c)
+CELLS_PER_HALF_WIDTH = 6.0
+#: the largest relative q* error of the film integrals (3-point Gauss per cell, estimated
+#: against the same rule on bisected cells) for which a grid is said to resolve a nip
+RESOLUTION_TOL = 1e-6
+
+
 @dataclass(frozen=True)
 class LubricationOptions:
-    """Discretisation and solver options of the lubrication models."""
+    """Discretisation and solver options of the lubrication models.
+
+    ``grading`` is c of x = c sinh(beta s) (cells are finest over |x| < c). ``None``
+    (the default) means 0.03 unless the nip is too narrow for that: then c is chosen so
+    that ``CELLS_PER_HALF_WIDTH`` cells span the nip half-width (tiny gaps of nearly
+    rigid rolls; see :meth:`grading_for`).
+    """
 
     n_cells: int = 400
-    grading: float = 0.03          # c of x = c sinh(beta s): cells are finest over |x| < c
+    grading: float | None = None
     gap_shape: GapShape = "circle"
     newton: NewtonOptions = field(
         default_factory=lambda: NewtonOptions(atol=1e-13, rtol=1e-11, step_tol=1e-11))
@@ -65,10 +82,26 @@ class LubricationOptions:
     def __post_init__(self) -> None:
         if self.n_cells < 8:
             raise InputError("n_cells", f"must be >= 8, got {self.n_cells}")
-        if not self.grading > 0.0:
+        if self.grading is not None and not self.grading > 0.0:
             raise InputError("grading", f"must be > 0, got {self.grading}")
         if self.gap_shape not in ("circle", "parabola"):
             raise InputError("gap_shape", f"must be 'circle' or 'parabola', got {self.gap_shape!r}")
+
+    def grading_for(self, extent: float, half_width: float | None) -> float:
+        """The grading c used for a nip of half-width ``half_width`` (:func:`nip_half_width`):
+        the user's value if set; else 0.03, or finer where 0.03 would leave fewer than
+        ``CELLS_PER_HALF_WIDTH`` cells across the half-width (near the centre
+        dx = 2 c beta / n_cells, beta = asinh(extent / c)). With 400 cells every nip with
+        a half-width above ~2.6e-3 R (rigid rolls: H0/R >= ~3.3e-6) keeps 0.03."""
+        if self.grading is not None:
+            return self.grading
+        if half_width is None or not half_width > 0.0:
+            return DEFAULT_GRADING
+        c = half_width
+        for _ in range(30):  # c = w n / (2 m beta(c)): a contraction (beta is logarithmic)
+            c = half_width * self.n_cells / (2.0 * CELLS_PER_HALF_WIDTH
+                                             * math.asinh(extent / c))
+        return min(DEFAULT_GRADING, c)
 
 
 def graded_nodes(extent: float, n_cells: int, grading: float) -> np.ndarray:
@@ -118,6 +151,146 @@ def rigid_flow_rate_quadrature(params: NipParameters, shape: GapShape = "circle"
     i3 = quad(lambda x: h(x) ** -3, -params.extent, params.extent, points=pts, limit=200,
               epsabs=0.0, epsrel=1e-12)[0]
     return 0.5 * (1.0 + params.speed_ratio) / 2.0 * i2 / i3
+
+
+def curvature(params: NipParameters) -> float:
+    """c of the undeformed gap near the nip, 2 H0 + c x^2: (1 + R_B/R_A) / 2."""
+    return 0.5 * (1.0 + 1.0 / params.radius_ratio)
+
+
+def nip_film_scale(params: NipParameters, cover: str) -> float:
+    """The film thickness scale of a nip (for the grid's grading and resolution check):
+    2|H0| for rigid rolls (and the thin layer, whose deflection is below the film where
+    it runs), at least the elastic film of a Winkler cover closed to H0 = 0,
+    h_el = (U Es)^0.4 c^-0.2 (relaxed Es for sls; from h ~ Es p, p ~ 12 U sqrt(h/c)/h^2;
+    2 q* at H0 = 0 is 1.3-1.5 h_el for Es = 1e-9 .. 1e-4) for spring and sls."""
+    h = 2.0 * abs(params.h0)
+    if cover in ("spring", "sls") and params.es > 0.0:
+        es = params.es / (1.0 - params.ratio) if cover == "sls" else params.es
+        u = 0.5 * (1.0 + params.speed_ratio)
+        h = max(h, (u * es) ** 0.4 * curvature(params) ** -0.2)
+    return h
+
+
+def nip_half_width(params: NipParameters, cover: str) -> float:
+    """sqrt(film scale / c): the length over which the film doubles near the nip."""
+    return math.sqrt(nip_film_scale(params, cover) / curvature(params))
+
+
+#: thin layer: the largest softness (:func:`thin_layer_softness`) with a smooth solution,
+#: measured (continuation in Es at H0/R = 1e-2 .. 2e-4, speed ratio 0.3 .. 3, R_A/R_B 0.5,
+#: 100 .. 3200 cells): the last resolved point lies at 0.48 .. 0.60 on every grid
+THIN_LAYER_SOFTNESS_ONSET = 0.5
+#: thin layer: refused before any work above this softness (every case measured there had
+#: no solution from the rigid rolls and every continuation stopped below 0.85); between the
+#: onset and this bound the solver tries and reports the node-to-node oscillation it meets
+THIN_LAYER_SOFTNESS_MAX = 3.0
+
+
+def thin_layer_softness(params: NipParameters) -> float:
+    """Sigma = 12 U kappa sqrt(c) / (2 H0)^3.5 with kappa = (L/R)^3 Es_G / 3: the thin
+    layer's deflection kappa p'' at the rigid-roll pressure, relative to the film 2 H0
+    (inf at an interference). The thin-layer equations depend on L and Es only through
+    kappa; their discrete solution oscillates from node to node above Sigma ~ 0.5 on every
+    grid (the deflection would then vary over less than a cell: the layer is no longer
+    "thin" compared with the scale of the pressure), whatever the nip half-width over L:
+    at L/R = 0.005 and 0.05 the onset is the same Sigma (Es scaled by 1000)."""
+    if params.h0 <= 0.0:
+        return math.inf if params.es > 0.0 else 0.0
+    kappa = params.thickness**3 * params.es / 3.0
+    u = 0.5 * (1.0 + params.speed_ratio)
+    return 12.0 * u * kappa * math.sqrt(curvature(params)) / (2.0 * params.h0) ** 3.5
+
+
+def _quadrature_ratio(x: np.ndarray, h0: float, radius_ratio: float, shape: GapShape,
+                      split: int) -> float:
+    """int h^-2 / int h^-3 of the undeformed gap at ``h0`` by 3-point Gauss on every cell
+    of ``x`` cut into ``split`` equal parts (the rule the cell equations use)."""
+    xs = np.concatenate([np.linspace(a, b, split + 1)[:-1] for a, b in zip(x[:-1], x[1:])]
+                        + [x[-1:]]) if split > 1 else x
+    dx = np.diff(xs)
+    xg = xs[:-1, None] + dx[:, None] * _GAUSS_XI[None, :]
+    inv = 1.0 / rigid_gap(xg, h0, radius_ratio, shape)
+    w = dx[:, None] * _GAUSS_W[None, :]
+    return float((w * inv**2).sum() / (w * inv**3).sum())
+
+
+def resolution_error(x: np.ndarray, params: NipParameters, cover: str,
+                     shape: GapShape = "circle") -> float:
+    """Estimated relative q* error of the film integrals on the nodes ``x`` for the
+    nip's film scale: the undeformed gap with 2 H0 replaced by :func:`nip_film_scale`,
+    integrated as the cell equations do (3-point Gauss per cell) against the same rule on
+    bisected cells. For rigid rolls it is the q* error itself (checked against adaptive
+    quadrature: 1e-3 with one cell across the nip half-width, 5e-9 with 3.4)."""
+    h0 = 0.5 * nip_film_scale(params, cover)
+    a = _quadrature_ratio(x, h0, params.radius_ratio, shape, 1)
+    b = _quadrature_ratio(x, h0, params.radius_ratio, shape, 2)
+    return abs(a / b - 1.0)
+
+
+def check_model_range(params: NipParameters, cover: str,
+                      options: LubricationOptions | None = None, parameter: str = "es",
+                      half_width: float | None = None) -> None:
+    """Refuse, before any work, a nip the model or its grid cannot represent (one-line
+    :class:`InputError`, naming the parameter and what to use instead):
+
+    * the thin layer at an interference, or softer than ``THIN_LAYER_SOFTNESS_MAX``
+      (:func:`thin_layer_softness`);
+    * a nip narrower than the grid resolves: estimated q* error of the film integrals
+      (:func:`resolution_error`) above ``RESOLUTION_TOL``. With the automatic grading
+      (400 cells) rigid rolls are resolved down to H0/R = 1e-12 (error 1e-13); with the
+      fixed c = 0.03 down to H0/R ~ 1e-6.
+
+    ``half_width`` is the one the grid was graded for (a branch's narrowest), if not this
+    nip's own.
+    """
+    opts = options or LubricationOptions()
+    if cover == "thin-layer" and params.es > 0.0:
+        use = ("use the 2D model (--model fem: elastic or viscoelastic cover) or the "
+               "spring/sls covers")
+        if params.h0 <= 0.0:
+            raise InputError("h0", f"the thin-layer cover cannot take an interference "
+                                   f"(H0/R = {params.h0:g} <= 0): its deflection would be "
+                                   "many times the film, where its equations have no smooth "
+                                   f"solution (softness > {THIN_LAYER_SOFTNESS_ONSET:g}, "
+                                   f"docs/architecture.md 'thin-layer folds'); {use}")
+        sigma = thin_layer_softness(params)
+        if sigma > THIN_LAYER_SOFTNESS_MAX:
+            unit = sigma / params.es
+            es_max = THIN_LAYER_SOFTNESS_ONSET / unit
+            h0_min = params.h0 * (sigma / THIN_LAYER_SOFTNESS_ONSET) ** (1.0 / 3.5)
+            raise InputError(parameter, f"the thin-layer cover is too soft for this gap: "
+                                        f"softness 12 U kappa sqrt(c)/(2 H0)^3.5 = {sigma:.3g} "
+                                        f"> {THIN_LAYER_SOFTNESS_MAX:g} at H0/R = "
+                                        f"{params.h0:g}, Es = {params.es:g}, L/R = "
+                                        f"{params.thickness:g} (kappa = (L/R)^3 Es/3); its "
+                                        "deflection would oscillate from node to node above "
+                                        f"{THIN_LAYER_SOFTNESS_ONSET:g} on every grid: it runs "
+                                        f"for Es <= {es_max:.3g} at this gap or H0/R >= "
+                                        f"{h0_min:.3g} at this Es; otherwise {use}")
+    hw = half_width if half_width is not None else nip_half_width(params, cover)
+    c = opts.grading_for(params.extent, hw)
+    x = graded_nodes(params.extent, opts.n_cells, c)
+    err = resolution_error(x, params, cover, opts.gap_shape)
+    if err > RESOLUTION_TOL:
+        own = nip_half_width(params, cover)
+        lo, hi = -14.0, math.log10(0.4)
+        for _ in range(40):  # the smallest |H0| this grid resolves (err falls with |H0|)
+            mid = 0.5 * (lo + hi)
+            trial = params.replace(h0=math.copysign(10.0**mid, params.h0 or 1.0))
+            c_mid = opts.grading_for(params.extent, nip_half_width(trial, cover))
+            ok = resolution_error(graded_nodes(params.extent, opts.n_cells, c_mid), trial,
+                                  cover, opts.gap_shape) <= RESOLUTION_TOL
+            lo, hi = (lo, mid) if ok else (mid, hi)
+        dx0 = float(np.diff(x).min())
+        fix = ("leave grading unset (automatic) or increase n_cells" if opts.grading is not None
+               else "increase n_cells")
+        raise InputError("h0", f"H0/R = {params.h0:g} is below what the grid resolves: the nip "
+                               f"half-width {own:.2g} R spans {own / dx0:.2g} cells (n_cells = "
+                               f"{opts.n_cells}, grading c = {c:.3g}"
+                               f"{'' if opts.grading is not None else ', automatic'}), estimated "
+                               f"q* error {err:.1g} > {RESOLUTION_TOL:g}; this grid resolves "
+                               f"|H0/R| >= {10.0**hi:.2g}; {fix}")
 
 
 @dataclass(frozen=True)
@@ -189,14 +362,20 @@ class LubricationProblem:
     """
 
     def __init__(self, cover: str, extent: float, options: LubricationOptions | None = None,
-                 scale_h0: float = 1e-3) -> None:
+                 scale_h0: float = 1e-3, half_width: float | None = None) -> None:
         if cover not in COVERS:
             raise InputError("cover", f"unknown lubrication cover {cover!r}; "
                                       f"choose one of {', '.join(COVERS)}")
         self.cover = cover
         self.options = options or LubricationOptions()
         self.extent = extent
-        x = graded_nodes(extent, self.options.n_cells, self.options.grading)
+        # the grid is graded for the narrowest nip it is meant for (``half_width``, else
+        # that of rigid rolls at scale_h0); 0.03 unless that nip is very narrow
+        if half_width is None and scale_h0 != 0.0:
+            half_width = math.sqrt(2.0 * abs(scale_h0))
+        self.grading = self.options.grading_for(extent, half_width)
+        self.scale_h0, self.half_width = scale_h0, half_width
+        x = graded_nodes(extent, self.options.n_cells, self.grading)
         self.x = x
         n = x.size - 1
         self.n = n
@@ -205,7 +384,8 @@ class LubricationProblem:
         self.xg = x[:-1, None] + self.dx[:, None] * _GAUSS_XI[None, :]
         # fixed row scaling: h_s^2 / (12 dx), h_s a positive reference gap per cell
         xc = 0.5 * (x[:-1] + x[1:])
-        hs = max(abs(2.0 * scale_h0), 1e-6) + xc**2
+        floor = 1e-6 if half_width is None else min(1e-6, half_width**2)
+        hs = max(abs(2.0 * scale_h0), floor) + xc**2
         self.hs2 = hs**2
         self.nz = n + 1 if cover == "sls" else 0
         self.size = (n - 1) + 1 + self.nz
@@ -371,7 +551,8 @@ class LubricationProblem:
         with the cover's internal variables completed from it."""
         if params.h0 <= 0.0:
             raise InputError("h0", "rigid rolls need a positive gap (H0/R > 0)")
-        rigid = LubricationProblem("rigid", self.extent, self.options)
+        rigid = LubricationProblem("rigid", self.extent, replace(self.options, grading=self.grading),
+                                   scale_h0=self.scale_h0, half_width=self.half_width)
         zero = np.zeros(rigid.size)
         rigid_params = params.replace(es=0.0)
         y_rigid = -default_linear_solver(rigid.jacobian(zero, rigid_params),
@@ -391,6 +572,57 @@ class LubricationProblem:
         out = y.copy()
         out[self.n:] = z
         return out
+
+    def indentation_state(self, params: NipParameters, film_factor: float = 1.0) -> np.ndarray:
+        """Starting state for a stiff Winkler cover (``spring``, ``sls``) pressed onto the
+        other roll: the film is nearly uniform, h_c, wherever the undeformed gap is below
+        it and the undeformed gap elsewhere (h = h_c (1 + log(1 + exp(g/h_c - 1))), g the
+        undeformed gap), the deflection d = h - g, and the pressure the one that gives d
+        (spring: d / Es; sls: (d - ratio dh) / Es with dh from the dashpot), q = U h_c.
+
+        h_c = film_factor sqrt(U Es / (c a)) with a = sqrt((h_c - 2 H0) / c) the half-width
+        where the gap is below h_c: the inlet balance 12 U / h^2 ~ dp/dx ~ 2 c a / Es. It
+        is the measured film to 1-20% for Es = 1e-9 .. 1e-4 at H0/R = -2e-3; Newton from
+        here converges in 7-11 iterations where the continuation from a nearly rigid
+        cover took thousands of steps (a stiff cover's pressures are ~ -H0/Es).
+        """
+        if self.cover not in ("spring", "sls") or not params.es > 0.0:
+            raise InputError("cover", "the indentation start is for spring and sls covers "
+                                      "with Es > 0")
+        u = 0.5 * (1.0 + params.speed_ratio)
+        c = curvature(params)
+        h0 = params.h0
+
+        def excess(log_hc: float) -> float:  # increasing in h_c; its root is h_c
+            hc = math.exp(log_hc)
+            a = math.sqrt(max(hc - 2.0 * h0, 1e-300) / c)
+            return log_hc - 0.5 * math.log(u * params.es / (c * a))
+
+        lo = math.log(max(2.0 * h0, 0.0) + 1e-300) if h0 > 0.0 else math.log(1e-300)
+        hi = math.log(1.0)
+        while excess(hi) < 0.0:
+            hi += math.log(10.0)
+        for _ in range(200):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if excess(mid) < 0.0 else (lo, mid)
+            if hi - lo < 1e-12:
+                break
+        hc = film_factor * math.exp(hi)
+        g = rigid_gap(self.x, h0, params.radius_ratio, self.options.gap_shape)
+        h = hc * (1.0 + np.logaddexp(0.0, g / hc - 1.0))
+        d = h - g
+        n = self.n
+        y = np.zeros(self.size)
+        if self.cover == "sls":
+            _, _, gz, gd = self.cover_operators(params)
+            z = np.asarray(sp.linalg.spsolve(sp.csc_matrix(gz), -(gd @ d)))
+            p = (d - params.ratio * z) / params.es
+            y[n:] = z
+        else:
+            p = d / params.es
+        y[: n - 1] = p[1:n]
+        y[n - 1] = u * hc
+        return y
 
     # -------------------------------------------------------------- results
     def result(self, y: np.ndarray, params: NipParameters, newton_result: NewtonResult

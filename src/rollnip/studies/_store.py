@@ -27,14 +27,18 @@ stops the run with an error naming it; it is never overwritten silently.
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import json
+import math
 import os
+import signal
 import sys
+import threading
 import time
 import uuid
 import zipfile
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -65,25 +69,100 @@ STATUS_CODES = {"missing": 0, "done": 1, "failed": 2}
 
 # --------------------------------------------------------------------------- study
 def parse_values(name: str, text: str | float | Sequence[float]) -> list[float]:
-    """One value ``a``, a list ``a,b,c`` or a range ``START:STOP:N`` (N points, ends included)."""
+    """The values of one group: a number ``a``, a list ``a,b,c``, a range ``START:STOP:N``
+    (N evenly spaced values, ends included) or ``START:STOP:N:log`` (N log-spaced values,
+    ends included; both ends > 0, or both < 0).
+
+    Anything else (no value, NaN, a range with an infinite end or N < 1) is an
+    :class:`InputError` naming ``name``. Infinity in a list is left to the group's own
+    check (``de = inf`` is an elastic cover).
+    """
     if isinstance(text, (int, float)):
-        return [float(text)]
-    if not isinstance(text, str):
-        return [float(v) for v in text]
+        values = [float(text)]
+    elif isinstance(text, str):
+        values = _parse_text(name, text)
+    else:
+        try:
+            values = [float(v) for v in text]
+        except (TypeError, ValueError):
+            raise InputError(name, f"expected a list of numbers, got {text!r}") from None
+    if not values:
+        raise InputError(name, f"has no value; {_USAGE}")
+    if any(math.isnan(v) for v in values):
+        raise InputError(name, f"NaN is not a value; got {text!r}")
+    return values
+
+
+_USAGE = "give a number, a list a,b,c or a range START:STOP:N (START:STOP:N:log)"
+
+
+def _parse_text(name: str, text: str) -> list[float]:
     s = text.strip()
+    if not s:
+        raise InputError(name, f"is empty; {_USAGE}")
+    if ":" not in s:
+        try:
+            return [float(v) for v in s.split(",") if v.strip()]
+        except ValueError:
+            raise InputError(name, f"{_USAGE}; got {text!r}") from None
+    parts = [p.strip() for p in s.split(":")]
+    if len(parts) not in (3, 4) or (len(parts) == 4 and parts[3].lower() != "log"):
+        raise InputError(name, f"a range is START:STOP:N or START:STOP:N:log; got {text!r}")
     try:
-        if ":" in s:
-            parts = s.split(":")
-            if len(parts) != 3:
-                raise ValueError
-            start, stop, n = float(parts[0]), float(parts[1]), int(parts[2])
-            if n < 1:
-                raise InputError(name, f"a range needs N >= 1 points, got {n}")
-            return [float(v) for v in np.linspace(start, stop, n)]
-        return [float(v) for v in s.split(",") if v.strip()]
+        start, stop = float(parts[0]), float(parts[1])
     except ValueError:
-        raise InputError(name, f"expected a number, a list a,b,c or a range START:STOP:N; "
+        raise InputError(name, f"the ends of a range START:STOP:N are numbers; "
                                f"got {text!r}") from None
+    try:
+        n_value = float(parts[2])
+    except ValueError:
+        n_value = math.nan
+    if not n_value.is_integer():
+        raise InputError(name, f"N in START:STOP:N is a whole number of values; got "
+                               f"{parts[2]!r} in {text!r}")
+    n = int(n_value)
+    if n < 1:
+        raise InputError(name, f"a range needs N >= 1 values, got N = {n} in {text!r}")
+    if not (math.isfinite(start) and math.isfinite(stop)):
+        raise InputError(name, f"the ends of a range must be finite numbers; got {text!r}")
+    if len(parts) == 4:
+        if not ((start > 0 and stop > 0) or (start < 0 and stop < 0)):
+            raise InputError(name, f"a log range needs both ends > 0 (or both < 0); "
+                                   f"got {text!r}")
+        grid = np.geomspace(start, stop, n)
+    else:
+        grid = np.linspace(start, stop, n)
+    grid[0] = start
+    if n > 1:
+        grid[-1] = stop
+    return [float(v) for v in grid]
+
+
+def check_scheduler(address: str) -> str:
+    """A Dask scheduler address, checked before any work: ``tcp://HOST:PORT`` (also
+    ``tls``, ``ws``, ``wss``, ``ucx``; ``HOST:PORT`` means tcp). Anything else is an
+    :class:`InputError` naming ``scheduler``. Returns the address with its scheme."""
+    hint = "expected tcp://HOST:PORT, e.g. tcp://127.0.0.1:8786"
+    text = address.strip()
+    if not text:
+        raise InputError("scheduler", f"is empty; {hint}")
+    scheme, sep, rest = text.partition("://")
+    if not sep:
+        scheme, rest = "tcp", text
+    scheme = scheme.lower()
+    if scheme not in ("tcp", "tls", "ws", "wss", "ucx"):
+        raise InputError("scheduler", f"{hint} (the schemes are tcp, tls, ws, wss, ucx); "
+                                      f"got {address!r}")
+    from urllib.parse import urlsplit
+
+    try:
+        url = urlsplit(f"{scheme}://{rest}")
+        host, port = url.hostname, url.port
+    except ValueError:
+        host, port = None, None
+    if not host or port is None or port == 0 or url.path or url.query or url.fragment:
+        raise InputError("scheduler", f"{hint}; got {address!r}")
+    return f"{scheme}://{rest}"
 
 
 @dataclass(frozen=True)
