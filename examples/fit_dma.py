@@ -51,4 +51,7 @@ if __name__ == "__main__":
     plot_spectrum(fit, path="fit_dma.png")
     print(f"fitted {fit.series.n_modes} modes, rms relative residual {fit.rms_relative_error:.3g}")
     print(f"Es = {case.es:.3g}, q* = {result.q_star:.6g}, Q = {flow_rate:.4g} m^2/s")
-    print(f"spectrum: {out} (rollnip solve --model fem --modes {out}); plot: fit_dma.png")
+    print(f"spectrum: {out}; the same nip from the command line: rollnip solve --model fem "
+          f"--modes {out} --es {case.es:.6g} --h0 {case.h0:g} --thickness {case.thickness:g} "
+          "--mesh coarse")
+    print("plot: fit_dma.png")

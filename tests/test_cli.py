@@ -241,6 +241,16 @@ def test_fem_prescribed_load_and_a_prony_table(capsys, tmp_path: Path):
     assert json.loads(out)["load"] == pytest.approx(1500.0, rel=1e-6)
 
 
+def test_figures_only_must_name_known_figures_for_either_model(capsys, tmp_path: Path):
+    for model, only in (("fem", ""), ("lubrication", ""), ("fem", "fig10"),
+                        ("lubrication", "fig6")):
+        code, out, err = run(["figures", "--model", model, "--only", only, "--out",
+                              str(tmp_path)], capsys)
+        assert code == 2 and out == ""
+        assert err.count("\n") == 1 and err.startswith("rollnip: error: only: "), err
+    assert not list(tmp_path.iterdir())  # refused before any work
+
+
 @pytest.mark.slow
 def test_fem_figures_write_every_png_with_data_progress_and_resolved_inputs(capsys,
                                                                           tmp_path: Path):

@@ -1,14 +1,18 @@
-"""The paper's figures recomputed (lubrication stand-in): files, data and trends."""
+"""The paper's figures recomputed (lubrication stand-in; Fig. 7 by the 2D model): files,
+data and trends; the legend of a curve that stopped early; the figure names."""
 
 from __future__ import annotations
 
 import csv
+import json
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
-from rollnip._figures import make_figures
+from rollnip import Case, InputError, Trace
+from rollnip._figures import figure_case, make_figures, reached_label, select_figures
 
 
 def read(path: Path) -> dict[str, np.ndarray]:
@@ -62,3 +66,50 @@ def test_fig9_pressure_peak_falls_as_de_falls_from_1_to_1e_2(figures: Path):
     d = read(figures / "fig9.csv")
     heights = [d[f"p_de_{de:g}"].max() for de in (1e-2, 1e-1, 1.0)]
     assert np.all(np.diff(heights) > 0)
+
+
+def _trace(values, reached_h0, **kw) -> Trace:
+    """A Trace-like branch in H0 that reached the gaps ``reached_h0`` (no solve)."""
+    results = tuple(SimpleNamespace(case=SimpleNamespace(h0=h)) for h in reached_h0)
+    return Trace(Case(), "h0", tuple(values), results, **kw)  # type: ignore[arg-type]
+
+
+def test_a_curve_that_stopped_early_is_labelled_with_the_deepest_gap_it_reached():
+    gaps = (5e-3, 0.0, -4e-3, -5e-3)
+    # the 2D Es = 1e-5 curve: the branch turned back at -4.46e-3, and the last converged
+    # continuation value lies on the way back (8.3e-5): the label names -4e-3
+    folded = _trace(gaps, gaps[:3], completed=False, last_converged=8.27571e-5,
+                    folds=(-4.459e-3,))
+    assert reached_label("Es = 1e-05", folded) == "Es = 1e-05 (to H0/R = -0.004)"
+    assert reached_label("Es = 1e-05", _trace(gaps, gaps)) == "Es = 1e-05"
+    assert reached_label("sls", _trace(gaps, (), completed=False)) == (
+        "sls: no solution in range")
+
+
+def test_figure_names_are_checked_and_fig6_needs_the_2d_model():
+    assert select_figures("fem", None) == ("fig5", "fig6", "fig7", "fig8", "fig9", "models")
+    assert "fig6" not in select_figures("lubrication", None)
+    assert select_figures("fem", "models, fig7") == ("fig7", "models")
+    for model, only in (("fem", ""), ("lubrication", " "), ("fem", "fig5,,fig7"),
+                        ("fem", "fig10"), ("lubrication", "fig6")):
+        with pytest.raises(InputError) as err:
+            select_figures(model, only)
+        assert err.value.parameter == "only"
+
+
+def test_the_2d_model_draws_fig7_from_its_base_case_with_progress_and_inputs(tmp_path):
+    pytest.importorskip("matplotlib")
+    lines: list[str] = []
+    paths = make_figures(tmp_path, figure_case("fem", "coarse"), which=("fig7",),
+                         echo=lines.append)
+    assert paths["fig7"].exists() and paths["fig7"].stat().st_size > 5000
+    # progress: the base case, the ratio trace and the written file, with elapsed times
+    assert len(lines) == 3 and all(line.startswith("[") for line in lines)
+    assert "base case" in lines[0] and "fig7" in lines[1] and str(paths["fig7"]) in lines[2]
+    d = read(tmp_path / "fig7.csv")
+    assert np.all(np.diff(d["ratio"]) > 0) and np.all(np.diff(d["q_star"]) > 0)
+    inputs = json.loads((tmp_path / "inputs.json").read_text())
+    assert inputs["figures"] == ["fig7"] and inputs["mesh"] == "coarse"
+    (fig7,) = inputs["cases"]["fig7"]
+    assert fig7["case"]["model"] == "fem" and fig7["case"]["numerics"] == {"mesh": "coarse"}
+    assert fig7["parameter"] == "ratio" and fig7["case"]["groups"]["extent"] == 0.3

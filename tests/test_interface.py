@@ -307,3 +307,18 @@ def test_the_package_has_no_import_cycles():
         if node not in state and visit(node, [node]):
             break
     assert not cycle, " -> ".join(cycle)
+
+
+def test_an_si_case_missing_an_input_names_it(tmp_path: Path, capsys):
+    case = tmp_path / "case.toml"
+    case.write_text("[dimensional]\nviscosity = 1.0\n")
+    code, _, err = run(["solve", str(case)], capsys)
+    assert code == 2 and "dimensional.speed_b" in err and err.count("\n") == 1
+
+
+def test_groups_given_over_si_inputs_are_said_to_replace_them(capsys):
+    code, out, _ = run(["solve", str(EXAMPLES / "case_lubrication_si.toml"), "--h0", "-5e-4"],
+                       capsys)
+    assert code == 0 and "given as groups instead: h0" in out
+    shipped = rollnip.Case.from_toml(EXAMPLES / "case_lubrication_si.toml")
+    assert shipped.overridden_by_groups() == ()

@@ -122,6 +122,16 @@ class Case:
         """The groups this case uses, by name (what the CLI echoes and records)."""
         return {name: getattr(self, name) for name in GROUP_NAMES if name in self.used_groups}
 
+    def overridden_by_groups(self) -> tuple[str, ...]:
+        """The groups set directly although the case came from SI inputs (the SI inputs
+        then no longer describe those groups)."""
+        if self.dimensional is None:
+            return ()
+        groups, _ = self.dimensional.to_groups(_models.si_cover_kind(self.model,
+                                                                     str(self.cover)))
+        return tuple(k for k, v in groups.items() if k in self.used_groups
+                     and not math.isclose(v, getattr(self, k), rel_tol=1e-12, abs_tol=0.0))
+
     def describe_modes(self) -> str | None:
         """The relaxation spectrum in one line, or None."""
         if self.modes is None:
@@ -202,6 +212,11 @@ def _from_si(si: Mapping[str, Any], model: str, cover: str | None,
             raise InputError(f"dimensional.{key}",
                              f"unknown input; known: {', '.join(sorted(known))}")
         _check_number(f"dimensional.{key}", value, allow_list=key == "relaxation_time")
+    required = [f.name for f in fields(DimensionalCase)
+                if f.default is dataclasses.MISSING and f.name not in si]
+    if required:
+        raise InputError(f"dimensional.{required[0]}", "missing: an SI case needs "
+                                                       f"{', '.join(required)}")
     dim = DimensionalCase(**si)
     kind = _models.get_model(model).default_cover if cover is None else cover
     groups, spectrum = dim.to_groups(_models.si_cover_kind(model, kind))

@@ -213,6 +213,9 @@ def _print_case(case: Any) -> None:
         for k, v in case.dimensional.as_dict().items():
             if v is not None:
                 click.echo(f"  {k:18s} {_fmt(v)}")
+        overridden = case.overridden_by_groups()
+        if overridden:
+            click.echo(f"  (given as groups instead: {', '.join(overridden)})")
     click.echo(f"model: {case.model}, {case.cover} cover")
     click.echo("groups:")
     for k, v in case.groups().items():
@@ -265,10 +268,17 @@ def sweep(case: str | None, model: str | None, cover: str | None, n_cells: int |
 
     The grid is the product; branches along H0 (or the first swept group) are solved by
     continuation, in parallel. CASE may be a TOML study file with a [grid] table.
+    START:STOP:N:log gives N log-spaced values.
+
+    Ctrl-C or SIGTERM stops the workers and keeps the finished points (the same command
+    again resumes); the exit code is then 130 (SIGINT) or 143 (SIGTERM).
     """
     from ._errors import ConvergenceError, InputError
     from .studies import StudySpec, run_study
+    from .studies._store import StudyInterrupted, check_scheduler
 
+    if scheduler is not None:  # before anything is written
+        scheduler = check_scheduler(scheduler)
     base, values = _resolve(case, model, cover, flags, n_cells, mesh, None, grid=True)
     if base.model == "fem" and "mesh" not in base.numerics:  # studies default to coarse
         base = base.replace(numerics={**base.numerics, "mesh": "coarse"})
@@ -281,11 +291,15 @@ def sweep(case: str | None, model: str | None, cover: str | None, n_cells: int |
                                                   if len(v) > 1 or k == "h0"},
                      base=base.params, model=base.model, numerics=dict(base.numerics))
     if engine is None:
-        engine = "dask" if (workers is not None or scheduler) else "processes"
-    if engine != "dask" and scheduler:
+        engine = "dask" if (workers is not None or scheduler is not None) else "processes"
+    if engine != "dask" and scheduler is not None:
         raise InputError("scheduler", "needs --engine dask (or leave --engine out)")
-    res = run_study(spec, Path(out), engine=engine, workers=workers, scheduler=scheduler,
-                    retry_failed=retry_failed, progress=progress)
+    try:
+        res = run_study(spec, Path(out), engine=engine, workers=workers, scheduler=scheduler,
+                        retry_failed=retry_failed, progress=progress)
+    except StudyInterrupted as exc:
+        click.echo(f"rollnip: {exc}", err=True)
+        sys.exit(exc.exit_code)
     click.echo(f"{res.done} of {res.total} points done ({res.computed} computed now, "
                f"{res.skipped} already stored) in {res.wall_time:.2f} s; study in {out}")
     if res.failed:

@@ -161,10 +161,12 @@ def _model_text(case: Case) -> str:
 def _curve_name(case: Case) -> str:
     """A legend name for a curve of the cross-model view."""
     if case.model == "fem":
-        return f"2D, {case.cover} cover ({case.numerics.get('mesh', 'default')} mesh)"
+        what = "rigid rolls" if case.cover == "rigid" else f"{case.cover} cover"
+        return f"2D, {what} ({case.numerics.get('mesh', 'default')} mesh)"
     note = {"spring": " (its Es = mu V/(K R^2))", "sls": " (its Es = mu V/(K R^2))",
             "thin-layer": " (Es_G = Es/(1 - ratio/2))"}.get(str(case.cover), "")
-    return f"lubrication, {case.cover} cover{note}"
+    what = "rigid rolls" if case.cover == "rigid" else f"{case.cover} cover"
+    return f"lubrication, {what}{note}"
 
 
 class _Figures:
@@ -216,14 +218,17 @@ class _Figures:
         """The resolved inputs of the run (``inputs.json``): every figure's cases."""
         v = self.v
 
-        def curve(case: Case, parameter: str, values: Sequence[float],
+        def curve(case: Case, parameter: str | None, values: Sequence[float] = (),
                   label: str | None = None) -> dict[str, Any]:
-            return {"label": label or _curve_name(case), "case": case.to_dict(),
-                    "parameter": parameter, "values": list(values)}
+            """A trace of ``case`` through ``values`` of ``parameter`` (None: one solve)."""
+            out = {"label": label or _curve_name(case), "case": case.to_dict()}
+            return out if parameter is None else {**out, "parameter": parameter,
+                                                  "values": list(values)}
 
         def rigid_line(case: Case, values: Sequence[float]) -> dict[str, Any]:
-            gaps = [h for h in values if h > v.rigid_min_h0]
-            return curve(self.rigid(gaps[0], case), "h0", gaps, f"{_curve_name(case)}: rigid")
+            gaps = [h for h in values if h > v.rigid_min_h0]  # one solve at each gap
+            rigid = self.rigid(gaps[0], case)
+            return curve(rigid, "h0", gaps, _curve_name(rigid))
 
         cases: dict[str, Any] = {}
         if "fig5" in which:
@@ -237,8 +242,8 @@ class _Figures:
             cases["fig7"] = [curve(self.base_case(self.t.ratio), "ratio", v.fig7_ratio)]
         if "fig8" in which:
             cases["fig8"] = ([curve(self.base_case(r), "de", v.fig8_de) for r in v.fig8_ratio]
-                             + [curve(self.elastic(self.t.es, r), "h0", [self.t.h0],
-                                      f"elastic, ratio {r:g}") for r in v.fig8_ratio])
+                             + [curve(self.elastic(self.t.es, r), None,
+                                      label=f"elastic, ratio {r:g}") for r in v.fig8_ratio])
         if "fig9" in which:
             cases["fig9"] = [curve(self.base_case(v.fig9_ratio), "de", v.fig9_de)]
         if "models" in which:
@@ -259,7 +264,7 @@ class _Figures:
         self.echo(f"[{time.perf_counter() - self.t0:6.1f} s] {msg}")
 
     def branch(self, case: Case, parameter: str, values: Sequence[float], what: str,
-              start: Result | None = None) -> Trace:
+               start: Result | None = None) -> Trace:
         """The branch up to where it stops (a figure shows what exists, and says so)."""
         found: list[Result] = []
         try:
@@ -299,13 +304,13 @@ class _Figures:
                     out[i] = r
         return out
 
-    def de_curve(self, ratio: float) -> dict[float, Result]:
+    def de_curve(self, ratio: float, fig: str) -> dict[float, Result]:
         """q* against De at the base case (Figs. 8 and 9 share it)."""
         if ratio not in self.de_curves:
             des = sorted(set(self.v.fig8_de) | set(self.v.fig9_de))
             self.base(ratio)
-            self.note(f"fig8: De from {des[0]:g} to {des[-1]:g} at ratio {ratio:g}")
-            res = self.both_ways(ratio, "de", des, f"De at ratio {ratio:g}")
+            self.note(f"{fig}: De from {des[0]:g} to {des[-1]:g} at ratio {ratio:g}")
+            res = self.both_ways(ratio, "de", des, f"{fig}: De at ratio {ratio:g}")
             self.de_curves[ratio] = {d: r for d, r in zip(des, res, strict=True)
                                      if r is not None}
         return self.de_curves[ratio]
@@ -315,7 +320,7 @@ class _Figures:
         """q* of rigid rolls at the positive gaps of ``values`` (solved one by one:
         Newton from rest at each gap, no continuation needed)."""
         gaps = [h for h in values if h > self.v.rigid_min_h0]
-        self.note(f"{what}: rigid rolls, {len(gaps)} gaps")
+        self.note(f"{what}, {len(gaps)} gaps")
         q = []
         for h in gaps:
             try:
@@ -348,7 +353,7 @@ class _Figures:
             columns[f"q_star_es_{es:g}"] = _padded(tr.q_star, len(gaps))
             ax.plot(tr.column("h0"), tr.q_star, "o-", ms=3,
                     label=reached_label(f"Es = {es:g}", tr))
-        h, q = self.rigid_line(self.t, gaps, "fig5")
+        h, q = self.rigid_line(self.t, gaps, "fig5: rigid rolls")
         columns["q_star_rigid"] = _padded(q, len(gaps))  # the positive gaps come first
         ax.plot(h, q, "k-", label="rigid rolls")
         ax.set_xlabel("$H_0/R$")
@@ -443,7 +448,7 @@ class _Figures:
         ax = fig.subplots()
         columns: dict[str, list[float]] = {"de": list(des)}
         for ratio in self.v.fig8_ratio:
-            curve = self.de_curve(ratio)
+            curve = self.de_curve(ratio, "fig8")
             q = [curve[d].q_star if d in curve else math.nan for d in des]
             line = ax.semilogx(des, q, "o-", ms=4, label=f"ratio {ratio:g}")[0]
             try:
@@ -452,7 +457,8 @@ class _Figures:
                 self.note(f"fig8: no elastic value at ratio {ratio:g}: {exc}")
                 el = math.nan
             if math.isfinite(el):
-                ax.axhline(el, color=line.get_color(), ls="--", lw=0.8)
+                ax.axhline(el, color=line.get_color(), ls="--", lw=0.8,
+                           label=f"ratio {ratio:g}, elastic (De -> inf)")
             columns[f"q_star_ratio_{ratio:g}"] = q
             columns[f"q_star_elastic_ratio_{ratio:g}"] = _padded([el], len(des))
         ax.set_xlabel(r"$De = \lambda V/R$")
@@ -467,27 +473,25 @@ class _Figures:
         from ._plotting import _figure
 
         ratio = self.v.fig9_ratio
-        curve = self.de_curve(ratio)
+        curve = self.de_curve(ratio, "fig9")
         fig = _figure(6.5, 4.5)
         ax = fig.subplots()
         columns: dict[str, np.ndarray] = {}
-        spans = []
+        reach = []  # the half-width of the loaded nip: where |p| exceeds 5% of its peak
         for de in self.v.fig9_de:
             r = curve.get(de)
             if r is None:
                 continue
-            ax.plot(r.x, r.p, label=f"De = {de:g}")
-            columns[f"x_de_{de:g}"] = np.asarray(r.x)
-            columns[f"p_de_{de:g}"] = np.asarray(r.p)
-            loaded = np.asarray(r.x)[np.asarray(r.p) > 0.02 * np.max(r.p)]
-            if loaded.size:
-                spans.append((loaded.min(), loaded.max()))
-        if spans:  # zoom on the loaded part of the nip
-            lo, hi = min(s[0] for s in spans), max(s[1] for s in spans)
-            pad = 0.15 * (hi - lo)
-            x_all = np.concatenate([np.asarray(c) for k, c in columns.items()
-                                    if k.startswith("x_")])
-            ax.set_xlim(max(lo - pad, x_all.min()), min(hi + pad, x_all.max()))
+            x, p = np.asarray(r.x), np.asarray(r.p)
+            ax.plot(x, p, label=f"De = {de:g}")
+            columns[f"x_de_{de:g}"] = x
+            columns[f"p_de_{de:g}"] = p
+            reach.append((float(np.abs(x[np.abs(p) > 0.05 * np.abs(p).max()]).max()),
+                          float(np.abs(x).max())))
+        if reach:  # symmetric about the nip line, inside the domain
+            half = min(1.15 * max(a for a, _ in reach), min(b for _, b in reach))
+            ax.set_xlim(-half, half)
+        ax.axhline(0.0, color="0.6", lw=0.5)
         ax.set_xlabel("$x/R$")
         ax.set_ylabel(r"pressure on roll A, $p R/(\mu V)$")
         ax.set_title(f"Fig. 9: H0/R = {self.t.h0:g}, Es = {self.t.es:g}, ratio {ratio:g}\n"
@@ -510,10 +514,10 @@ class _Figures:
             columns[f"q_star_{case.model}_{case.cover}"] = _padded(tr.q_star, len(h0))
             ax.plot(tr.column("h0"), tr.q_star, "o-", ms=3, label=reached_label(name, tr))
         for case, style in zip(self.rigid_models(), ("k-", "k--"), strict=False):
-            h, q = self.rigid_line(case, h0, "models")
+            name = _curve_name(self.rigid(h0[0], case))
+            h, q = self.rigid_line(case, h0, f"models: {name}")
             columns[f"q_star_{case.model}_rigid"] = _padded(q, len(h0))
-            what = "2D" if case.model == "fem" else "lubrication"
-            ax.plot(h, q, style, lw=1.2, label=f"{what}, rigid rolls")
+            ax.plot(h, q, style, lw=1.2, label=name)
         ax.set_xlabel("$H_0/R$")
         ax.set_ylabel("$q^* = Q/(2VR)$")
         t = self.t

@@ -329,20 +329,6 @@ def test_inertia_and_speed_ratio_match_the_rigid_fem_at_es_zero_and_converge_def
     assert r.converged and r.q_star > r0.q_star
 
 
-def test_paper_figure_7_is_written_with_its_data(tmp_path):
-    pytest.importorskip("matplotlib")
-    from rollnip.ehl._figures import paper_figures
-
-    lines: list[str] = []
-    paths = paper_figures(tmp_path, mesh="coarse", which=(7,), echo=lines.append)
-    assert paths[7].exists() and paths[7].stat().st_size > 1000
-    # progress: the base case, the ratio trace and the written file, with elapsed times
-    assert len(lines) == 3 and all(line.startswith("[") for line in lines)
-    assert "base case" in lines[0] and "fig7" in lines[1] and str(paths[7]) in lines[2]
-    data = np.loadtxt(tmp_path / "fig7.csv", delimiter=",", skiprows=1)
-    assert np.all(np.diff(data[:, 0]) > 0) and np.all(np.diff(data[:, 1]) > 0)
-
-
 def test_interface_traction_balances_the_force_on_roll_a(base_trace):
     r = base_trace.results[-1]
     P = r.problem
