@@ -180,8 +180,8 @@ class LubricationModel:
 
         t0 = time.perf_counter()
         params = case.params
-        problem = LubricationProblem(str(case.cover), params.extent,
-                                     self._options(case.numerics))
+        problem = LubricationProblem.for_nip(params, str(case.cover),
+                                             self._options(case.numerics))
         if state.size != problem.size:
             return None
         res = solve_state(problem, params, state)

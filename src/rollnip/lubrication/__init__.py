@@ -12,22 +12,35 @@ from __future__ import annotations
 
 from ._reynolds import (
     COVERS,
+    RESOLUTION_TOL,
+    THIN_LAYER_SOFTNESS_MAX,
+    THIN_LAYER_SOFTNESS_ONSET,
     LubricationOptions,
     LubricationProblem,
     LubricationResult,
     check_cover_can_absorb,
+    check_model_range,
+    check_resolution,
     check_result_is_physical,
+    check_thin_layer_range,
     graded_nodes,
+    nip_film_scale,
+    nip_half_width,
+    resolution_error,
     rigid_flow_rate_closed_form,
     rigid_flow_rate_quadrature,
     rigid_gap,
     solve_direct,
     solve_state,
+    thin_layer_softness,
 )
 from ._trace import CONTINUABLE, Branch, solve_for_load, solve_lubrication, trace_lubrication
 
-__all__ = ["CONTINUABLE", "COVERS", "Branch", "LubricationOptions", "LubricationProblem",
-           "LubricationResult", "check_cover_can_absorb", "check_result_is_physical",
-           "graded_nodes", "rigid_flow_rate_closed_form", "rigid_flow_rate_quadrature",
-           "rigid_gap", "solve_direct", "solve_for_load", "solve_lubrication", "solve_state",
-           "trace_lubrication"]
+__all__ = ["CONTINUABLE", "COVERS", "RESOLUTION_TOL", "THIN_LAYER_SOFTNESS_MAX",
+           "THIN_LAYER_SOFTNESS_ONSET", "Branch", "LubricationOptions", "LubricationProblem",
+           "LubricationResult", "check_cover_can_absorb", "check_model_range",
+           "check_resolution", "check_result_is_physical", "check_thin_layer_range",
+           "graded_nodes", "nip_film_scale", "nip_half_width", "resolution_error",
+           "rigid_flow_rate_closed_form", "rigid_flow_rate_quadrature", "rigid_gap",
+           "solve_direct", "solve_for_load", "solve_lubrication", "solve_state",
+           "thin_layer_softness", "trace_lubrication"]

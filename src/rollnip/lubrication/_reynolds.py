@@ -27,6 +27,22 @@ deformable cover. The dashpot ODE uses the exact exponential update for d linear
 over a cell, so the limits De -> 0 and De -> inf hold at the discrete level.
 The Jacobian is exact and sparse. Newton's step is halved while the film would not
 stay positive at every node and Gauss point.
+
+Range (refused before any work, one-line :class:`InputError`; :func:`check_model_range`):
+
+* grid: the nip must be resolved. The grading c is 0.03 unless the nip's film
+  (:func:`nip_film_scale`) is too thin for it, then the c that integrates that film
+  best (:meth:`LubricationOptions.grading_for`): with 400 cells rigid rolls give q* to
+  1e-13 down to H0/R = 1e-12 (with c fixed at 0.03 it was 850x too large there). A nip
+  whose film integrals the grid gets wrong by more than ``RESOLUTION_TOL`` = 1e-6, or
+  (spring, sls) whose inlet is narrower than ``INLET_CELLS_MIN`` = 0.25 of a cell, is
+  refused, naming what would resolve it.
+* thin layer: its equations depend on L and Es only through kappa = (L/R)^3 Es/3, and
+  their solution oscillates from node to node on every grid where the softness
+  Sigma = 12 U kappa sqrt(c) / (2 H0)^3.5 (deflection over film) exceeds ~0.5
+  (:func:`thin_layer_softness`), whatever the nip half-width over L: so never at an
+  interference. Interference is refused, and Sigma > 3; in between the solver tries and
+  reports the oscillation it meets.
 """
 
 from __future__ import annotations
@@ -54,13 +70,13 @@ _GAUSS_W = np.array([5.0, 8.0, 5.0]) / 18.0
 
 #: grading c of the grid (x = c sinh(beta s)) unless the nip is narrower than it can resolve
 DEFAULT_GRADING = 0.03
-#: automatic grading: at least this many cells across the nip half-width sqrt(h_f / curvature)
-#: (measured on rigid rolls: 1 cell -> q* error 1e-3, 2 -> 1e-5, 3.4 -> 5e-9, 5.6 -> 1e-14,
-#: whatever n_cells and c)
-CELLS_PER_HALF_WIDTH = 6.0
 #: the largest relative q* error of the film integrals (3-point Gauss per cell, estimated
-#: against the same rule on bisected cells) for which a grid is said to resolve a nip
+#: against the same rule on bisected cells) for which a grid is said to resolve a nip.
+#: Measured on rigid rolls against adaptive quadrature, whatever n_cells and c: one cell
+#: across the nip half-width gives 1e-3, 2 cells 1e-5, 3.4 cells 5e-9, 5.6 cells 1e-14
 RESOLUTION_TOL = 1e-6
+#: automatic grading keeps c = 0.03 while its estimated film-integral error is below this
+_KEEP_DEFAULT_TOL = 1e-10
 
 
 @dataclass(frozen=True)
@@ -68,9 +84,8 @@ class LubricationOptions:
     """Discretisation and solver options of the lubrication models.
 
     ``grading`` is c of x = c sinh(beta s) (cells are finest over |x| < c). ``None``
-    (the default) means 0.03 unless the nip is too narrow for that: then c is chosen so
-    that ``CELLS_PER_HALF_WIDTH`` cells span the nip half-width (tiny gaps of nearly
-    rigid rolls; see :meth:`grading_for`).
+    (the default) means 0.03 unless the nip is too narrow for that (tiny gaps of nearly
+    rigid rolls): then the c that integrates its film best (:meth:`grading_for`).
     """
 
     n_cells: int = 400
@@ -87,21 +102,29 @@ class LubricationOptions:
         if self.gap_shape not in ("circle", "parabola"):
             raise InputError("gap_shape", f"must be 'circle' or 'parabola', got {self.gap_shape!r}")
 
-    def grading_for(self, extent: float, half_width: float | None) -> float:
+    def grading_for(self, extent: float, half_width: float | None,
+                    radius_ratio: float = 1.0) -> float:
         """The grading c used for a nip of half-width ``half_width`` (:func:`nip_half_width`):
-        the user's value if set; else 0.03, or finer where 0.03 would leave fewer than
-        ``CELLS_PER_HALF_WIDTH`` cells across the half-width (near the centre
-        dx = 2 c beta / n_cells, beta = asinh(extent / c)). With 400 cells every nip with
-        a half-width above ~2.6e-3 R (rigid rolls: H0/R >= ~3.3e-6) keeps 0.03."""
+        the user's value if set; else 0.03 while it integrates the nip's film to 1e-10
+        (400 cells: every nip with H0/R >= ~2e-6, rigid rolls), and otherwise the c of 25
+        candidates in [half-width / 30, 0.03] with the smallest estimated error
+        (:func:`resolution_error`): with 400 cells rigid rolls then keep q* to 1e-13 down
+        to H0/R = 1e-12."""
         if self.grading is not None:
             return self.grading
         if half_width is None or not half_width > 0.0:
             return DEFAULT_GRADING
-        c = half_width
-        for _ in range(30):  # c = w n / (2 m beta(c)): a contraction (beta is logarithmic)
-            c = half_width * self.n_cells / (2.0 * CELLS_PER_HALF_WIDTH
-                                             * math.asinh(extent / c))
-        return min(DEFAULT_GRADING, c)
+        h0 = 0.5 * 0.5 * (1.0 + 1.0 / radius_ratio) * half_width**2  # film 2 H0 = c w^2
+
+        def error(c: float) -> float:
+            x = graded_nodes(extent, self.n_cells, c)
+            return abs(_quadrature_ratio(x, h0, radius_ratio, self.gap_shape, 1)
+                       / _quadrature_ratio(x, h0, radius_ratio, self.gap_shape, 2) - 1.0)
+
+        if half_width >= DEFAULT_GRADING or error(DEFAULT_GRADING) <= _KEEP_DEFAULT_TOL:
+            return DEFAULT_GRADING
+        candidates = np.geomspace(half_width / 30.0, DEFAULT_GRADING, 25)
+        return float(min(candidates, key=error))
 
 
 def graded_nodes(extent: float, n_cells: int, grading: float) -> np.ndarray:
@@ -177,6 +200,44 @@ def nip_half_width(params: NipParameters, cover: str) -> float:
     return math.sqrt(nip_film_scale(params, cover) / curvature(params))
 
 
+def contact_film(params: NipParameters) -> tuple[float, float, float]:
+    """(h_c, a, delta) of a Winkler cover (spring, sls; Es > 0) pressed onto the other roll:
+    the nearly uniform film h_c = sqrt(U Es / (c a)) over the half-width
+    a = sqrt((h_c - 2 H0) / c) where the undeformed gap is below it (the inlet balance
+    12 U / h^2 ~ dp/dx ~ 2 c a / Es, solved as a fixed point), and the width of the inlet
+    delta = h_c / (2 c a) over which the undeformed gap rises by h_c."""
+    u = 0.5 * (1.0 + params.speed_ratio)
+    c = curvature(params)
+    h0 = params.h0
+
+    def half_width(log_hc: float) -> float:
+        return math.sqrt(max(math.exp(log_hc) - 2.0 * h0, 1e-300) / c)
+
+    def excess(log_hc: float) -> float:  # increasing in h_c; its root is h_c
+        return log_hc - 0.5 * math.log(u * params.es / (c * half_width(log_hc)))
+
+    lo = math.log(max(2.0 * h0, 0.0) + 1e-300)
+    hi = 0.0
+    while excess(hi) < 0.0:
+        hi += math.log(10.0)
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if excess(mid) < 0.0 else (lo, mid)
+        if hi - lo < 1e-12:
+            break
+    a = half_width(hi)
+    hc = math.exp(hi)
+    return hc, a, hc / (2.0 * c * a)
+
+
+#: spring, sls: the fewest cells across the inlet width delta (:func:`contact_film`) for a
+#: resolved nip. Measured against 6400 cells (spring, H0/R = -2e-3 .. -2e-2, Es = 1e-10 ..
+#: 1e-8): delta/dx = 1.0, 0.5, 0.3, 0.25 -> q* error 4e-4, 1.5e-4, 2e-3, 1e-3; 0.2, 0.15,
+#: 0.11 -> 6e-3, 2e-2, 5e-3; 0.02 -> 25% (Newton converges there, to a wrong q*); below ~0.2
+#: Newton mostly finds no admissible state
+INLET_CELLS_MIN = 0.25
+
+
 #: thin layer: the largest softness (:func:`thin_layer_softness`) with a smooth solution,
 #: measured (continuation in Es at H0/R = 1e-2 .. 2e-4, speed ratio 0.3 .. 3, R_A/R_B 0.5,
 #: 100 .. 3200 cells): the last resolved point lies at 0.48 .. 0.60 on every grid
@@ -192,9 +253,10 @@ def thin_layer_softness(params: NipParameters) -> float:
     layer's deflection kappa p'' at the rigid-roll pressure, relative to the film 2 H0
     (inf at an interference). The thin-layer equations depend on L and Es only through
     kappa; their discrete solution oscillates from node to node above Sigma ~ 0.5 on every
-    grid (the deflection would then vary over less than a cell: the layer is no longer
-    "thin" compared with the scale of the pressure), whatever the nip half-width over L:
-    at L/R = 0.005 and 0.05 the onset is the same Sigma (Es scaled by 1000)."""
+    grid (100 .. 3200 cells: the onset does not move), whatever the nip half-width over
+    L: at L/R = 0.005 and 0.05 the onset is the same Sigma (Es scaled by 1000), so it is
+    not the nip narrowing to ~L but the deflection growing to ~1/3 of the film (measured,
+    max |d| / h_min = 0.29 .. 0.37 at the last resolved point)."""
     if params.h0 <= 0.0:
         return math.inf if params.es > 0.0 else 0.0
     kappa = params.thickness**3 * params.es / 3.0
@@ -206,8 +268,8 @@ def _quadrature_ratio(x: np.ndarray, h0: float, radius_ratio: float, shape: GapS
                       split: int) -> float:
     """int h^-2 / int h^-3 of the undeformed gap at ``h0`` by 3-point Gauss on every cell
     of ``x`` cut into ``split`` equal parts (the rule the cell equations use)."""
-    xs = np.concatenate([np.linspace(a, b, split + 1)[:-1] for a, b in zip(x[:-1], x[1:])]
-                        + [x[-1:]]) if split > 1 else x
+    parts = np.arange(split) / split
+    xs = np.append((x[:-1, None] + np.diff(x)[:, None] * parts[None, :]).ravel(), x[-1])
     dx = np.diff(xs)
     xg = xs[:-1, None] + dx[:, None] * _GAUSS_XI[None, :]
     inv = 1.0 / rigid_gap(xg, h0, radius_ratio, shape)
@@ -228,69 +290,92 @@ def resolution_error(x: np.ndarray, params: NipParameters, cover: str,
     return abs(a / b - 1.0)
 
 
+def check_thin_layer_range(params: NipParameters, cover: str, parameter: str = "es") -> None:
+    """Refuse a thin-layer nip outside the model's range (one-line :class:`InputError`
+    naming ``parameter`` and what to use instead): an interference, or a softness
+    (:func:`thin_layer_softness`) above ``THIN_LAYER_SOFTNESS_MAX``."""
+    if cover != "thin-layer" or params.es == 0.0:
+        return
+    use = "use the 2D model (--model fem: elastic or viscoelastic cover) or the spring/sls covers"
+    if params.h0 <= 0.0:
+        raise InputError("h0", f"the thin-layer cover cannot take an interference (H0/R = "
+                               f"{params.h0:g} <= 0): its deflection would be many times the "
+                               "film, where its equations have no smooth solution (softness > "
+                               f"{THIN_LAYER_SOFTNESS_ONSET:g}, docs/architecture.md 'thin-layer "
+                               f"folds'); {use}")
+    sigma = thin_layer_softness(params)
+    if sigma > THIN_LAYER_SOFTNESS_MAX:
+        es_max = THIN_LAYER_SOFTNESS_ONSET * params.es / sigma
+        h0_min = params.h0 * (sigma / THIN_LAYER_SOFTNESS_ONSET) ** (1.0 / 3.5)
+        raise InputError(parameter, f"the thin-layer cover is too soft for this gap: softness "
+                                    f"12 U kappa sqrt(c)/(2 H0)^3.5 = {sigma:.3g} > "
+                                    f"{THIN_LAYER_SOFTNESS_MAX:g} at H0/R = {params.h0:g}, Es = "
+                                    f"{params.es:g}, L/R = {params.thickness:g} (kappa = "
+                                    "(L/R)^3 Es/3); above "
+                                    f"{THIN_LAYER_SOFTNESS_ONSET:g} its deflection oscillates "
+                                    "from node to node on every grid: it runs for Es <= "
+                                    f"{es_max:.3g} at this gap or H0/R >= {h0_min:.3g} at this "
+                                    f"Es; otherwise {use}")
+
+
+def check_resolution(params: NipParameters, cover: str,
+                     options: LubricationOptions | None = None,
+                     half_width: float | None = None) -> None:
+    """Refuse a nip narrower than the grid resolves: estimated q* error of the film
+    integrals (:func:`resolution_error`) above ``RESOLUTION_TOL`` (one-line
+    :class:`InputError` on ``h0`` with the smallest |H0| the grid resolves). With the
+    automatic grading (400 cells) rigid rolls are resolved down to H0/R = 1e-12 (q* error
+    1e-13); with a fixed c = 0.03 down to H0/R ~ 1e-6 (5e-9; 7.5e-4 at 1e-7).
+    ``half_width``: the one the grid was graded for (a branch's narrowest), if not this
+    nip's own."""
+    opts = options or LubricationOptions()
+
+    def error(p: NipParameters, hw: float) -> tuple[float, np.ndarray, float]:
+        c = opts.grading_for(p.extent, hw, p.radius_ratio)
+        x = graded_nodes(p.extent, opts.n_cells, c)
+        return resolution_error(x, p, cover, opts.gap_shape), x, c
+
+    own = nip_half_width(params, cover)
+    err, x, c = error(params, half_width if half_width is not None else own)
+    if cover in ("spring", "sls") and params.es > 0.0:
+        _, a, delta = contact_film(params)
+        i = min(max(int(np.searchsorted(x, -a)), 1), x.size - 1)
+        cells = delta / (x[i] - x[i - 1])
+        if cells < INLET_CELLS_MIN:
+            need = int(math.ceil(opts.n_cells * INLET_CELLS_MIN / cells / 100.0)) * 100
+            raise InputError("n_cells", f"the grid does not resolve the inlet of this nip "
+                                        f"({cover} cover, H0/R = {params.h0:g}, Es = "
+                                        f"{params.es:g}): its width ~{delta:.2g} R is "
+                                        f"{cells:.3f} of the cell there (n_cells = "
+                                        f"{opts.n_cells}, grading c = {c:.3g}), below "
+                                        f"{INLET_CELLS_MIN:g} (measured: q* off by 0.5-25% "
+                                        f"there); use n_cells >= ~{need}")
+    if err <= RESOLUTION_TOL:
+        return
+    lo, hi = -14.0, math.log10(0.4)
+    for _ in range(16):  # the smallest |H0| this grid resolves (the error falls with |H0|)
+        mid = 0.5 * (lo + hi)
+        trial = params.replace(h0=math.copysign(10.0**mid, params.h0 or 1.0))
+        ok = error(trial, nip_half_width(trial, cover))[0] <= RESOLUTION_TOL
+        lo, hi = (lo, mid) if ok else (mid, hi)
+    dx0 = float(np.diff(x).min())
+    fix = ("leave grading unset (automatic) or increase n_cells" if opts.grading is not None
+           else "increase n_cells")
+    raise InputError("h0", f"H0/R = {params.h0:g} is below what the grid resolves: the nip "
+                           f"half-width {own:.2g} R spans {own / dx0:.2g} cells (n_cells = "
+                           f"{opts.n_cells}, grading c = {c:.3g}"
+                           f"{'' if opts.grading is not None else ', automatic'}), estimated q* "
+                           f"error {err:.1g} > {RESOLUTION_TOL:g}; this grid resolves |H0/R| >= "
+                           f"{10.0**hi:.2g}; {fix}")
+
+
 def check_model_range(params: NipParameters, cover: str,
                       options: LubricationOptions | None = None, parameter: str = "es",
                       half_width: float | None = None) -> None:
-    """Refuse, before any work, a nip the model or its grid cannot represent (one-line
-    :class:`InputError`, naming the parameter and what to use instead):
-
-    * the thin layer at an interference, or softer than ``THIN_LAYER_SOFTNESS_MAX``
-      (:func:`thin_layer_softness`);
-    * a nip narrower than the grid resolves: estimated q* error of the film integrals
-      (:func:`resolution_error`) above ``RESOLUTION_TOL``. With the automatic grading
-      (400 cells) rigid rolls are resolved down to H0/R = 1e-12 (error 1e-13); with the
-      fixed c = 0.03 down to H0/R ~ 1e-6.
-
-    ``half_width`` is the one the grid was graded for (a branch's narrowest), if not this
-    nip's own.
-    """
-    opts = options or LubricationOptions()
-    if cover == "thin-layer" and params.es > 0.0:
-        use = ("use the 2D model (--model fem: elastic or viscoelastic cover) or the "
-               "spring/sls covers")
-        if params.h0 <= 0.0:
-            raise InputError("h0", f"the thin-layer cover cannot take an interference "
-                                   f"(H0/R = {params.h0:g} <= 0): its deflection would be "
-                                   "many times the film, where its equations have no smooth "
-                                   f"solution (softness > {THIN_LAYER_SOFTNESS_ONSET:g}, "
-                                   f"docs/architecture.md 'thin-layer folds'); {use}")
-        sigma = thin_layer_softness(params)
-        if sigma > THIN_LAYER_SOFTNESS_MAX:
-            unit = sigma / params.es
-            es_max = THIN_LAYER_SOFTNESS_ONSET / unit
-            h0_min = params.h0 * (sigma / THIN_LAYER_SOFTNESS_ONSET) ** (1.0 / 3.5)
-            raise InputError(parameter, f"the thin-layer cover is too soft for this gap: "
-                                        f"softness 12 U kappa sqrt(c)/(2 H0)^3.5 = {sigma:.3g} "
-                                        f"> {THIN_LAYER_SOFTNESS_MAX:g} at H0/R = "
-                                        f"{params.h0:g}, Es = {params.es:g}, L/R = "
-                                        f"{params.thickness:g} (kappa = (L/R)^3 Es/3); its "
-                                        "deflection would oscillate from node to node above "
-                                        f"{THIN_LAYER_SOFTNESS_ONSET:g} on every grid: it runs "
-                                        f"for Es <= {es_max:.3g} at this gap or H0/R >= "
-                                        f"{h0_min:.3g} at this Es; otherwise {use}")
-    hw = half_width if half_width is not None else nip_half_width(params, cover)
-    c = opts.grading_for(params.extent, hw)
-    x = graded_nodes(params.extent, opts.n_cells, c)
-    err = resolution_error(x, params, cover, opts.gap_shape)
-    if err > RESOLUTION_TOL:
-        own = nip_half_width(params, cover)
-        lo, hi = -14.0, math.log10(0.4)
-        for _ in range(40):  # the smallest |H0| this grid resolves (err falls with |H0|)
-            mid = 0.5 * (lo + hi)
-            trial = params.replace(h0=math.copysign(10.0**mid, params.h0 or 1.0))
-            c_mid = opts.grading_for(params.extent, nip_half_width(trial, cover))
-            ok = resolution_error(graded_nodes(params.extent, opts.n_cells, c_mid), trial,
-                                  cover, opts.gap_shape) <= RESOLUTION_TOL
-            lo, hi = (lo, mid) if ok else (mid, hi)
-        dx0 = float(np.diff(x).min())
-        fix = ("leave grading unset (automatic) or increase n_cells" if opts.grading is not None
-               else "increase n_cells")
-        raise InputError("h0", f"H0/R = {params.h0:g} is below what the grid resolves: the nip "
-                               f"half-width {own:.2g} R spans {own / dx0:.2g} cells (n_cells = "
-                               f"{opts.n_cells}, grading c = {c:.3g}"
-                               f"{'' if opts.grading is not None else ', automatic'}), estimated "
-                               f"q* error {err:.1g} > {RESOLUTION_TOL:g}; this grid resolves "
-                               f"|H0/R| >= {10.0**hi:.2g}; {fix}")
+    """Refuse, before any work, a nip the model or its grid cannot represent:
+    :func:`check_thin_layer_range`, then :func:`check_resolution`."""
+    check_thin_layer_range(params, cover, parameter)
+    check_resolution(params, cover, options, half_width)
 
 
 @dataclass(frozen=True)
@@ -362,7 +447,8 @@ class LubricationProblem:
     """
 
     def __init__(self, cover: str, extent: float, options: LubricationOptions | None = None,
-                 scale_h0: float = 1e-3, half_width: float | None = None) -> None:
+                 scale_h0: float = 1e-3, half_width: float | None = None,
+                 radius_ratio: float = 1.0) -> None:
         if cover not in COVERS:
             raise InputError("cover", f"unknown lubrication cover {cover!r}; "
                                       f"choose one of {', '.join(COVERS)}")
@@ -373,8 +459,8 @@ class LubricationProblem:
         # that of rigid rolls at scale_h0); 0.03 unless that nip is very narrow
         if half_width is None and scale_h0 != 0.0:
             half_width = math.sqrt(2.0 * abs(scale_h0))
-        self.grading = self.options.grading_for(extent, half_width)
-        self.scale_h0, self.half_width = scale_h0, half_width
+        self.grading = self.options.grading_for(extent, half_width, radius_ratio)
+        self.scale_h0, self.half_width, self.radius_ratio = scale_h0, half_width, radius_ratio
         x = graded_nodes(extent, self.options.n_cells, self.grading)
         self.x = x
         n = x.size - 1
@@ -407,6 +493,14 @@ class LubricationProblem:
         self.L2 = sp.csr_matrix(
             (np.concatenate([2 / (hm * (hm + hp)), -2 / (hm * hp), 2 / (hp * (hm + hp))]),
              (np.tile(i, 3), np.concatenate([i - 1, i, i + 1]))), shape=(n + 1, n + 1))
+
+    @classmethod
+    def for_nip(cls, params: NipParameters, cover: str,
+                options: LubricationOptions | None = None) -> LubricationProblem:
+        """The problem on the grid :func:`solve_lubrication` uses for this nip (graded for
+        its half-width, :func:`nip_half_width`): build it so to resume a stored state."""
+        return cls(cover, params.extent, options, scale_h0=params.h0,
+                   half_width=nip_half_width(params, cover), radius_ratio=params.radius_ratio)
 
     # ----------------------------------------------------------------- cover
     def cover_operators(self, params: NipParameters) -> tuple[Any, Any, Any, Any]:
@@ -551,8 +645,10 @@ class LubricationProblem:
         with the cover's internal variables completed from it."""
         if params.h0 <= 0.0:
             raise InputError("h0", "rigid rolls need a positive gap (H0/R > 0)")
-        rigid = LubricationProblem("rigid", self.extent, replace(self.options, grading=self.grading),
-                                   scale_h0=self.scale_h0, half_width=self.half_width)
+        rigid = LubricationProblem("rigid", self.extent,
+                                   replace(self.options, grading=self.grading),
+                                   scale_h0=self.scale_h0, half_width=self.half_width,
+                                   radius_ratio=self.radius_ratio)
         zero = np.zeros(rigid.size)
         rigid_params = params.replace(es=0.0)
         y_rigid = -default_linear_solver(rigid.jacobian(zero, rigid_params),
@@ -580,34 +676,17 @@ class LubricationProblem:
         undeformed gap), the deflection d = h - g, and the pressure the one that gives d
         (spring: d / Es; sls: (d - ratio dh) / Es with dh from the dashpot), q = U h_c.
 
-        h_c = film_factor sqrt(U Es / (c a)) with a = sqrt((h_c - 2 H0) / c) the half-width
-        where the gap is below h_c: the inlet balance 12 U / h^2 ~ dp/dx ~ 2 c a / Es. It
-        is the measured film to 1-20% for Es = 1e-9 .. 1e-4 at H0/R = -2e-3; Newton from
-        here converges in 7-11 iterations where the continuation from a nearly rigid
-        cover took thousands of steps (a stiff cover's pressures are ~ -H0/Es).
+        h_c = film_factor times :func:`contact_film` (the measured film to 1-20% for
+        Es = 1e-9 .. 1e-4 at H0/R = -2e-3). Newton from here converges in 7-11 iterations
+        where the continuation from a nearly rigid cover took thousands of steps (a stiff
+        cover's pressures are ~ -H0/Es).
         """
         if self.cover not in ("spring", "sls") or not params.es > 0.0:
             raise InputError("cover", "the indentation start is for spring and sls covers "
                                       "with Es > 0")
         u = 0.5 * (1.0 + params.speed_ratio)
-        c = curvature(params)
         h0 = params.h0
-
-        def excess(log_hc: float) -> float:  # increasing in h_c; its root is h_c
-            hc = math.exp(log_hc)
-            a = math.sqrt(max(hc - 2.0 * h0, 1e-300) / c)
-            return log_hc - 0.5 * math.log(u * params.es / (c * a))
-
-        lo = math.log(max(2.0 * h0, 0.0) + 1e-300) if h0 > 0.0 else math.log(1e-300)
-        hi = math.log(1.0)
-        while excess(hi) < 0.0:
-            hi += math.log(10.0)
-        for _ in range(200):
-            mid = 0.5 * (lo + hi)
-            lo, hi = (mid, hi) if excess(mid) < 0.0 else (lo, mid)
-            if hi - lo < 1e-12:
-                break
-        hc = film_factor * math.exp(hi)
+        hc = film_factor * contact_film(params)[0]
         g = rigid_gap(self.x, h0, params.radius_ratio, self.options.gap_shape)
         h = hc * (1.0 + np.logaddexp(0.0, g / hc - 1.0))
         d = h - g
@@ -683,12 +762,13 @@ def check_result_is_physical(res: LubricationResult) -> None:
     if not res.resolved:
         alternation, size = res.deflection_oscillation
         raise ConvergenceError(
-            f"{res.cover} cover at H0/R = {res.params.h0:g}: the cover deflection oscillates "
-            f"from node to node (sign of d'' alternates at {alternation:.0%} of the loaded "
-            f"nodes, size {size:.2g} of max |d|), so q* is not trustworthy; the nip "
-            f"half-width sqrt(2|H0|R) is {res.summary()['nip_half_width_over_thickness']:.2g} "
-            "L here and the thin-layer model needs a nip wide compared with L "
-            "(docs/architecture.md, 'thin-layer folds')", res.params.h0)
+            f"{res.cover} cover at H0/R = {res.params.h0:g}, Es = {res.params.es:g}: the cover "
+            f"deflection oscillates from node to node (sign of d'' alternates at "
+            f"{alternation:.0%} of the loaded nodes, size {size:.2g} of max |d|), so q* is not "
+            f"trustworthy; the thin-layer softness is {thin_layer_softness(res.params):.2g} "
+            f"here and the model has smooth solutions below ~{THIN_LAYER_SOFTNESS_ONSET:g} "
+            "(see thin_layer_softness; docs/architecture.md, 'thin-layer folds'); use the 2D "
+            "model (--model fem) or the spring/sls covers", res.params.h0)
     if res.cover != "rigid" and float(np.max(res.d)) >= res.params.thickness:
         raise InputError("h0", f"the cover deflection {float(np.max(res.d)):.3g} R reaches the "
                                f"cover thickness L/R = {res.params.thickness:g}: the cover would "
@@ -704,16 +784,23 @@ def solve_state(problem: LubricationProblem, params: NipParameters, y0: np.ndarr
 
 def solve_direct(params: NipParameters, cover: str, options: LubricationOptions | None = None,
                  guess: LubricationResult | None = None) -> LubricationResult | None:
-    """Newton from ``guess`` (if it fits) or, at a positive gap, from the rigid solution;
-    None where Newton cannot start there (:func:`rollnip.lubrication.solve_lubrication`
-    then continues from a nearly rigid cover)."""
+    """Newton from ``guess`` (if it fits), else from the rigid solution at a positive gap,
+    else (spring, sls) from the indentation state of a stiff cover
+    (:meth:`LubricationProblem.indentation_state`, film factors 1 and 2); None where
+    Newton converges from none of them (:func:`rollnip.lubrication.solve_lubrication`
+    then continues from a nearly rigid cover). Refuses what the model cannot represent
+    first (:func:`check_cover_can_absorb`, :func:`check_model_range`)."""
     check_cover_can_absorb(params, cover)
-    problem = LubricationProblem(cover, params.extent, options, scale_h0=params.h0)
+    check_model_range(params, cover, options)
+    problem = LubricationProblem.for_nip(params, cover, options)
     starts = []
     if guess is not None and guess.state.size == problem.size:
         starts.append(lambda: guess.state)
     if params.h0 > 0.0:
         starts.append(lambda: problem.rigid_state(params))
+    if cover in ("spring", "sls") and params.es > 0.0:
+        starts += [lambda: problem.indentation_state(params, 1.0),
+                   lambda: problem.indentation_state(params, 2.0)]
     for start in starts:
         res = solve_state(problem, params, start())
         if res.converged:

@@ -38,7 +38,7 @@ import threading
 import time
 import uuid
 import zipfile
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Generator, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -338,6 +338,8 @@ class StudyStore:
         arrays["meta"] = np.array(json.dumps(jsonable(meta)))
         np.savez(buf, **arrays)  # type: ignore[arg-type]
         atomic_write_bytes(self.point_path(int(record["index"])), buf.getvalue())
+        for observer in _WRITTEN:
+            observer(record)
 
     def read_point(self, index: int, arrays: bool = True) -> dict[str, Any]:
         path = self.point_path(index)
@@ -462,30 +464,131 @@ class StudyResult:
         return self.done == self.total
 
 
+POLL = 0.25            # s between two looks at points/ while the workers solve
+CONNECT_TIMEOUT = 5.0  # s to reach a Dask scheduler
+STOP_TIMEOUT = 1.0     # s a stopped worker gets to exit before SIGKILL
+
+
+class StudyInterrupted(KeyboardInterrupt):
+    """A run stopped by Ctrl-C (SIGINT) or SIGTERM. By the time it is raised the workers
+    are stopped and the store released: the finished points are kept, and the same run
+    again resumes. ``exit_code`` is 128 + the signal number: 130 (SIGINT), 143 (SIGTERM).
+    """
+
+    def __init__(self, signum: int, directory: Path, stored: int, total: int) -> None:
+        self.signum = int(signum)
+        self.directory = directory
+        self.stored = stored
+        name = signal.Signals(self.signum).name
+        super().__init__(f"interrupted ({name}); {stored} of {total} points stored in "
+                         f"{directory}: run again to resume")
+
+    @property
+    def exit_code(self) -> int:
+        return 128 + self.signum
+
+
+class _Stop(KeyboardInterrupt):
+    """Raised in the main thread by the signal handlers of :class:`_Signals`."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+class _Signals:
+    """While a study runs (main thread only): SIGINT and SIGTERM raise :class:`_Stop`
+    once; later ones are ignored while the run stops its workers and releases the store.
+    A signal ignored on entry (``nohup``, a background job) stays ignored."""
+
+    def __init__(self) -> None:
+        self.old: dict[int, Any] = {}
+        self.signum: int | None = None
+
+    def __enter__(self) -> _Signals:
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                old = signal.getsignal(sig)
+                if old is not signal.SIG_IGN:
+                    self.old[sig] = old
+                    signal.signal(sig, self._handle)
+        return self
+
+    def _handle(self, signum: int, frame: Any) -> None:
+        if self.signum is None:
+            self.signum = signum
+            raise _Stop(signum)
+
+    def __exit__(self, *exc: object) -> None:
+        for sig, old in self.old.items():
+            signal.signal(sig, old if old is not None else signal.SIG_DFL)
+
+
 def run_study(spec: StudySpec, directory: Path | str, *, engine: str = "processes",
               workers: int | None = None, scheduler: str | None = None,
               retry_failed: bool = False, progress: bool = True, plot: bool = True,
               on_branch: Callable[[list[dict[str, Any]]], None] | None = None) -> StudyResult:
-    """Run (or resume) a study into ``directory``; see the module docstring."""
+    """Run (or resume) a study into ``directory``; see the module docstring.
+
+    ``progress``: points done on stderr (a bar on a terminal, else a line per ~10%).
+    Ctrl-C (SIGINT) or SIGTERM stops the workers (within about a second), keeps the
+    finished points, releases the store and raises :class:`StudyInterrupted` (a
+    ``KeyboardInterrupt``; exit code 130 or 143). Worker processes also end if this
+    process dies.
+    """
     if engine not in ENGINES:
         raise InputError("engine", f"must be one of {', '.join(ENGINES)}, got {engine!r}")
     if workers is not None and workers < 1:
         raise InputError("workers", f"must be >= 1, got {workers}")
+    if scheduler is not None:
+        scheduler = check_scheduler(scheduler)
+        if engine != "dask":
+            raise InputError("scheduler", f"needs the dask engine, not {engine}")
     t0 = time.perf_counter()
     store = StudyStore(directory)
-    store.create_or_check(spec)
-    store.lock()
+    with _Signals() as signals:
+        client = None
+        try:
+            if scheduler is not None:  # reachable before anything is written
+                client = _connect(scheduler)
+            store.create_or_check(spec)
+            store.lock()
+            try:
+                result = _run_locked(spec, store, engine, workers, scheduler, client,
+                                     retry_failed, progress, plot, on_branch, t0, signals)
+            finally:
+                store.unlock()
+            if signals.signum is not None:  # its exception was swallowed (a GC callback)
+                raise _Stop(signals.signum)
+            return result
+        except StudyInterrupted:
+            raise
+        except KeyboardInterrupt as exc:
+            raise StudyInterrupted(getattr(exc, "signum", signal.SIGINT), store.directory,
+                                   len(store.indices()), spec.size) from None
+        finally:
+            if client is not None:  # a remote scheduler's: its errors are no news
+                _close(client, quietly=True)
+
+
+def _connect(scheduler: str) -> Any:
     try:
-        return _run_locked(spec, store, engine, workers, scheduler, retry_failed, progress,
-                           plot, on_branch, t0)
-    finally:
-        store.unlock()
+        from dask.distributed import Client
+    except ImportError:
+        raise InputError("engine", "the dask engine needs dask.distributed: "
+                                   "pip install 'rollnip[dask]'") from None
+    try:
+        return Client(scheduler, timeout=CONNECT_TIMEOUT)
+    except (OSError, TimeoutError, ValueError) as exc:
+        reason = " ".join(str(exc).split()) or type(exc).__name__
+        raise InputError("scheduler", f"cannot reach the Dask scheduler at {scheduler}: "
+                                      f"{reason}") from None
 
 
 def _run_locked(spec: StudySpec, store: StudyStore, engine: str, workers: int | None,
-                scheduler: str | None, retry_failed: bool, progress: bool, plot: bool,
-                on_branch: Callable[[list[dict[str, Any]]], None] | None, t0: float
-                ) -> StudyResult:
+                scheduler: str | None, client: Any, retry_failed: bool, progress: bool, plot: bool,
+                on_branch: Callable[[list[dict[str, Any]]], None] | None, t0: float,
+                signals: _Signals) -> StudyResult:
     write_inputs(store.directory, {"command": "sweep", **spec.to_dict(), "engine": engine,
                                    "workers": workers, "scheduler": scheduler,
                                    "retry_failed": retry_failed})
@@ -503,19 +606,34 @@ def _run_locked(spec: StudySpec, store: StudyStore, engine: str, workers: int | 
             start = (before[-1], rec["state"])
         tasks.append((todo, start))
     run_id = uuid.uuid4().hex[:12]
-    total_todo = sum(len(t[0]) for t in tasks)
-    bar = _Progress(total_todo, progress)
+    bar = _Progress(sum(len(t[0]) for t in tasks), progress)
+    watch = _Watch(store, [i for t in tasks for i in t[0]], bar)
     computed = 0
+    failed = True
     try:
-        for records in _execute(spec, tasks, store, engine, workers, scheduler, run_id):
-            computed += len(records)
-            bar.update(len(records), sum(r["status"] == "failed" for r in records))
-            if on_branch is not None:
-                on_branch(records)
+        with contextlib.closing(_execute(spec, tasks, store, engine, workers, client, run_id,
+                                         watch)) as events:
+            for records in events:
+                if signals.signum is not None:  # its exception was swallowed
+                    raise _Stop(signals.signum)
+                if not records:  # a tick while the workers solve
+                    watch.poll()
+                    continue
+                computed += len(records)
+                watch.add(records)
+                if on_branch is not None:
+                    on_branch(records)
+        failed = False
+    except KeyboardInterrupt:  # a signal: out at once (rollnip plot draws what is stored)
+        failed = False
+        raise
     finally:
         bar.close()
-        collected = collect(store)
-        files = write_tables(store, plot=plot, collected=collected)
+        if failed:  # an error: the tables of what is stored, no plots
+            with contextlib.suppress(RollnipError):
+                write_tables(store, plot=False)
+    collected = collect(store)
+    files = write_tables(store, plot=plot, collected=collected)
     _, data, reasons = collected
     return StudyResult(
         directory=store.directory, total=spec.size,
@@ -525,89 +643,327 @@ def _run_locked(spec: StudySpec, store: StudyStore, engine: str, workers: int | 
         files=files, failures=reasons)
 
 
+# called with each record this process writes (the serial engine reports per point)
+_WRITTEN: list[Callable[[dict[str, Any]], None]] = []
+
+
 def _execute(spec: StudySpec, tasks: list[tuple[list[int], Any]], store: StudyStore,
-             engine: str, workers: int | None, scheduler: str | None, run_id: str
-             ) -> Iterable[list[dict[str, Any]]]:
-    """Run the branch tasks on the engine; yield each branch's records as it finishes."""
+             engine: str, workers: int | None, client: Any, run_id: str, watch: _Watch
+             ) -> Generator[list[dict[str, Any]], None, None]:
+    """Run the branch tasks on the engine: yield each branch's records as it finishes,
+    and an empty list every :data:`POLL` seconds while waiting (the caller then counts
+    the point files the workers wrote). Closing the generator before the end (an error,
+    Ctrl-C, SIGTERM) stops the workers."""
     spec_dict = spec.to_dict()
     directory = str(store.directory)
     if not tasks:
         return
     if engine == "serial" or (engine == "processes" and (len(tasks) == 1 or workers == 1)):
-        for todo, start in tasks:
-            yield solve_branch(spec_dict, todo, start, directory, run_id)
+        observer = watch.add_one
+        _WRITTEN.append(observer)
+        try:
+            for todo, start in tasks:
+                yield solve_branch(spec_dict, todo, start, directory, run_id)
+        finally:
+            _WRITTEN.remove(observer)
         return
+    args = [(spec_dict, todo, start, directory, run_id) for todo, start in tasks]
     if engine == "processes":
-        import multiprocessing as mp
-        from concurrent.futures import ProcessPoolExecutor, as_completed
+        yield from _run_pool(args, workers)
+    else:
+        yield from _run_dask(args, store, workers, client)
 
-        n = workers or os.cpu_count() or 1
-        # fork is fast, but not after JAX (multithreaded) was imported in this process
-        fork_ok = sys.platform.startswith("linux") and "jax" not in sys.modules
-        ctx = mp.get_context("fork" if fork_ok else "spawn")
-        with ProcessPoolExecutor(max_workers=min(n, len(tasks)), mp_context=ctx) as pool:
-            futures = [pool.submit(solve_branch, spec_dict, todo, start, directory, run_id)
-                       for todo, start in tasks]
-            for fut in as_completed(futures):
-                yield fut.result()
-        return
-    # dask: an existing scheduler, or a local cluster of `workers` processes
+
+def _run_pool(args: list[tuple[Any, ...]], workers: int | None
+              ) -> Generator[list[dict[str, Any]], None, None]:
+    """Branches on local worker processes (``ProcessPoolExecutor``)."""
+    import multiprocessing as mp
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from concurrent.futures.process import BrokenProcessPool
+
+    n = workers or os.cpu_count() or 1
+    # fork is fast, but not after JAX (multithreaded) was imported in this process
+    fork_ok = sys.platform.startswith("linux") and "jax" not in sys.modules
+    ctx = mp.get_context("fork" if fork_ok else "spawn")
+    pool = ProcessPoolExecutor(max_workers=min(n, len(args)), mp_context=ctx,
+                               initializer=_worker_init, initargs=(os.getpid(),))
+    finished = False
+    try:
+        pending = {pool.submit(solve_branch, *a) for a in args}
+        while pending:
+            done, pending = wait(pending, timeout=POLL, return_when=FIRST_COMPLETED)
+            if not done:
+                yield []
+            for fut in done:
+                try:
+                    records = fut.result()
+                except BrokenProcessPool:
+                    raise RollnipError("a worker process died (killed, or out of memory?); "
+                                       "the points it finished are stored: the same command "
+                                       "again resumes") from None
+                yield records
+        finished = True
+    finally:
+        if finished:
+            pool.shutdown(wait=True)
+        else:
+            _stop_pool(pool)
+
+
+def _stop_pool(pool: Any) -> None:
+    """Stop a process pool now: drop the branches not started, SIGTERM the workers (they
+    die at once: atomic point files), SIGKILL any left after :data:`STOP_TIMEOUT`."""
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for p in procs:
+        with contextlib.suppress(OSError, ValueError):
+            p.terminate()
+    deadline = time.monotonic() + STOP_TIMEOUT
+    for p in procs:
+        with contextlib.suppress(OSError, ValueError, AssertionError):
+            p.join(max(0.0, deadline - time.monotonic()))
+    for p in procs:
+        with contextlib.suppress(OSError, ValueError, AssertionError):
+            if p.is_alive():
+                p.kill()
+                p.join(STOP_TIMEOUT)
+
+
+def _worker_init(parent: int | None = None) -> None:
+    """In each worker process: Ctrl-C is for the main process (which stops the workers),
+    SIGTERM ends the worker, and the worker dies with its parent."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    if parent is not None:
+        _die_with_parent(parent)
+
+
+def _die_with_parent(parent: int) -> None:
+    """SIGKILL this process when ``parent`` dies: ``prctl(PR_SET_PDEATHSIG)`` on Linux,
+    else a thread that watches ``os.getppid()``."""
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            if libc.prctl(1, int(signal.SIGKILL), 0, 0, 0) == 0:  # 1: PR_SET_PDEATHSIG
+                if os.getppid() != parent:  # it died before prctl
+                    os._exit(1)
+                return
+        except (OSError, AttributeError):
+            pass
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(1.0)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="rollnip-parent-watch", daemon=True).start()
+
+
+def _run_dask(args: list[tuple[Any, ...]], store: StudyStore, workers: int | None,
+              client: Any) -> Generator[list[dict[str, Any]], None, None]:
+    """Branches on Dask: the connected ``client`` of a remote scheduler (the client
+    writes the points: the workers may not share our file system), or a local cluster
+    of ``workers`` processes (default 2) that write them."""
     try:
         from dask.distributed import Client, LocalCluster
-        from dask.distributed import as_completed as dask_completed
     except ImportError:
         raise InputError("engine", "the dask engine needs dask.distributed: "
                                    "pip install 'rollnip[dask]'") from None
+    remote = client is not None
     cluster = None
-    if scheduler:
-        try:
-            client = Client(scheduler, timeout=10)
-        except (OSError, TimeoutError) as exc:
-            raise InputError("scheduler", f"cannot reach the Dask scheduler at {scheduler}: "
-                                          f"{exc}") from None
-        target = None  # workers may not share our file system: the client writes
-    else:
-        cluster = LocalCluster(n_workers=workers or 2, threads_per_worker=1,
-                               processes=True, dashboard_address=None)
-        client = Client(cluster)
-        target = directory
+    finished = False
+    pending: list[Any] = []
     try:
-        dask_futures = [client.submit(solve_branch, spec_dict, todo, start, target, run_id,
-                                      pure=False) for todo, start in tasks]
-        for fut in dask_completed(dask_futures):
-            records = fut.result()
-            if target is None:
-                for rec in records:
-                    store.write_point(rec)
-            yield records
+        if not remote:
+            # the worker processes start with Ctrl-C ignored (inherited through exec):
+            # only this process sees it, and stops them. A Ctrl-C while the cluster
+            # starts (~1-2 s) is lost; SIGTERM is not
+            with _sigint_ignored():
+                cluster = LocalCluster(n_workers=workers or 2, threads_per_worker=1,
+                                       processes=True, dashboard_address=None)
+                client = Client(cluster)
+                client.run(_worker_init)
+        else:
+            args = [(*a[:3], None, *a[4:]) for a in args]
+        pending = [client.submit(solve_branch, *a, pure=False) for a in args]
+        while pending:
+            done = [f for f in pending if f.done()]
+            if not done:
+                time.sleep(POLL)
+                yield []
+                continue
+            finished_now = {id(f) for f in done}
+            pending = [f for f in pending if id(f) not in finished_now]
+            for fut in done:
+                records = fut.result()
+                if remote:
+                    for rec in records:
+                        store.write_point(rec)
+                yield records
+        finished = True
     finally:
-        client.close()
+        if not finished:
+            _quiet_dask()
+            if remote and pending:
+                with contextlib.suppress(Exception):
+                    client.cancel(pending, force=True)
+            if cluster is not None:
+                _kill_local_workers(cluster)
         if cluster is not None:
-            cluster.close()
+            _close(client, quietly=not finished)
+            _close(cluster, quietly=not finished)
+
+
+@contextlib.contextmanager
+def _sigint_ignored() -> Iterator[None]:
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old if old is not None else signal.SIG_DFL)
+
+
+def _quiet_dask() -> None:
+    """No more Dask log lines: a stopped run's closing comms are not news."""
+    import logging
+
+    for name in ("distributed", "tornado", "asyncio"):
+        logging.getLogger(name).setLevel(logging.CRITICAL)
+
+
+def _kill_local_workers(cluster: Any) -> None:
+    """SIGKILL the worker processes of a local Dask cluster (their nannies, in this
+    process, are told first not to restart them)."""
+    for nanny in list(getattr(cluster, "workers", {}).values()):
+        with contextlib.suppress(Exception):
+            nanny.close_gracefully()
+        pid = getattr(nanny, "pid", None)
+        if pid:
+            with contextlib.suppress(OSError):
+                os.kill(pid, signal.SIGKILL)
+
+
+def _close(thing: Any, quietly: bool = False) -> None:
+    """Close a Dask client or cluster; after an interruption, fast and silently."""
+    if not quietly:
+        thing.close()
+        return
+    with contextlib.suppress(Exception):
+        thing.close(timeout=2 * STOP_TIMEOUT)
+
+
+class _Watch:
+    """Counts the points of this run on the progress bar as they are stored: from the
+    files that appear in ``points/`` (the workers write each point as it is solved;
+    a file replaced by this run, as a retried failure, has a new inode), from the
+    records this process writes, and from the records each branch returns."""
+
+    def __init__(self, store: StudyStore, todo: Sequence[int], bar: _Progress) -> None:
+        self.store, self.todo, self.bar = store, set(todo), bar
+        self.counted: set[int] = set()
+        self.before = {i: inode for i, inode in self._files() if i in self.todo}
+        self.last = 0.0
+        self.interval = 0.8 * POLL  # grows with the cost of a look (huge studies)
+
+    def _files(self) -> list[tuple[int, int]]:
+        try:
+            with os.scandir(self.store.points_dir) as entries:
+                return [(int(e.name[:-4]), e.inode()) for e in entries
+                        if e.name.endswith(".npz") and e.name[:-4].isdigit()]
+        except OSError:
+            return []
+
+    def add(self, records: Sequence[dict[str, Any]]) -> None:
+        new = [r for r in records if r["index"] in self.todo and r["index"] not in self.counted]
+        self.counted.update(r["index"] for r in new)
+        if new:
+            self.bar.update(len(new), sum(r["status"] == "failed" for r in new))
+
+    def add_one(self, record: dict[str, Any]) -> None:
+        self.add([record])
+
+    def poll(self) -> None:
+        now = time.perf_counter()
+        if now - self.last < self.interval:
+            return
+        files = self._files()
+        self.last = time.perf_counter()
+        self.interval = max(0.8 * POLL, 10.0 * (self.last - now))  # <= 10% of a core
+        n = failed = 0
+        for index, inode in files:
+            if (index not in self.todo or index in self.counted
+                    or self.before.get(index) == inode):
+                continue
+            try:
+                status = self.store.read_point(index, arrays=False)["status"]
+            except (OSError, StoreError):  # counted when its branch returns
+                continue
+            self.counted.add(index)
+            n += 1
+            failed += status == "failed"
+        if n:
+            self.bar.update(n, failed)
 
 
 class _Progress:
-    def __init__(self, total: int, enabled: bool) -> None:
-        self.bar = None
-        self.failed = 0
-        if enabled and total:
+    """Points done on stderr: a tqdm bar on a terminal; otherwise (a log file, a pipe)
+    a plain line each ~10% of the points, e.g. ``points: 40/400 (10%), 0 failed, 12 s``."""
+
+    def __init__(self, total: int, enabled: bool, stream: Any = None) -> None:
+        self.total, self.done, self.failed = total, 0, 0
+        self.stream = stream if stream is not None else sys.stderr
+        self.t0 = time.perf_counter()
+        self.bar: Any = None
+        self.plain = False
+        self.tenth = 0      # plain lines: the last tenth of the total shown
+        self.shown = -1     # plain lines: the count last shown
+        if not (enabled and total):
+            return
+        try:
+            tty = bool(self.stream.isatty())
+        except (AttributeError, ValueError, OSError):
+            tty = False
+        if tty:
             try:
                 from tqdm import tqdm
 
-                self.bar = tqdm(total=total, unit="pt", file=sys.stderr, dynamic_ncols=True,
-                                desc="points", disable=None)
+                self.bar = tqdm(total=total, unit="pt", file=self.stream, dynamic_ncols=True,
+                                desc="points", disable=False)
+                self.bar.set_postfix(failed=0, refresh=False)
+                return
             except ImportError:  # pragma: no cover
-                self.bar = None
+                pass
+        self.plain = True
 
     def update(self, n: int, failed: int) -> None:
+        self.done += n
         self.failed += failed
         if self.bar is not None:
             self.bar.set_postfix(failed=self.failed, refresh=False)
             self.bar.update(n)
+        elif self.plain:
+            tenth = self.done * 10 // self.total
+            if tenth > self.tenth:
+                self.tenth = tenth
+                self._line()
+
+    def _line(self) -> None:
+        pct = 100.0 * self.done / self.total
+        elapsed = time.perf_counter() - self.t0
+        print(f"points: {self.done}/{self.total} ({pct:.0f}%), {self.failed} failed, "
+              f"{elapsed:.0f} s", file=self.stream, flush=True)
+        self.shown = self.done
 
     def close(self) -> None:
         if self.bar is not None:
             self.bar.close()
+        elif self.plain and self.shown != self.done:
+            self._line()
 
 
 # --------------------------------------------------------------------------- tables

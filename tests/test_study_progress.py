@@ -1,0 +1,72 @@
+"""Study progress advances per point (not per branch) on every engine, and prints plain
+lines (about one per 10% of the points) when stderr is not a terminal."""
+
+from __future__ import annotations
+
+import io
+import re
+from pathlib import Path
+
+from rollnip import NipParameters, StudySpec, run_study
+from rollnip.studies._store import _Progress
+
+LINE = re.compile(r"^points: (\d+)/(\d+) \((\d+)%\), (\d+) failed, \d+ s$")
+
+
+def progress_counts(err: str, total: int) -> list[int]:
+    counts = []
+    for line in err.splitlines():
+        m = LINE.match(line)
+        assert m, f"not a progress line: {line!r}"
+        assert int(m[2]) == total
+        counts.append(int(m[1]))
+    return counts
+
+
+def test_serial_progress_counts_each_point_not_each_branch(tmp_path: Path, capsys):
+    spec = StudySpec(cover="sls", grid={"h0": (2e-3, 0.0, -2e-3), "de": (1e-3, 1e-2)},
+                     base=NipParameters(es=1e-4))
+    run_study(spec, tmp_path, engine="serial", progress=True, plot=False)
+    counts = progress_counts(capsys.readouterr().err, 6)
+    assert counts == sorted(counts) and counts[-1] == 6
+    assert any(c % 3 for c in counts), counts  # a count inside a branch of 3 points
+
+
+def test_process_pool_progress_shows_points_before_any_branch_returns(tmp_path: Path, capsys):
+    # two branches of 61 points, solved at once by two workers: any count other than
+    # 0, 61, 122 was read from the point files the workers wrote
+    spec = StudySpec(cover="sls", grid={"h0": tuple(4e-3 - 8e-3 * i / 60 for i in range(61)),
+                                        "de": (1e-3, 1e-2)}, base=NipParameters(es=1e-4))
+    res = run_study(spec, tmp_path, engine="processes", workers=2, progress=True, plot=False)
+    assert res.done == 122
+    counts = progress_counts(capsys.readouterr().err, 122)
+    assert counts[-1] == 122
+    assert [c for c in counts if 0 < c < 122 and c != 61], counts
+
+
+def test_plain_progress_prints_about_one_line_per_tenth_and_the_last():
+    stream = io.StringIO()
+    bar = _Progress(400, True, stream=stream)
+    for _ in range(400):
+        bar.update(1, 0)
+    bar.update(0, 0)
+    bar.close()
+    lines = stream.getvalue().splitlines()
+    assert len(lines) == 10
+    assert lines[0].startswith("points: 40/400 (10%), 0 failed, ")
+    assert lines[-1].startswith("points: 400/400 (100%), 0 failed, ")
+
+
+def test_plain_progress_of_an_interrupted_run_ends_with_its_count():
+    stream = io.StringIO()
+    bar = _Progress(400, True, stream=stream)
+    bar.update(30, 2)  # under 10%: no line yet
+    assert stream.getvalue() == ""
+    bar.close()
+    assert stream.getvalue() == "points: 30/400 (8%), 2 failed, 0 s\n"
+
+
+def test_no_progress_prints_nothing(tmp_path: Path, capsys):
+    spec = StudySpec(cover="sls", grid={"h0": (2e-3, 0.0)}, base=NipParameters())
+    run_study(spec, tmp_path, engine="serial", progress=False, plot=False)
+    assert capsys.readouterr().err == ""
