@@ -28,10 +28,6 @@ loads the cover with ``Es`` times the liquid traction, so a liquid stress in
 ``mu V / R`` is the cover stress divided by ``Es`` (``Es = 0``: the rigid cover,
 stress-free). ``pi = beta0`` in the unloaded state (``sigma = 0``); the mean
 stress is ``tr(sigma) / 3``.
-
-Also here: the extremes of the nip profiles between the nodes
-(:func:`wall_pressure_peak`, :func:`film_minimum`), used for ``p_max``,
-``x_p_max``, ``h_min``, ``x_h_min`` of :class:`NipResult`.
 """
 
 from __future__ import annotations
@@ -49,13 +45,11 @@ __all__ = [
     "cover_surface_traction",
     "deformation_gradient",
     "element_mean",
-    "film_minimum",
     "from_gauss_points",
     "gauss_extrapolation",
     "green_lagrange_strain",
     "local_to_cartesian",
     "plane_strain_3x3",
-    "wall_pressure_peak",
 ]
 
 
@@ -238,57 +232,3 @@ def cover_surface_traction(problem: Any, fields: dict[str, np.ndarray]) -> np.nd
 
 
 # --------------------------------------------------------------------- profile extremes
-
-
-def wall_pressure_peak(x: np.ndarray, p: np.ndarray) -> tuple[float, float]:
-    """``(x_p_max, p_max)`` of the wall pressure at the nodes of Q2 edges (``2 n + 1``).
-
-    The P1-disc pressure is linear along each element's edge: its nodal profile is
-    piecewise linear with vertices at the element ends (nodes ``0, 2, 4, ...``, the two
-    elements' values averaged there) and the midpoints on the chords. The peak is the
-    vertex of the parabola through the largest element-end value and the neighbouring
-    element ends (:func:`rollnip.lubrication._reynolds._parabolic_peak` on the ends).
-    Through a node and its neighbouring *midpoints* the estimate jumps by about one node
-    spacing when the largest node moves to the next element end (the parabolas through
-    two equal end values put the vertex at their middle, so on the ends it is
-    continuous). If a midpoint exceeds that value (jumps at the element ends), the
-    parabola through the largest node and its neighbours is used, so ``p_max`` is never
-    below the largest nodal value.
-    """
-    from ..lubrication._reynolds import _parabolic_peak
-
-    x = np.asarray(x, dtype=float)
-    p = np.asarray(p, dtype=float)
-    xe, pe = x[0::2], p[0::2]
-    xs, ps = _parabolic_peak(xe, pe, int(np.argmax(pe)))
-    if ps < float(np.max(p)):
-        xs, ps = _parabolic_peak(x, p, int(np.argmax(p)))
-    return xs, ps
-
-
-def film_minimum(x: np.ndarray, h: np.ndarray) -> tuple[float, float]:
-    """``(x_h_min, h_min)``: the minimum of a continuous piecewise-quadratic profile.
-
-    ``h`` at the nodes of Q2 edges (element ``e``: nodes ``2e, 2e + 1, 2e + 2``): the
-    smallest of the minima over every element of the parabola through the element's
-    own three nodes (:func:`rollnip.lubrication._reynolds._parabolic_peak` of ``-h``
-    centred on the midpoints, the vertex clipped to the element) and the nodal values.
-    Where the film has a kink at an element end (both neighbours rise, as at the
-    exit constriction of the coarse mesh) the minimum is that node: the parabola
-    through the node and its neighbouring midpoints would dip below every nodal
-    value there (measured at the coarse base case: 2.82e-3 against the discrete
-    minimum 2.968e-3). The film can also dip between the nodes of an element that
-    does not hold the smallest node (coarse, H0/R = -1.6e-3: 3.198e-3 against the
-    smallest nodal film 3.233e-3).
-    """
-    from ..lubrication._reynolds import _parabolic_peak
-
-    x = np.asarray(x, dtype=float)
-    h = np.asarray(h, dtype=float)
-    k = int(np.argmin(h))
-    best = (float(x[k]), float(h[k]))
-    for m in range(1, h.size - 1, 2):
-        xm, neg = _parabolic_peak(x, -h, m)
-        if -neg < best[1]:
-            best = (xm, -neg)
-    return best

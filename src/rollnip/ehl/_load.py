@@ -27,6 +27,7 @@ import scipy.sparse as sp
 from .._errors import ConvergenceError, InputError
 from ..fem import gauss_legendre, pressure_basis_physical, shape_q2, shape_q2_grad
 from ..fem._linear import vector_norm
+from ..numerics import progress
 from ..numerics.continuation import ContinuationOptions, continuation
 from ..numerics.newton import newton
 from ._coupled import CoupledNipProblem
@@ -121,10 +122,11 @@ class LoadedNip:
         if res.converged:
             return res.x[:-1], float(res.x[-1]), res
         w0 = load_and_gradient(self.P, y0, h0)[0]
-        cres = continuation(self.residual, self.jacobian, self.d_load, z0, w0, [w],
-                            ContinuationOptions(initial_step=0.1, max_step=1.0, min_step=1e-4,
-                                                newton=DEFAULT_NEWTON),
-                            admissible=self.admissible, linear_solver=_augmented(lin))
+        with progress.stage("W/(mu V)"):
+            cres = continuation(self.residual, self.jacobian, self.d_load, z0, w0, [w],
+                                ContinuationOptions(initial_step=0.1, max_step=1.0,
+                                                    min_step=1e-4, newton=DEFAULT_NEWTON),
+                                admissible=self.admissible, linear_solver=_augmented(lin))
         if not cres.completed:
             raise ConvergenceError(f"prescribed load W = {w:g}: continuation in the load "
                                    f"stopped at W = {cres.last_converged:g} "

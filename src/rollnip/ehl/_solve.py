@@ -32,6 +32,7 @@ from ..fem._linear import vector_norm
 from ..numerics import progress
 from ..numerics.continuation import ContinuationOptions, continuation
 from ..numerics.newton import NewtonOptions, NewtonResult, newton
+from ..numerics.profiles import film_minimum, wall_pressure_peak
 from ._coupled import CoupledNipProblem, NipMesh, nip_mesh_spec
 
 CoverKind = Literal["rigid", "elastic", "viscoelastic"]
@@ -223,10 +224,8 @@ def _result(P: CoupledNipProblem, y: np.ndarray, h0: float, res: NewtonResult, c
     k0 = int(np.argmin(np.abs(P.stations[0::2])))  # element end nearest x = 0
     x_w, p_w = lq.wall_pressure_a(uL, b)
     film = lq.gap(b)
-    # extremes between the nodes (parabolas, the lubrication models' _parabolic_peak):
-    # the pressure through the element ends (its P1 vertices), the film per element
-    from ._fields import film_minimum, wall_pressure_peak
-
+    # extremes between the nodes: the pressure through the element ends (its P1
+    # vertices), the film per element (rollnip.numerics.profiles)
     x_pk, p_pk = wall_pressure_peak(x_w, p_w)
     x_hk, h_mn = film_minimum(x_w, film)
     cres = P.cover.result(xc, res)

@@ -18,6 +18,7 @@ import numpy as np
 from .._errors import InputError
 from .._summary import core_summary
 from ..numerics.newton import NewtonOptions, NewtonResult, newton
+from ..numerics.profiles import film_minimum, wall_pressure_peak
 from ._linear import make_linear_solver, vector_norm
 from ._mesh import GapMesh, nip_mesh
 from ._navier_stokes import FlowOptions, NavierStokesProblem, rigid_roll_velocities
@@ -144,14 +145,13 @@ def solve_rigid_fem(h0: float, extent: float | tuple[float, float] = 0.25, *, re
     u = res.x
     q = 0.5 * prob.section_fluxes(u)
     x_w, p_w = prob.wall_pressure_a(u)
-    k = int(np.argmax(p_w))
-    gap = gm.gap()
-    kh = int(np.argmin(gap))
+    x_pk, p_pk = wall_pressure_peak(x_w, p_w)
+    x_hk, h_mn = film_minimum(gm.top[:, 0], gm.gap())
     out = FemResult(
         h0=float(h0), extent=extent, re=float(re), speed_ratio=float(speed_ratio),
         q_star=float(np.mean(q)), q_star_sections=q, load=prob.load_a(u),
-        force_a=prob.wall_force(u, "a"), p_max=float(p_w[k]), x_p_max=float(x_w[k]),
-        h_min=float(gap[kh]), x_h_min=float(gm.top[kh, 0]), converged=res.converged,
+        force_a=prob.wall_force(u, "a"), p_max=p_pk, x_p_max=x_pk, h_min=h_mn,
+        x_h_min=x_hk, converged=res.converged,
         newton_iterations=res.iterations, newton=res, x_wall=x_w, p_wall=p_w,
         n_unknowns=prob.n_dofs, timings=timings, state=u, problem=prob)
     if vtu is not None:

@@ -59,6 +59,7 @@ from .._errors import ConvergenceError, InputError
 from .._params import NipParameters
 from .._summary import core_summary
 from ..numerics.newton import NewtonOptions, NewtonResult, default_linear_solver, newton
+from ..numerics.profiles import parabolic_peak
 
 Cover = Literal["rigid", "spring", "sls", "thin-layer"]
 COVERS: tuple[str, ...] = ("rigid", "spring", "sls", "thin-layer")
@@ -711,7 +712,7 @@ class LubricationProblem:
         d = self.deflection(y, params, ops)
         h_nodes, h_gauss = self.film(y, params, ops)
         k = int(np.argmax(p))
-        x_pk, p_pk = _parabolic_peak(self.x, p, k)
+        x_pk, p_pk = parabolic_peak(self.x, p, k)
         kg = np.unravel_index(int(np.argmin(h_gauss)), h_gauss.shape)
         if h_nodes.min() <= h_gauss[kg]:
             kn = int(np.argmin(h_nodes))
@@ -723,22 +724,6 @@ class LubricationProblem:
                                  d=d, q_star=0.5 * q, load=load, p_max=p_pk, x_p_max=x_pk,
                                  h_min=h_min, x_h_min=x_h_min, newton=newton_result,
                                  state=y.copy())
-
-
-def _parabolic_peak(x: np.ndarray, f: np.ndarray, k: int) -> tuple[float, float]:
-    """Position and value of the maximum of the parabola through nodes k-1, k, k+1."""
-    if k == 0 or k == x.size - 1:
-        return float(x[k]), float(f[k])
-    x0, x1, x2 = x[k - 1: k + 2]
-    f0, f1, f2 = f[k - 1: k + 2]
-    # Newton divided differences
-    a1 = (f1 - f0) / (x1 - x0)
-    a2 = ((f2 - f1) / (x2 - x1) - a1) / (x2 - x0)
-    if a2 >= 0.0:
-        return float(x1), float(f1)
-    xs = 0.5 * (x0 + x1) - a1 / (2.0 * a2)
-    xs = min(max(xs, x0), x2)
-    return float(xs), float(f0 + a1 * (xs - x0) + a2 * (xs - x0) * (xs - x1))
 
 
 def check_cover_can_absorb(params: NipParameters, cover: str) -> None:

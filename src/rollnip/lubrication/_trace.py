@@ -25,6 +25,7 @@ import scipy.sparse as sp
 
 from .._errors import ConvergenceError, InputError, RollnipError
 from .._params import GROUP_NAMES, NipParameters
+from ..numerics import progress
 from ..numerics.continuation import (
     ContinuationOptions,
     ContinuationPoint,
@@ -179,13 +180,14 @@ def trace_lubrication(
         if on_result is not None:
             on_result(res)
 
-    cres = continuation(
-        lambda y, lam: problem.residual(y, at(lam)),
-        lambda y, lam: problem.jacobian(y, at(lam)),
-        F_lam, y0, from_value(v0), [from_value(v) for v in values],
-        _continuation_options(fixed, continuation_options, rescale_state=parameter == "h0"),
-        admissible=admissible, on_point=on_point,
-    )
+    with progress.stage(parameter, to_value):
+        cres = continuation(
+            lambda y, lam: problem.residual(y, at(lam)),
+            lambda y, lam: problem.jacobian(y, at(lam)),
+            F_lam, y0, from_value(v0), [from_value(v) for v in values],
+            _continuation_options(fixed, continuation_options, rescale_state=parameter == "h0"),
+            admissible=admissible, on_point=on_point,
+        )
     if not cres.completed and raise_on_failure:
         target = values[len(results)] if len(results) < len(values) else values[-1]
         raise ConvergenceError(
@@ -285,9 +287,10 @@ def solve_for_load(params: NipParameters, cover: str, load: float, *,
             return False
 
     x0 = np.concatenate([start.state, [params.h0]])
-    cres = continuation(F, J, F_w, x0, start.load, [load],
-                        _continuation_options(options, continuation_options),
-                        admissible=admissible, y_scale=float(np.linalg.norm(start.state)))
+    with progress.stage("W/(mu V)"):
+        cres = continuation(F, J, F_w, x0, start.load, [load],
+                            _continuation_options(options, continuation_options),
+                            admissible=admissible, y_scale=float(np.linalg.norm(start.state)))
     if not cres.completed:
         last_h0 = float(cres.last_y[-1])
         hint = ""
