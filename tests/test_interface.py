@@ -322,3 +322,16 @@ def test_groups_given_over_si_inputs_are_said_to_replace_them(capsys):
     assert code == 0 and "given as groups instead: h0" in out
     shipped = rollnip.Case.from_toml(EXAMPLES / "case_lubrication_si.toml")
     assert shipped.overridden_by_groups() == ()
+
+
+def test_sweep_workers_that_cannot_be_used_are_refused_before_any_work(tmp_path, capsys):
+    out = tmp_path / "s"
+    code, _, err = run(["sweep", "--engine", "serial", "--workers", "2", "--h0", "1e-3",
+                        "--out", str(out)], capsys)
+    assert code == 2 and "error: workers" in err and not out.exists()
+
+
+def test_a_study_spec_takes_the_domain_of_its_model_by_default():
+    fem = rollnip.StudySpec(cover="viscoelastic", model="fem", grid={"h0": (1e-3,)})
+    lub = rollnip.StudySpec(cover="sls", grid={"h0": (1e-3,)})
+    assert (fem.base.extent, lub.base.extent) == (0.3, 0.25)

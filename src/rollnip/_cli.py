@@ -294,6 +294,18 @@ def sweep(case: str | None, model: str | None, cover: str | None, n_cells: int |
         engine = "dask" if (workers is not None or scheduler is not None) else "processes"
     if engine != "dask" and scheduler is not None:
         raise InputError("scheduler", "needs --engine dask (or leave --engine out)")
+    if workers is not None:
+        if engine == "serial":
+            raise InputError("workers", "the serial engine runs in this process; leave out "
+                                        "--workers or choose --engine processes or dask")
+        if scheduler is not None:
+            raise InputError("workers", "a remote scheduler has its own workers; leave out "
+                                        "--workers")
+        cores = os.cpu_count() or 1
+        if workers > cores:
+            click.echo(f"rollnip: note: --workers {workers} is more than the {cores} cores "
+                       f"here; using {cores}", err=True)
+            workers = cores
     try:
         res = run_study(spec, Path(out), engine=engine, workers=workers, scheduler=scheduler,
                         retry_failed=retry_failed, progress=progress)

@@ -171,12 +171,15 @@ class StudySpec:
 
     cover: str
     grid: dict[str, tuple[float, ...]]
-    base: NipParameters = field(default_factory=NipParameters)
+    #: None (the default): the base case in the model's own domain (extent 0.25, 2D 0.3)
+    base: NipParameters = None  # type: ignore[assignment]
     model: str = "lubrication"
     numerics: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         model = get_model(self.model)
+        if self.base is None:
+            object.__setattr__(self, "base", NipParameters(extent=model.default_extent))
         grid = {}
         for name, values in self.grid.items():
             if name not in GROUP_NAMES:
