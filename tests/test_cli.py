@@ -10,19 +10,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_helpers import run
 
 from rollnip import NipParameters, solve_lubrication
-from rollnip._cli import main
-
-
-def run(args: list[str], capsys) -> tuple[int, str, str]:
-    try:
-        main(args)
-        code = 0
-    except SystemExit as exc:
-        code = int(exc.code or 0)
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def test_solve_json_has_the_documented_keys_and_matches_the_library(capsys):

@@ -62,15 +62,15 @@ class Case:
 
     model: str = "lubrication"
     cover: str | None = None
-    h0: float = -2e-3
-    es: float = 1e-4
-    ratio: float = 0.3
-    de: float = 1e-2
-    thickness: float = 0.05
-    speed_ratio: float = 1.0
-    re: float = 0.0
-    extent: float | None = None
-    radius_ratio: float = 1.0
+    h0: float = NipParameters.h0           # the base case's groups (NipParameters)
+    es: float = NipParameters.es
+    ratio: float = NipParameters.ratio
+    de: float = NipParameters.de
+    thickness: float = NipParameters.thickness
+    speed_ratio: float = NipParameters.speed_ratio
+    re: float = NipParameters.re
+    extent: float | None = None            # None: the model's own domain
+    radius_ratio: float = NipParameters.radius_ratio
     modes: Any = None
     numerics: Mapping[str, Any] = field(default_factory=dict)
     dimensional: DimensionalCase | None = None

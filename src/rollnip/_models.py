@@ -153,16 +153,7 @@ class LubricationModel:
               start: Result | None, on_result: OnResult) -> Trace:
         from .lubrication import trace_lubrication
 
-        found: list[Result] = []
-        clock = [time.perf_counter()]
-
-        def collect(res: Any) -> None:
-            now = time.perf_counter()
-            out = self._result(case, res, now - clock[0])
-            clock[0] = now
-            found.append(out)
-            if on_result is not None:
-                on_result(out)
+        found, collect = _collector(lambda res, wall: self._result(case, res, wall), on_result)
 
         guess = start.native if start is not None else None
         try:
@@ -188,6 +179,23 @@ class LubricationModel:
         if not res.converged:
             return None
         return self._result(case, problem.result(res.x, params, res), time.perf_counter() - t0)
+
+
+def _collector(wrap: Callable[[Any, float], Result], on_result: OnResult
+               ) -> tuple[list[Result], Callable[[Any], None]]:
+    """The list a trace fills and the callback that fills it: each model result wrapped
+    as a :class:`Result` with the wall time since the previous one, passed on at once."""
+    found: list[Result] = []
+    clock = [time.perf_counter()]
+
+    def collect(native: Any) -> None:
+        now = time.perf_counter()
+        found.append(wrap(native, now - clock[0]))
+        clock[0] = now
+        if on_result is not None:
+            on_result(found[-1])
+
+    return found, collect
 
 
 def _last_value(found: Sequence[Result], parameter: str) -> float | None:
@@ -319,16 +327,7 @@ class FemModel:
         from . import ehl
 
         p = case.params
-        found: list[Result] = []
-        clock = [time.perf_counter()]
-
-        def collect(nip: Any) -> None:
-            now = time.perf_counter()
-            out = self._result(case, nip, now - clock[0])
-            clock[0] = now
-            found.append(out)
-            if on_result is not None:
-                on_result(out)
+        found, collect = _collector(lambda nip, wall: self._result(case, nip, wall), on_result)
 
         if case.cover == "rigid" and parameter != "h0":
             raise InputError("parameter", "rigid rolls are traced in h0 only")
