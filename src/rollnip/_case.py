@@ -29,7 +29,7 @@ from typing import Any
 
 from . import _models
 from ._errors import InputError
-from ._params import GROUP_NAMES, DimensionalCase, NipParameters
+from ._params import GROUP_NAMES, SI_SOURCE, DimensionalCase, NipParameters
 
 #: TOML tables of a case file (``grid`` only in study files)
 CASE_TABLES = ("model", "groups", "dimensional", "numerics", "modes", "grid")
@@ -93,7 +93,7 @@ class Case:
             value = getattr(self, name)
             if isinstance(value, bool):
                 raise InputError(name, f"expected a number, got {value!r}")
-        _check_extent(self.params)
+        params = self.params  # validates every group
         if self.modes is not None:
             if not model.takes_modes(cover):
                 raise InputError("modes", "a relaxation spectrum needs the 2D viscoelastic "
@@ -102,7 +102,13 @@ class Case:
                 if not hasattr(self.modes, attr):
                     raise InputError("modes", "must be a rollnip.PronySeries (beta0, betas, "
                                               "times)")
+            total = self.modes.beta0 + sum(self.modes.betas)
+            if abs(total - 1.0) > 1e-9:
+                raise InputError("modes", f"beta0 + sum(betas) = {total:.6g}: a case's "
+                                          "spectrum is relative to its total (use "
+                                          "PronySeries.dimensionless(speed, radius))")
         model.check(self)
+        _check_extent(params)
 
     # ------------------------------------------------------------------ views
     @property
@@ -194,6 +200,16 @@ def _check_extent(params: NipParameters) -> None:
     from .lubrication import rigid_gap
 
     ends = rigid_gap(np.array([params.extent]), params.h0, params.radius_ratio)[0]
+    if params.h0 > 0.0 and not ends >= 4.0 * params.h0:
+        # the inlet must lie outside the nip: where the gap is at least twice the clearance
+        sag = 0.5 * (1.0 + 1.0 / params.radius_ratio)  # gap = 2 H0 + sag x^2 near the nip
+        need = math.sqrt(2.0 * params.h0 / sag)
+        largest = 0.5 * (ends - 2.0 * params.h0)
+        raise InputError("extent", f"the inlet and outlet at x = -/+{params.extent:g} R lie "
+                                   f"inside the nip of H0/R = {params.h0:g} (the gap there is "
+                                   f"less than twice the clearance 2 H0): give extent >= "
+                                   f"~{need:.3g}" + (f" or h0 <= {largest:.3g}"
+                                                     if largest >= 1e-12 else ""))
     if not ends > 0.0:
         overlap = float(np.sqrt(-2.0 * params.h0))
         raise InputError("extent", f"the inlet and outlet at x = -/+{params.extent:g} R lie "
@@ -220,8 +236,14 @@ def _from_si(si: Mapping[str, Any], model: str, cover: str | None,
     dim = DimensionalCase(**si)
     kind = _models.get_model(model).default_cover if cover is None else cover
     groups, spectrum = dim.to_groups(_models.si_cover_kind(model, kind))
-    return Case(model=model, cover=kind, modes=spectrum if modes is None else modes,
-                numerics=dict(numerics or {}), dimensional=dim, **{**groups, **overrides})
+    try:
+        return Case(model=model, cover=kind, modes=spectrum if modes is None else modes,
+                    numerics=dict(numerics or {}), dimensional=dim, **{**groups, **overrides})
+    except InputError as exc:  # a group made from SI inputs: name the input
+        if exc.parameter in groups and exc.parameter not in overrides:
+            source = SI_SOURCE.get(exc.parameter, exc.parameter)
+            raise InputError(f"dimensional.{source}", f"gives {exc}") from None
+        raise
 
 
 def _check_number(key: str, value: Any, *, allow_list: bool = False,

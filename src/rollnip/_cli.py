@@ -53,7 +53,7 @@ def group_options(func: Callable[..., Any]) -> Callable[..., Any]:
 
 def model_options(func: Callable[..., Any]) -> Callable[..., Any]:
     opts = [
-        click.argument("case", required=False, type=click.Path(dir_okay=False)),
+        click.argument("case", required=False),
         click.option("--model", type=click.Choice(MODEL_CHOICES), default=None,
                      help="lubrication (Reynolds equation) or fem (2D). Default lubrication."),
         click.option("--cover", type=click.Choice(COVER_CHOICES), default=None,
@@ -69,31 +69,37 @@ def model_options(func: Callable[..., Any]) -> Callable[..., Any]:
 
 def _resolve(case: str | None, model: str | None, cover: str | None,
              flags: dict[str, str | None], n_cells: int | None, mesh: str | None,
-             modes: str | None, *, grid: bool = False) -> tuple[Any, dict[str, list[float]]]:
+             modes: str | None, *, grid: bool = False, max_points: int | None = None
+             ) -> tuple[Any, dict[str, list[float]]]:
     """The case of a command: the TOML file (if any) with the flags over it.
 
     Returns the :class:`rollnip.Case` at the first value of every group and the values
-    of each group given (``grid``: lists and ranges allowed, and a TOML ``[grid]``).
+    of each group given (``grid``: lists and ranges allowed, and a TOML ``[grid]``). A
+    range longer than the study limit (``max_points``, else the model's) is refused
+    before its values are made.
     """
     from ._case import case_from_tables, read_case_file, read_modes
     from ._errors import InputError
     from .studies import parse_values
+    from .studies._store import MAX_POINTS
 
     tables: dict[str, dict[str, Any]] = (read_case_file(case) if case else {})
     if tables.get("grid") and not grid:
         raise InputError("case [grid]", "a [grid] table belongs to a study: rollnip sweep")
-    values: dict[str, list[float]] = {k: parse_values(k, v)
+    chosen = model or tables.get("model", {}).get("name", "lubrication")
+    limit = max_points if max_points is not None else MAX_POINTS.get(
+        chosen, min(MAX_POINTS.values()))
+    values: dict[str, list[float]] = {k: parse_values(k, v, limit)
                                       for k, v in tables.get("grid", {}).items()}
     for flag, name in GROUP_FLAGS.items():
         if flags.get(flag) is not None:
-            values[name] = parse_values(name, flags[flag])  # type: ignore[arg-type]
+            values[name] = parse_values(name, flags[flag], limit)  # type: ignore[arg-type]
     if not grid:
         for name, vals in values.items():
             if len(vals) != 1:
                 raise InputError(name, f"takes one value here, got {len(vals)} "
                                        "(a list or range is a study: rollnip sweep)")
     numerics: dict[str, Any] = {}
-    chosen = model or tables.get("model", {}).get("name", "lubrication")
     if n_cells is not None:
         if chosen == "fem":
             raise InputError("n_cells", "sets the lubrication grid; the 2D model's mesh is "
@@ -124,27 +130,17 @@ def _notices(case: Any, given: set[str]) -> list[str]:
 
 
 def _prepare_out(out: str | None) -> Path | None:
-    """The output directory, checked before any work: writable, and not a study store."""
+    """The output directory of one result, checked before any work: writable (created if
+    needed, :func:`rollnip._io.prepare_directory`), and not a study store."""
     if out is None:
         return None
     from ._errors import InputError
+    from ._io import prepare_directory
 
-    if not out.strip():
-        raise InputError("out", "is empty; give a directory")
-    path = Path(out)
-    if path.exists() and not path.is_dir():
-        raise InputError("out", f"{out} exists and is not a directory")
-    if (path / "study.json").exists():
+    if out.strip() and (Path(out) / "study.json").exists():
         raise InputError("out", f"{out} is a study directory (rollnip sweep); choose another "
                                 "directory for one result")
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-        probe = path / f".rollnip-write-test-{os.getpid()}"
-        probe.write_bytes(b"")
-        probe.unlink()
-    except OSError as exc:
-        raise InputError("out", f"cannot write into {out}: {exc.strerror or exc}") from None
-    return path
+    return prepare_directory(out, "out")
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -168,15 +164,18 @@ def cli() -> None:
                    "pressure_gap.png; VTU for the 2D model).")
 @click.option("--mesh", type=click.Choice(FEM_MESHES), default=None,
               help="Mesh of the 2D model (default: default).")
-@click.option("--modes", type=click.Path(dir_okay=False), default=None,
+@click.option("--modes", default=None,
               help="2D viscoelastic cover: a TOML relaxation spectrum (beta0, betas relative "
                    "to the total, times as Deborah numbers) instead of --ratio/--de.")
 def solve(case: str | None, model: str | None, cover: str | None, n_cells: int | None,
           load: float | None, as_json: bool, out: str | None, mesh: str | None,
           modes: str | None, **flags: str | None) -> None:
     """Solve one nip (CASE: optional TOML case file; flags override it)."""
+    from ._errors import InputError
     from ._models import solve as solve_case
 
+    if load is not None and cover == "rigid":
+        raise InputError("load", "rigid rolls: the gap sets the load; give --h0 instead")
     the_case, _ = _resolve(case, model, cover, flags, n_cells, mesh, modes)
     for line in _notices(the_case, {k for k, v in flags.items() if v is not None}):
         click.echo(line, err=True)
@@ -250,7 +249,7 @@ def _print_summary(res: Any) -> None:
 @cli.command()
 @model_options
 @group_options
-@click.option("--out", type=click.Path(file_okay=False), required=True,
+@click.option("--out", required=True,
               help="Study directory (a rerun resumes it): points/, sweep.nc, sweep.csv, PNGs.")
 @click.option("--workers", type=int, default=None,
               help="Start a local Dask cluster of N workers (default: local processes).")
@@ -260,26 +259,37 @@ def _print_summary(res: Any) -> None:
 @click.option("--retry-failed", is_flag=True, help="Solve again the points that failed before.")
 @click.option("--mesh", type=click.Choice(FEM_MESHES), default=None,
               help="Mesh of the 2D model (default: coarse in a study).")
-@click.option("--progress/--no-progress", default=True, help="Progress bar on stderr.")
+@click.option("--progress/--no-progress", default=True,
+              help="The study's size and cost, then a progress bar, on stderr.")
+@click.option("--max-points", "max_points", type=int, default=None,
+              help="Allow a grid of up to N points (default: 100000 for the lubrication "
+                   "model, 2000 for the 2D model).")
 def sweep(case: str | None, model: str | None, cover: str | None, n_cells: int | None,
           out: str, workers: int | None, scheduler: str | None, engine: str | None,
-          retry_failed: bool, mesh: str | None, progress: bool, **flags: str | None) -> None:
+          retry_failed: bool, mesh: str | None, progress: bool, max_points: int | None,
+          **flags: str | None) -> None:
     """Sweep a grid of groups: each flag takes a value, a list a,b,c or a range START:STOP:N.
 
     The grid is the product; branches along H0 (or the first swept group) are solved by
     continuation, in parallel. CASE may be a TOML study file with a [grid] table.
-    START:STOP:N:log gives N log-spaced values.
+    START:STOP:N:log gives N log-spaced values. A grid larger than 100000 points
+    (lubrication) or 2000 (2D model) is refused unless --max-points allows it; with
+    --progress (the default) one line first says how many points and about how long.
 
     Ctrl-C or SIGTERM stops the workers and keeps the finished points (the same command
     again resumes); the exit code is then 130 (SIGINT) or 143 (SIGTERM).
     """
     from ._errors import ConvergenceError, InputError
+    from ._models import check_memory
     from .studies import StudySpec, run_study
-    from .studies._store import StudyInterrupted, check_scheduler
+    from .studies._store import StudyInterrupted, check_grid, check_scheduler, grid_shape
 
+    if max_points is not None and max_points < 1:
+        raise InputError("max_points", f"must be >= 1, got {max_points}")
     if scheduler is not None:  # before anything is written
         scheduler = check_scheduler(scheduler)
-    base, values = _resolve(case, model, cover, flags, n_cells, mesh, None, grid=True)
+    base, values = _resolve(case, model, cover, flags, n_cells, mesh, None, grid=True,
+                            max_points=max_points)
     if base.model == "fem" and "mesh" not in base.numerics:  # studies default to coarse
         base = base.replace(numerics={**base.numerics, "mesh": "coarse"})
     if base.modes is not None:
@@ -287,9 +297,7 @@ def sweep(case: str | None, model: str | None, cover: str | None, n_cells: int |
                                   "rollnip solve")
     for line in _notices(base, set(values)):
         click.echo(line, err=True)
-    spec = StudySpec(cover=str(base.cover), grid={k: tuple(v) for k, v in values.items()
-                                                  if len(v) > 1 or k == "h0"},
-                     base=base.params, model=base.model, numerics=dict(base.numerics))
+    grid = {k: tuple(v) for k, v in values.items() if len(v) > 1 or k == "h0"}
     if engine is None:
         engine = "dask" if (workers is not None or scheduler is not None) else "processes"
     if engine != "dask" and scheduler is not None:
@@ -306,6 +314,19 @@ def sweep(case: str | None, model: str | None, cover: str | None, n_cells: int |
             click.echo(f"rollnip: note: --workers {workers} is more than the {cores} cores "
                        f"here; using {cores}", err=True)
             workers = cores
+    processes = (1 if engine == "serial" or scheduler is not None else
+                 workers or (os.cpu_count() or 1) if engine == "processes" else workers or 2)
+    # the size and cost before any work: the number of points, memory, time
+    cost = check_grid(base.model, str(base.cover), base.numerics, grid, processes,
+                      max_points)
+    if base.model == "lubrication":
+        check_memory(int(base.numerics.get("n_cells", 400)), str(base.cover), processes)
+    spec = StudySpec(cover=str(base.cover), grid=grid, base=base.params, model=base.model,
+                     numerics=dict(base.numerics))
+    if progress:
+        shown = min(processes, grid_shape(grid)[1])
+        click.echo(f"rollnip: {cost}" + (f" on {shown} processes" if shown > 1 else ""),
+                   err=True)
     try:
         res = run_study(spec, Path(out), engine=engine, workers=workers, scheduler=scheduler,
                         retry_failed=retry_failed, progress=progress)
@@ -321,7 +342,7 @@ def sweep(case: str | None, model: str | None, cover: str | None, n_cells: int |
 
 
 @cli.command()
-@click.argument("study", type=click.Path(file_okay=False))
+@click.argument("study")
 def plot(study: str) -> None:
     """Draw q*, load and peak pressure (curves or maps) of a stored study."""
     from .studies import StudyStore, write_tables
@@ -330,24 +351,26 @@ def plot(study: str) -> None:
     if not files:
         from ._errors import StoreError
 
-        raise StoreError(f"{study} holds no finished point yet")
+        raise StoreError(f"study: {study} holds no finished point yet")
     for key, path in files.items():
         if key.startswith("plot_"):
             click.echo(str(path))
 
 
 @cli.command()
-@click.option("--out", type=click.Path(file_okay=False), default="rollnip-demo",
+@click.option("--out", default="rollnip-demo",
               show_default=True, help="Directory for the plot and the results.")
 def demo(out: str) -> None:
     """The reference paper's base case: H0/R = -2e-3, Es = 1e-4, ratio 0.3, De = 1e-2."""
     from ._demo import run_demo
 
-    run_demo(Path(out), echo=click.echo)
+    directory = _prepare_out(out)  # writable before the solve (several seconds)
+    assert directory is not None
+    run_demo(directory, echo=click.echo)
 
 
 @cli.command()
-@click.option("--out", type=click.Path(file_okay=False), default="rollnip-figures",
+@click.option("--out", default="rollnip-figures",
               show_default=True, help="Directory for the PNGs and their CSV data.")
 @click.option("--model", type=click.Choice(MODEL_CHOICES), default="fem", show_default=True,
               help="fem: the paper's 2D model; lubrication: the fast sls stand-in.")
@@ -361,18 +384,58 @@ def figures(out: str, model: str, mesh: str, only: str | None) -> None:
     from ._figures import figure_case, make_figures, select_figures
 
     which = select_figures(model, only)
-    make_figures(Path(out), figure_case(model, mesh), which=which, echo=click.echo)
+    directory = _prepare_out(out)  # writable before any figure is computed
+    assert directory is not None
+    make_figures(directory, figure_case(model, mesh), which=which, echo=click.echo)
+
+
+#: click's "no arguments: show the help" (click >= 8.2), which is not an error line
+_NO_ARGS: Any = getattr(click.exceptions, "NoArgsIsHelpError", ())
+
+
+def _exit_on_interrupt(signum: int, frame: Any) -> None:
+    """Ctrl-C in a command process: stop at once with one line. (A KeyboardInterrupt
+    raised inside a native callback, such as JAX's garbage-collection hook, would be
+    swallowed and the solve would run on.) Files already written are complete (atomic
+    writes); a sweep installs its own handler, which stops its workers and keeps the
+    store resumable."""
+    click.echo("rollnip: interrupted", err=True)
+    os._exit(130)
 
 
 def main(argv: list[str] | None = None) -> None:
-    """Entry point: run the CLI; a user error is one line on stderr and exit code 2."""
+    """Entry point: run the CLI; a user error is one line on stderr and exit code 2.
+
+    Run as the ``rollnip`` command (``argv`` None), Ctrl-C ends the process at once
+    with exit code 130 (:func:`_exit_on_interrupt`).
+    """
+    import signal
+    import threading
+
+    previous = None
+    if argv is None and threading.current_thread() is threading.main_thread():
+        previous = signal.signal(signal.SIGINT, _exit_on_interrupt)
+    try:
+        _run(argv)
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGINT, previous)
+
+
+def _run(argv: list[str] | None) -> None:
     try:
         cli.main(args=argv, prog_name="rollnip", standalone_mode=False)
     except click.exceptions.Abort:
         click.echo("rollnip: aborted", err=True)
         sys.exit(130)
-    except click.ClickException as exc:
+    except _NO_ARGS as exc:  # plain ``rollnip``: the help text
         exc.show()
+        sys.exit(2)
+    except click.ClickException as exc:  # a usage error: one line too, naming the option
+        message = " ".join(exc.format_message().split())
+        ctx = getattr(exc, "ctx", None)
+        hint = f" (see '{ctx.command_path} -h')" if ctx is not None else ""
+        click.echo(f"rollnip: error: {message}{hint}", err=True)
         sys.exit(2)
     except RollnipError as exc:
         click.echo(f"rollnip: error: {exc}", err=True)

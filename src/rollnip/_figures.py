@@ -164,6 +164,7 @@ def _curve_name(case: Case) -> str:
         what = "rigid rolls" if case.cover == "rigid" else f"{case.cover} cover"
         return f"2D, {what} ({case.numerics.get('mesh', 'default')} mesh)"
     note = {"spring": " (its Es = mu V/(K R^2))", "sls": " (its Es = mu V/(K R^2))",
+            "layer": " (the 2D cover's Es, linear)",
             "thin-layer": " (Es_G = Es/(1 - ratio/2))"}.get(str(case.cover), "")
     what = "rigid rolls" if case.cover == "rigid" else f"{case.cover} cover"
     return f"lubrication, {what}{note}"
@@ -205,7 +206,8 @@ class _Figures:
     def model_cases(self) -> list[Case]:
         """The deformable covers of the cross-model view (the rigid lines come apart)."""
         lub = self.lubrication()
-        cases = [lub.replace(cover="spring"), lub.replace(cover="sls"),
+        cases = [lub.replace(cover="layer", extent=self.t.extent),
+                 lub.replace(cover="spring"), lub.replace(cover="sls"),
                  lub.replace(cover="thin-layer", es=lub.es / (1.0 - lub.ratio / 2.0))]
         if self.t.model == "fem":
             cases.insert(0, self.t)

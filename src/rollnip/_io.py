@@ -81,6 +81,35 @@ def atomic_write_text(path: Path, text: str) -> None:
     atomic_write_bytes(path, text.encode())
 
 
+def prepare_directory(directory: str | os.PathLike[str], parameter: str = "out") -> Path:
+    """Create an output directory if needed and check, before any work, that files can
+    be written in it (a temporary file is created and removed). Anything else (empty,
+    a file, under a file, read-only, a pseudo file system) is an :class:`InputError`
+    naming ``parameter``."""
+    from ._errors import InputError
+
+    text = os.fspath(directory)
+    if not text.strip():
+        raise InputError(parameter, "is empty; give a directory")
+    path = Path(text)
+    if path.exists() and not path.is_dir():
+        raise InputError(parameter, f"{text} exists and is not a directory")
+    for parent in path.parents:  # a file on the way: say which
+        if parent.exists():
+            if not parent.is_dir():
+                raise InputError(parameter, f"cannot create {text}: {parent} is a file")
+            break
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(dir=path, prefix=".rollnip-write-test-")
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise InputError(parameter, f"cannot write into {text}: "
+                                    f"{exc.strerror or type(exc).__name__}") from None
+    return path
+
+
 def write_inputs(directory: Path, inputs: Mapping[str, Any]) -> Path:
     """``inputs.json``: the fully resolved inputs of a run and the package version."""
     path = directory / "inputs.json"

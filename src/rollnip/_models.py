@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 import numpy as np
 
 from ._errors import ConvergenceError, InputError, RollnipError
+from ._params import GROUP_NAMES
 from ._result import Result, Trace
 
 if TYPE_CHECKING:
@@ -62,6 +63,42 @@ def _check_load(load: float | None) -> None:
                                  f"(the liquid pushes the rolls apart), got {load:g}")
 
 
+#: a load above this many times :func:`load_capacity` is refused before any work
+#: (measured: the largest load the continuation reached was 0.08-0.94 of it, for the
+#: spring and sls covers at L/R = 0.02-0.2 and Es = 1e-6-1e-3, and 0.75 for the 2D
+#: elastic cover at the base case)
+LOAD_CAPACITY_MARGIN = 3.0
+
+
+def load_capacity(case: Case) -> float | None:
+    """About the largest load per unit width W/(mu V) a deformable cover carries: its
+    softest (relaxed) stiffness pushed in by its whole thickness L over the nip width
+    2 sqrt(2 L R): deflection Es p for the spring and sls covers (p = L/Es), a strain of
+    order one for a rubber cover (p = 1/Es). None for covers it does not apply to."""
+    p = case.params
+    if case.cover not in ("spring", "sls", "elastic", "viscoelastic") or not p.es > 0.0:
+        return None
+    relaxed = 1.0 - p.ratio if case.cover in ("sls", "viscoelastic") else 1.0
+    if case.modes is not None:
+        relaxed = float(case.modes.beta0)
+    if case.cover == "elastic":
+        relaxed = 1.0 - p.ratio  # Christensen at De -> inf: beta0 carries the long term
+    soft = p.es / max(relaxed, 1e-12)
+    pressure = (p.thickness if case.cover in ("spring", "sls") else 1.0) / soft
+    return 2.0 * math.sqrt(2.0 * p.thickness) * pressure
+
+
+def _check_capacity(case: Case, load: float | None) -> None:
+    capacity = None if load is None else load_capacity(case)
+    if capacity is not None and load is not None and load > LOAD_CAPACITY_MARGIN * capacity:
+        raise InputError("load", f"W/(mu V) = {load:g} is more than the {case.cover} cover can "
+                                 f"carry: pressed in by its whole thickness L/R = "
+                                 f"{case.thickness:g} over the width 2 sqrt(2 L R) it carries "
+                                 f"about {capacity:.3g} at Es = {case.es:g} (the most reached "
+                                 f"is below that); give a load <= {capacity:.3g} or a stiffer "
+                                 "or thicker cover")
+
+
 def _numeric_option(key: str, value: Any, kind: type) -> Any:
     if isinstance(value, bool) or not isinstance(value, kind if kind is not float
                                                   else (int, float)):
@@ -77,37 +114,137 @@ def _groups_of(case: Case, **solved: float) -> Case:
 
 
 # ----------------------------------------------------------------- lubrication
+#: the lubrication models' largest H0/R (a thin film; see LubricationModel.check)
+LUBRICATION_H0_MAX = 0.1
+#: the smallest positive H0/R of rigid rolls and the thin layer
+LUBRICATION_H0_MIN = 1e-12
+#: peak memory of a lubrication solve per cell [bytes], by cover: the problem's arrays,
+#: SuperLU's factors and, what grows most, the cache of cover operators and constant
+#: Jacobian blocks (up to 65 sets of groups while a continuation in Es steps through
+#: values). Measured per set of groups at 20,000 cells: 48 (rigid), 101 (spring), 289
+#: (sls), 213 (thin-layer) bytes per cell; peak RSS of a thin-layer solve through that
+#: continuation: 10.8 kB per cell at 80,000 and 100,000 cells (the direct sls solve:
+#: 2.3 kB per cell at 300,000)
+MEMORY_PER_CELL = {"rigid": 3.3e3, "spring": 6.8e3, "sls": 18.9e3, "thin-layer": 13.9e3}
+#: the process before a solve (Python, numpy, scipy) [bytes]
+MEMORY_BASE = 150e6
+
+
+def available_memory() -> float | None:
+    """Memory available to a new process [bytes]: MemAvailable of /proc/meminfo (Linux),
+    else the free physical pages; None if unknown. Read at most once a second."""
+    now = time.monotonic()
+    if _MEMORY[1] is not None and now - _MEMORY[0] < 1.0:
+        return _MEMORY[1]
+    value: float | None = None
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    value = float(line.split()[1]) * 1024.0
+                    break
+    except (OSError, ValueError, IndexError):
+        value = None
+    if value is None:
+        try:
+            import os
+
+            value = float(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+        except (AttributeError, OSError, ValueError):
+            value = None
+    _MEMORY[:] = [now, value]
+    return value
+
+
+_MEMORY: list[Any] = [0.0, None]
+
+
+#: the layer cover's dense operators and Jacobian: about ten n x n float64 arrays
+MEMORY_DENSE_PER_CELL2 = 100.0
+
+
+def lubrication_memory(n_cells: int, cover: str) -> float:
+    """Estimated peak memory of one lubrication solve or branch [bytes]."""
+    if cover == "layer":
+        return MEMORY_BASE + MEMORY_DENSE_PER_CELL2 * float(n_cells) ** 2
+    return MEMORY_BASE + n_cells * MEMORY_PER_CELL.get(cover, max(MEMORY_PER_CELL.values()))
+
+
+def check_memory(n_cells: int, cover: str, processes: int = 1) -> None:
+    """Refuse, before any work, a grid whose solves (``processes`` of them at once)
+    would need more memory than the machine has available (InputError naming
+    ``n_cells``, with the largest size that fits)."""
+    available = available_memory()
+    if available is None:
+        return
+    need = processes * lubrication_memory(n_cells, cover)
+    if need <= available:
+        return
+    budget = available / processes - MEMORY_BASE
+    if cover == "layer":
+        largest = int(math.sqrt(max(budget, 0.0) / MEMORY_DENSE_PER_CELL2))
+        scale = "dense operators, 100 n^2 bytes"
+    else:
+        per = MEMORY_PER_CELL.get(cover, max(MEMORY_PER_CELL.values()))
+        largest = int(budget // per)
+        scale = f"{per / 1e3:.3g} kB per cell, measured"
+    runs = f" in each of {processes} processes" if processes > 1 else ""
+    advice = (f"the largest n_cells here is {largest}" if largest >= 8 else
+              "there is not enough memory for any grid")
+    raise InputError("n_cells", f"{n_cells} cells would need up to {need / 1e9:.3g} GB"
+                                f"{runs} (the {cover} cover: {scale}), more than the "
+                                f"{available / 1e9:.3g} GB available (MemAvailable); {advice}")
+
+
 class LubricationModel:
     """Reynolds-equation models (:mod:`rollnip.lubrication`)."""
 
     name = "lubrication"
-    covers: tuple[str, ...] = ("rigid", "spring", "sls", "thin-layer")
+    covers: tuple[str, ...] = ("rigid", "spring", "sls", "thin-layer", "layer")
     default_cover = "sls"
     default_extent = 0.25
     continuable: tuple[str, ...] = ("h0", "es", "ratio", "de", "thickness", "speed_ratio")
-    _numerics = {"n_cells": int, "grading": float, "gap_shape": str}
+    #: numerics options; memory .. geometry are the layer cover's (docs/physics.md 2.3.1)
+    _numerics = {"n_cells": int, "grading": float, "gap_shape": str, "memory": str,
+                 "shear_traction": bool, "surface_stretch": bool, "geometry": str}
     _uses = {
         "rigid": ("h0", "speed_ratio", "radius_ratio", "extent"),
         "spring": ("h0", "es", "thickness", "speed_ratio", "radius_ratio", "extent"),
         "sls": ("h0", "es", "ratio", "de", "thickness", "speed_ratio", "radius_ratio",
                 "extent"),
         "thin-layer": ("h0", "es", "thickness", "speed_ratio", "radius_ratio", "extent"),
+        # the 2D cover linearised: the 2D model's Es, ratio, De (or a spectrum) and L/R
+        "layer": ("h0", "es", "ratio", "de", "thickness", "speed_ratio", "radius_ratio",
+                  "extent"),
     }
 
     def uses(self, cover: str) -> tuple[str, ...]:
         return self._uses[cover]
 
     def takes_modes(self, cover: str) -> bool:
-        return False
+        return cover == "layer"
 
     def check_numerics(self, numerics: dict[str, Any]) -> dict[str, Any]:
         for key, value in numerics.items():
             if key not in self._numerics:
                 raise InputError(f"numerics.{key}", f"not an option of the lubrication model;"
                                                     f" known: {', '.join(self._numerics)}")
-            _numeric_option(key, value, self._numerics[key])
+            if self._numerics[key] is bool:
+                if not isinstance(value, bool):
+                    raise InputError(f"numerics.{key}", f"expected true or false, got {value!r}")
+            else:
+                _numeric_option(key, value, self._numerics[key])
         self._options(numerics)  # validates the values
         return numerics
+
+    def _case_options(self, case: Case) -> Any:
+        """The options of a case: its numerics, and the layer cover's spectrum."""
+        options = self._options(case.numerics)
+        if case.cover == "layer" and case.modes is not None:
+            from dataclasses import replace
+
+            options = replace(options, modes=case.modes)
+        return options
 
     @staticmethod
     def _options(numerics: Any) -> Any:
@@ -121,7 +258,18 @@ class LubricationModel:
     def check(self, case: Case) -> None:
         from .lubrication import check_cover_can_absorb
 
-        check_cover_can_absorb(case.params, str(case.cover))
+        p = case.params
+        if p.h0 > LUBRICATION_H0_MAX:
+            raise InputError("h0", f"H0/R = {p.h0:g} > {LUBRICATION_H0_MAX:g}: the lubrication "
+                                   "models need a film thin against the roll (measured: the 2D "
+                                   "model's rigid q* differs by 0.5% at H0/R = 0.1 and 3.9% at "
+                                   "0.2); use the 2D model (--model fem)")
+        if case.cover in ("rigid", "thin-layer") and 0.0 < p.h0 < LUBRICATION_H0_MIN:
+            raise InputError("h0", f"H0/R = {p.h0:g} < {LUBRICATION_H0_MIN:g}: a clearance "
+                                   "smaller than an atom for any roll under 100 m (the grid "
+                                   "resolves rigid rolls to q* 1e-13 down to H0/R = 1e-12)")
+        check_cover_can_absorb(p, str(case.cover))
+        check_memory(int(case.numerics.get("n_cells", 400)), str(case.cover))
 
     def _result(self, case: Case, res: Any, wall: float) -> Result:
         s = res.summary()
@@ -139,7 +287,7 @@ class LubricationModel:
         from .lubrication import solve_for_load, solve_lubrication
 
         t0 = time.perf_counter()
-        options = self._options(case.numerics)
+        options = self._case_options(case)
         if load is not None:
             res = solve_for_load(case.params, str(case.cover), load, options=options)
         else:
@@ -158,7 +306,7 @@ class LubricationModel:
         guess = start.native if start is not None else None
         try:
             branch = trace_lubrication(case.params, str(case.cover), parameter, values,
-                                       options=self._options(case.numerics), guess=guess,
+                                       options=self._case_options(case), guess=guess,
                                        on_result=collect)
         except RollnipError as exc:  # stopped, or a point the model refuses
             return _partial(case, parameter, values, found, exc)
@@ -172,7 +320,7 @@ class LubricationModel:
         t0 = time.perf_counter()
         params = case.params
         problem = LubricationProblem.for_nip(params, str(case.cover),
-                                             self._options(case.numerics))
+                                             self._case_options(case))
         if state.size != problem.size:
             return None
         res = solve_state(problem, params, state)
@@ -210,6 +358,17 @@ def _partial(case: Case, parameter: str, values: Sequence[float], found: list[Re
 
 
 # ------------------------------------------------------------------- 2D model
+#: the 2D model's largest Re: measured, rigid rolls converge at Re = 3e3 on the coarse
+#: and default meshes (H0/R = 1e-3 and 1e-2; the meshes' q* 0.4% apart) and fail on
+#: one of them from 5e3 (where the other's q* moves by 3-5%); the coupled base case
+#: converges at 1.5e3 (both meshes), 2e3 (default) and fails at 3e3
+FEM_RE_MAX = 3e3
+#: the 2D rigid rolls' smallest H0/R: q* against the exact lubrication limit, coarse /
+#: default mesh: 7e-6 / 3e-7 at H0/R = 1e-6, 1.7e-4 / 1.1e-5 at 1e-7, 2% / 0.1% at 1e-8,
+#: no convergence or 4-10% off below (spread up to 0.3) while reported converged
+FEM_RIGID_H0_MIN = 1e-6
+
+
 class FemModel:
     """The 2D model: Navier-Stokes in the gap coupled with the Christensen cover
     (:mod:`rollnip.ehl`); rigid rolls solve Navier-Stokes alone (:mod:`rollnip.fem`)."""
@@ -245,13 +404,27 @@ class FemModel:
 
     def check(self, case: Case) -> None:
         p = case.params
+        if p.re > FEM_RE_MAX:
+            raise InputError("re", f"Re = {p.re:g} > {FEM_RE_MAX:g}: the 2D model is steady "
+                                   "and laminar; measured, rigid rolls converge up to Re = 3e3 "
+                                   "and fail (or move by 3-5% between meshes) from 5e3, the "
+                                   "coupled base case fails at 3e3")
         if case.cover == "rigid":
             if p.h0 <= 0.0:
                 raise InputError("h0", f"rigid rolls cannot interfere: H0/R = {p.h0:g} must "
                                        "be > 0 (choose a deformable cover)")
+            if p.h0 < FEM_RIGID_H0_MIN:
+                raise InputError("h0", f"H0/R = {p.h0:g} < {FEM_RIGID_H0_MIN:g}: the 2D mesh "
+                                       "does not resolve a gap this thin (measured against "
+                                       "the exact lubrication limit: q* within 7e-6 at H0/R = "
+                                       "1e-6, 1.7e-4 at 1e-7 and 2% at 1e-8 on the coarse "
+                                       "mesh); use the lubrication model (--model "
+                                       "lubrication --cover rigid), exact there")
             return
         if p.radius_ratio != 1.0:
             raise InputError("radius_ratio", "the coupled 2D model has equal radii")
+        if not p.thickness < 0.5:  # the cover's reference annulus is meshed on [1 - L, 1]
+            raise InputError("thickness", f"the 2D cover takes L/R < 0.5, got {p.thickness:g}")
         from .lubrication import check_cover_can_absorb
 
         check_cover_can_absorb(p, str(case.cover))
@@ -377,7 +550,7 @@ def cover_hint(cover: str, model: str) -> str:
 
 def si_cover_kind(model: str, cover: str) -> str:
     """Which stiffness an SI case's cover needs (:meth:`DimensionalCase.to_parameters`)."""
-    if model == "fem":
+    if model == "fem" or cover == "layer":  # the layer is the 2D cover's linear limit
         return "rigid" if cover == "rigid" else "christensen"
     return cover
 
@@ -396,8 +569,15 @@ def solve(case: Case, load: float | None = None, *, start: Result | None = None)
     >>> round(res.q_star / 1e-3, 3)  # about 4 H0/3 for rigid rolls at a small gap
     1.302
     """
+    if load is not None and case.cover == "rigid":
+        raise InputError("load", "rigid rolls: the gap sets the load (at equal speeds the "
+                                 "pressure is antisymmetric and carries none); give h0")
     _check_load(load)
-    return get_model(case.model).solve(case, load, start)
+    _check_capacity(case, load)
+    try:
+        return get_model(case.model).solve(case, load, start)
+    except ConvergenceError as exc:
+        raise _named(exc, "case" if load is None else "load") from None
 
 
 def trace(case: Case, parameter: str, values: Sequence[float] | np.ndarray, *,
@@ -425,10 +605,23 @@ def trace(case: Case, parameter: str, values: Sequence[float] | np.ndarray, *,
         case.replace(**{parameter: v})
     out = model.trace(case, parameter, vals, start, on_result)
     if not out.completed and raise_on_failure:
-        err = ConvergenceError(out.message, out.last_converged)
+        err = _named(ConvergenceError(out.message, out.last_converged), parameter)
         err.trace = out  # type: ignore[attr-defined]
         raise err
     return out
+
+
+def _named(exc: ConvergenceError, parameter: str) -> ConvergenceError:
+    """The failure with the input it concerns first (``case: ...``, ``load: ...``),
+    unless its message names one already; it keeps the points reached (``trace``)."""
+    text = str(exc)
+    head = text.split(":", 1)[0]
+    if head.strip() in (*GROUP_NAMES, "case", "load", "n_cells", "mesh", "extent"):
+        return exc
+    err = ConvergenceError(f"{parameter}: {text}", exc.last_converged)
+    if hasattr(exc, "trace"):
+        err.trace = exc.trace  # type: ignore[attr-defined]
+    return err
 
 
 def resume(case: Case, state: np.ndarray) -> Result | None:

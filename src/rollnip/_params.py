@@ -30,6 +30,18 @@ from ._errors import InputError
 GROUP_NAMES = ("h0", "es", "ratio", "de", "thickness", "speed_ratio", "re", "radius_ratio",
                "extent")
 
+#: Es above this is a liquid-soft cover: under mu V/R, the smallest pressure scale of any
+#: nip, a spring cover would deflect by Es R >= R (more than any cover is thick) and a
+#: rubber cover strain by Es >= 100%. Measured: the largest Es that solves is 1e-3
+#: (spring and sls, L/R = 0.05) and 0.01 (2D elastic, coarse mesh); the spring and sls
+#: covers reach Es ~ 300 only for covers half as thick as the roll, where the film is as
+#: thick as the cover (far outside a thin film)
+ES_MAX = 1.0
+#: S above this: the covered roll B, whose speed V_B is the velocity scale, is nearly at
+#: rest. Measured: rigid rolls solve to S = 1e100, but the sls base case no longer starts
+#: at S = 1e6 (and is pushed onto its core from S = 10)
+SPEED_RATIO_MAX = 1e4
+
 
 def _finite(name: str, value: float) -> float:
     try:
@@ -66,6 +78,12 @@ class NipParameters:
                                    f"got {self.h0}")
         if not 0.0 <= self.es < math.inf:
             raise InputError("es", f"the elasticity number must be >= 0 and finite, got {self.es}")
+        if self.es > ES_MAX:
+            raise InputError("es", f"Es = {self.es:g} > {ES_MAX:g} is a liquid-soft cover: "
+                                   f"under mu V/R, the smallest pressure of any nip, it would "
+                                   f"deflect by Es R (spring, sls) or strain by Es (rubber), "
+                                   f"more than any cover is thick; the largest Es measured to "
+                                   f"solve is 1e-3 at L/R = 0.05 (2D model: 0.01)")
         if not 0.0 <= self.ratio < 1.0:
             raise InputError("ratio", f"beta1/(beta0+beta1) must be in [0, 1), got {self.ratio}")
         if not self.de > 0.0:
@@ -76,6 +94,12 @@ class NipParameters:
         if not 0.0 <= self.speed_ratio < math.inf:
             raise InputError("speed_ratio", f"S = V_A/V_B must be >= 0 (forward roll), "
                                             f"got {self.speed_ratio}")
+        if self.speed_ratio > SPEED_RATIO_MAX:
+            raise InputError("speed_ratio", f"S = V_A/V_B = {self.speed_ratio:g} > "
+                                            f"{SPEED_RATIO_MAX:g}: the covered roll, whose "
+                                            "speed V_B scales every group, is nearly at rest "
+                                            "(measured: the sls base case no longer starts at "
+                                            "S = 1e6)")
         if not 0.0 <= self.re < math.inf:
             raise InputError("re", f"the Reynolds number must be >= 0, got {self.re}")
         if not 0.0 < self.radius_ratio < math.inf:
@@ -92,6 +116,12 @@ class NipParameters:
 
     def as_dict(self) -> dict[str, float]:
         return asdict(self)
+
+
+#: the SI input each group comes from (for messages)
+SI_SOURCE = {"h0": "gap", "es": "viscosity", "de": "relaxation_time",
+             "thickness": "cover_thickness", "speed_ratio": "speed_a", "re": "density",
+             "radius_ratio": "radius_a", "extent": "extent", "ratio": "ratio"}
 
 
 @dataclass(frozen=True)
@@ -124,7 +154,7 @@ class DimensionalCase:
     spring_stiffness: float | None = None   # K0 + K1 [Pa/m]
     ratio: float = 0.0
     relaxation_time: float | tuple[float, ...] = math.inf  # lambda [s]; several: a spectrum
-    density: float = 1000.0                 # rho [kg/m^3]
+    density: float | None = None            # rho [kg/m^3]; None: inertia neglected, Re = 0
     extent: float | None = None             # inlet/outlet at -/+ extent R_B (model default)
 
     def __post_init__(self) -> None:
@@ -193,17 +223,24 @@ class DimensionalCase:
         else:
             raise InputError("cover", f"unknown cover {cover!r}")
         times = self.relaxation_times
-        return NipParameters(
-            h0=self.gap / 2.0 / r,
-            es=es,
-            ratio=self.ratio,
-            de=times[0] * v / r if len(times) == 1 else 1.0,
-            thickness=self.cover_thickness / r,
-            speed_ratio=(self.speed_a if self.speed_a is not None else v) / v,
-            re=self.density * v * r / mu,
-            radius_ratio=(self.radius_a if self.radius_a is not None else r) / r,
-            extent=0.25 if self.extent is None else self.extent,
-        )
+        groups = {
+            "h0": self.gap / 2.0 / r,
+            "es": es,
+            "ratio": self.ratio,
+            "de": times[0] * v / r if len(times) == 1 else 1.0,
+            "thickness": self.cover_thickness / r,
+            "speed_ratio": (self.speed_a if self.speed_a is not None else v) / v,
+            "re": 0.0 if self.density is None else self.density * v * r / mu,
+            "radius_ratio": (self.radius_a if self.radius_a is not None else r) / r,
+            "extent": 0.25 if self.extent is None else self.extent,
+        }
+        # 14 significant digits: 0.005 m / 0.1 m is L/R = 0.05, not 0.049999999999999996
+        tidy = {k: float(f"{g:.14g}") for k, g in groups.items()}
+        try:
+            return NipParameters(**tidy)
+        except InputError as exc:  # name the SI input the group came from
+            source = SI_SOURCE.get(exc.parameter, exc.parameter)
+            raise InputError(f"dimensional.{source}", f"gives {exc}") from None
 
     @property
     def relaxation_times(self) -> tuple[float, ...]:

@@ -12,6 +12,8 @@ q* = q / 2, r_A = R_A/R_B, and d the cover's deflection (gap opening positive):
 * ``sls``         d = Es p + ratio dh,  De d(dh)/dx = d - dh,  dh(-X) = 0
                   (radially oriented standard linear solid; material moves at V_B = 1)
 * ``thin-layer``  d = -(1/3) (L/R)^3 Es_G p''  (bonded incompressible layer, Es_G = mu V/(G R))
+* ``layer``       the exact bonded incompressible layer, the 2D cover linearised (dense
+                  operators, no internal unknowns; :mod:`._layer`, docs/physics.md 2.3.1)
 
 Discretisation. Nodes x_0 < ... < x_N graded towards the nip (x = c sinh(beta s)).
 Unknowns: the interior nodal pressures, q, and the cover's internal variables z
@@ -61,8 +63,8 @@ from .._summary import core_summary
 from ..numerics.newton import NewtonOptions, NewtonResult, default_linear_solver, newton
 from ..numerics.profiles import parabolic_peak
 
-Cover = Literal["rigid", "spring", "sls", "thin-layer"]
-COVERS: tuple[str, ...] = ("rigid", "spring", "sls", "thin-layer")
+Cover = Literal["rigid", "spring", "sls", "thin-layer", "layer"]
+COVERS: tuple[str, ...] = ("rigid", "spring", "sls", "thin-layer", "layer")
 GapShape = Literal["circle", "parabola"]
 
 _GAUSS_XI = np.array([0.5 - math.sqrt(15.0) / 10.0, 0.5, 0.5 + math.sqrt(15.0) / 10.0])
@@ -87,6 +89,17 @@ class LubricationOptions:
     ``grading`` is c of x = c sinh(beta s) (cells are finest over |x| < c). ``None``
     (the default) means 0.03 unless the nip is too narrow for that (tiny gaps of nearly
     rigid rolls): then the c that integrates its film best (:meth:`grading_for`).
+
+    The ``layer`` cover (docs/physics.md, section 2.3.1) also reads: ``memory``
+    (``"relaxed"``: the rubber enters at x = -X undeformed, as in the 2D model;
+    ``"periodic"``: the cover is a ring of circumference ``circumference`` R, 2 pi by
+    default, that re-enters with the memory of its last pass), ``shear_traction`` and
+    ``surface_stretch`` (the first-order corrections: the liquid's shear on the cover,
+    the cover surface moving at V times its stretch; on by default), ``geometry``
+    (``"ring"``: the 2D model's annulus on the roll, default; ``"flat"``: the flat layer,
+    curvature left out) and ``modes`` (a
+    relaxation spectrum, :class:`rollnip.PronySeries` in relative moduli and Deborah
+    numbers, instead of ratio and De).
     """
 
     n_cells: int = 400
@@ -94,6 +107,12 @@ class LubricationOptions:
     gap_shape: GapShape = "circle"
     newton: NewtonOptions = field(
         default_factory=lambda: NewtonOptions(atol=1e-13, rtol=1e-11, step_tol=1e-11))
+    memory: str = "relaxed"
+    shear_traction: bool = True
+    surface_stretch: bool = True
+    geometry: str = "ring"
+    modes: Any = None
+    circumference: float = 2.0 * math.pi
 
     def __post_init__(self) -> None:
         if self.n_cells < 8:
@@ -102,6 +121,15 @@ class LubricationOptions:
             raise InputError("grading", f"must be > 0, got {self.grading}")
         if self.gap_shape not in ("circle", "parabola"):
             raise InputError("gap_shape", f"must be 'circle' or 'parabola', got {self.gap_shape!r}")
+        if self.memory not in ("relaxed", "periodic"):
+            raise InputError("memory", f"must be 'relaxed' or 'periodic', got {self.memory!r}")
+        if self.geometry not in ("ring", "flat"):
+            raise InputError("geometry", f"must be 'ring' or 'flat', got {self.geometry!r}")
+        for name in ("shear_traction", "surface_stretch"):
+            if not isinstance(getattr(self, name), bool):
+                raise InputError(name, f"must be true or false, got {getattr(self, name)!r}")
+        if not (math.isfinite(self.circumference) and self.circumference > 0.0):
+            raise InputError("circumference", f"must be > 0, got {self.circumference}")
 
     def grading_for(self, extent: float, half_width: float | None,
                     radius_ratio: float = 1.0) -> float:
@@ -187,10 +215,15 @@ def nip_film_scale(params: NipParameters, cover: str) -> float:
     2|H0| for rigid rolls (and the thin layer, whose deflection is below the film where
     it runs), at least the elastic film of a Winkler cover closed to H0 = 0,
     h_el = (U Es)^0.4 c^-0.2 (relaxed Es for sls; from h ~ Es p, p ~ 12 U sqrt(h/c)/h^2;
-    2 q* at H0 = 0 is 1.3-1.5 h_el for Es = 1e-9 .. 1e-4) for spring and sls."""
+    2 q* at H0 = 0 is 1.3-1.5 h_el for Es = 1e-9 .. 1e-4) for spring and sls; for the
+    layer the same with the Winkler Es of its compliance at k L = 0.65,
+    Es 0.080 (L/R) / (1 - ratio/2) (the nip's wavenumber at the base case; 2 q* at H0 = 0
+    is 1.6 h_el at Es = 1e-4, L/R = 0.05)."""
     h = 2.0 * abs(params.h0)
-    if cover in ("spring", "sls") and params.es > 0.0:
+    if cover in ("spring", "sls", "layer") and params.es > 0.0:
         es = params.es / (1.0 - params.ratio) if cover == "sls" else params.es
+        if cover == "layer":
+            es = 0.080 * params.thickness * params.es / (1.0 - 0.5 * params.ratio)
         u = 0.5 * (1.0 + params.speed_ratio)
         h = max(h, (u * es) ** 0.4 * curvature(params) ** -0.2)
     return h
@@ -491,6 +524,17 @@ class LubricationProblem:
         hm, hp = self.dx[:-1], self.dx[1:]
         i = np.arange(1, n)
         self._cache: dict[tuple[float, ...], tuple[Any, ...]] = {}
+        self._layer: Any = None
+        if cover == "layer":
+            from ._layer import LayerFlux
+
+            self._layer = LayerFlux(n, self.dx, self.hs2, _GAUSS_XI, _GAUSS_W, self.Dd)
+            if self.options.memory == "periodic" and not self.options.circumference > 2 * extent:
+                raise InputError("circumference", f"the ring ({self.options.circumference:g} R) "
+                                                  f"must be longer than the domain "
+                                                  f"({2 * extent:g} R)")
+        #: linear solver of Newton and continuation: the layer's Jacobian is dense
+        self.linear_solver = default_linear_solver if cover != "layer" else dense_linear_solver
         self.L2 = sp.csr_matrix(
             (np.concatenate([2 / (hm * (hm + hp)), -2 / (hm * hp), 2 / (hp * (hm + hp))]),
              (np.tile(i, 3), np.concatenate([i - 1, i, i + 1]))), shape=(n + 1, n + 1))
@@ -505,8 +549,43 @@ class LubricationProblem:
 
     # ----------------------------------------------------------------- cover
     def cover_operators(self, params: NipParameters) -> tuple[Any, Any, Any, Any]:
-        """Linear cover model: d = Dp p_full + Dz z, and Gz z + Gd d = 0."""
+        """Linear cover model: d = Dp p_full + Dz z, and Gz z + Gd d = 0 (``layer``: its
+        :class:`rollnip.lubrication._layer.LayerOperators` first, then None)."""
+        if self.cover == "layer":
+            return (self.layer_operators(params), None, None, None)
         return self._cached(params)[:4]
+
+    def layer_material(self, params: NipParameters) -> Any:
+        """The layer cover's linearised Christensen solid (``options.modes`` if given,
+        else one mode from ratio and De)."""
+        from ._layer import LayerMaterial
+
+        m = self.options.modes
+        if m is not None:
+            return LayerMaterial.from_series(m.beta0, m.betas, m.times)
+        return LayerMaterial.single(params.ratio, params.de)
+
+    def layer_operators(self, params: NipParameters) -> Any:
+        """The layer cover's dense operators for these groups (cached per groups)."""
+        from ._layer import layer_operators
+
+        key = (params.es, params.ratio, params.de, params.thickness)
+        hit = self._cache.get(key)
+        if hit is None:
+            if len(self._cache) > 16:
+                self._cache.clear()
+            o = self.options
+            hit = (layer_operators(self.x, params.es, params.thickness,
+                                   self.layer_material(params), o.memory, o.circumference,
+                                   o.shear_traction, o.surface_stretch,
+                                   o.geometry == "ring"),)
+            self._cache[key] = hit
+        return hit[0]
+
+    def _gaps(self, params: NipParameters) -> tuple[np.ndarray, np.ndarray]:
+        shape = self.options.gap_shape
+        return (rigid_gap(self.x, params.h0, params.radius_ratio, shape),
+                rigid_gap(self.xg, params.h0, params.radius_ratio, shape))
 
     def _cached(self, params: NipParameters) -> tuple[Any, ...]:
         """The cover operators and the constant parts of the Jacobian, per cover groups."""
@@ -557,6 +636,9 @@ class LubricationProblem:
     def deflection(self, y: np.ndarray, params: NipParameters,
                    ops: tuple[Any, Any, Any, Any] | None = None) -> np.ndarray:
         dp, dz, _, _ = ops or self.cover_operators(params)
+        if self._layer is not None:
+            return np.asarray(self._layer.deflection(y, self._gaps(params)[0], dp,
+                                                     params.speed_ratio))
         p, _, z = self.split(y)
         return np.asarray(dp @ p + (dz @ z if self.nz else 0.0))
 
@@ -575,12 +657,18 @@ class LubricationProblem:
 
         def ok(y: np.ndarray) -> bool:
             h_nodes, h_gauss = self.film(y, params, ops)
+            if self._layer is not None and not self._layer.pressure_film_positive(
+                    y, self._gaps(params)[0], ops[0]):
+                return False
             return bool(np.all(h_nodes > 0.0) and np.all(h_gauss > 0.0))
 
         return ok
 
     # ------------------------------------------------------------ equations
     def residual(self, y: np.ndarray, params: NipParameters) -> np.ndarray:
+        if self._layer is not None:
+            return self._layer.residual(y, *self._gaps(params), self.layer_operators(params),
+                                        params.speed_ratio)
         ops = self.cover_operators(params)
         p, q, z = self.split(y)
         _, hg = self.film(y, params, ops)
@@ -606,7 +694,11 @@ class LubricationProblem:
         dq = (self.hs2[:, None] * _GAUSS_W * inv**3).sum(axis=1)
         return dq, dfdh
 
-    def jacobian(self, y: np.ndarray, params: NipParameters) -> sp.csc_matrix:
+    def jacobian(self, y: np.ndarray, params: NipParameters) -> Any:
+        """The exact Jacobian: sparse (CSC), dense for the ``layer`` cover."""
+        if self._layer is not None:
+            return self._layer.jacobian(y, *self._gaps(params), self.layer_operators(params),
+                                        params.speed_ratio)
         *ops, _, left, right, const, bottom = self._cached(params)
         dq, dfdh = self._film_sensitivities(y, params, tuple(ops))
         wl = (dfdh * (1.0 - _GAUSS_XI)).sum(axis=1)
@@ -624,6 +716,9 @@ class LubricationProblem:
         return sp.csc_matrix((data, (rows, cols)), shape=(self.size, self.size))
 
     def d_residual_d_h0(self, y: np.ndarray, params: NipParameters) -> np.ndarray:
+        if self._layer is not None:
+            return self._layer.d_residual_d_h0(y, *self._gaps(params),
+                                               self.layer_operators(params), params.speed_ratio)
         ops = self.cover_operators(params)
         _, dfdh = self._film_sensitivities(y, params, ops)
         col = 2.0 * dfdh.sum(axis=1)  # dh/dH0 = 2 at every point
@@ -656,7 +751,25 @@ class LubricationProblem:
                                          rigid.residual(zero, rigid_params))
         y = np.zeros(self.size)
         y[: rigid.size] = y_rigid
+        if self._layer is not None:
+            return self._plain_layer_state(y, params)
         return self._complete_internal(y, params)
+
+    def _plain_layer_state(self, y: np.ndarray, params: NipParameters) -> np.ndarray:
+        """Layer cover with its first-order corrections: the plain pressure-loaded layer's
+        solution from ``y`` (same unknowns), where the corrections are evaluated on a
+        film they were derived for (at the rigid pressure the shear traction,
+        ~6 (q - U h)/h^2, is far from small); ``y`` if that does not converge."""
+        o = self.options
+        if not (o.shear_traction or o.surface_stretch) or params.es == 0.0:
+            return y
+        plain = LubricationProblem("layer", self.extent,
+                                   replace(o, grading=self.grading, shear_traction=False,
+                                           surface_stretch=False),
+                                   scale_h0=self.scale_h0, half_width=self.half_width,
+                                   radius_ratio=self.radius_ratio)
+        res = solve_state(plain, params, y)
+        return res.x if res.converged and self.admissible(params)(res.x) else y
 
     def _complete_internal(self, y: np.ndarray, params: NipParameters) -> np.ndarray:
         """Given p and q, solve the cover's own linear equations for z."""
@@ -764,7 +877,18 @@ def solve_state(problem: LubricationProblem, params: NipParameters, y0: np.ndarr
                 ) -> NewtonResult:
     """Newton on the problem at fixed groups from ``y0``."""
     return newton(lambda y: problem.residual(y, params), lambda y: problem.jacobian(y, params),
-                  y0, problem.options.newton, admissible=problem.admissible(params))
+                  y0, problem.options.newton, admissible=problem.admissible(params),
+                  linear_solver=problem.linear_solver)
+
+
+def dense_linear_solver(jac: Any, rhs: np.ndarray) -> np.ndarray:
+    """LAPACK LU for a dense (or densely filled sparse) matrix: the layer cover's
+    Jacobian, and the bordered systems continuation builds from it."""
+    import scipy.linalg as sla
+
+    a = jac.toarray() if sp.issparse(jac) else np.asarray(jac)
+    return np.asarray(sla.lu_solve(sla.lu_factor(a, check_finite=False), rhs,
+                                   check_finite=False))
 
 
 def solve_direct(params: NipParameters, cover: str, options: LubricationOptions | None = None,

@@ -186,7 +186,7 @@ def trace_lubrication(
             lambda y, lam: problem.jacobian(y, at(lam)),
             F_lam, y0, from_value(v0), [from_value(v) for v in values],
             _continuation_options(fixed, continuation_options, rescale_state=parameter == "h0"),
-            admissible=admissible, on_point=on_point,
+            admissible=admissible, on_point=on_point, linear_solver=problem.linear_solver,
         )
     if not cres.completed and raise_on_failure:
         target = values[len(results)] if len(results) < len(values) else values[-1]
@@ -290,7 +290,8 @@ def solve_for_load(params: NipParameters, cover: str, load: float, *,
     with progress.stage("W/(mu V)"):
         cres = continuation(F, J, F_w, x0, start.load, [load],
                             _continuation_options(options, continuation_options),
-                            admissible=admissible, y_scale=float(np.linalg.norm(start.state)))
+                            admissible=admissible, y_scale=float(np.linalg.norm(start.state)),
+                            linear_solver=problem.linear_solver)
     if not cres.completed:
         last_h0 = float(cres.last_y[-1])
         hint = ""
@@ -334,6 +335,10 @@ def solve_lubrication(params: NipParameters, cover: str = "sls",
         out = _from_a_stiffer_cover(params, cover, fixed)
         if out is not None:
             return out
+    if cover == "layer" and params.es > 0.0 and params.h0 < _LAYER_START_H0:
+        out = _from_a_positive_gap(params, cover, fixed)
+        if out is not None:
+            return out
     start = params.replace(h0=max(params.h0, 2e-3), es=params.es * 1e-6)
     asked = f"{cover} cover at H0/R = {params.h0:g}, Es = {params.es:g} (requested)"
     start_problem = LubricationProblem(cover, start.extent, fixed, scale_h0=start.h0,
@@ -358,6 +363,27 @@ def solve_lubrication(params: NipParameters, cover: str = "sls",
                                  f"{start.es:g} at H0/R = {start.h0:g}) failed: {exc}",
                                exc.last_converged) from exc
     return branch.results[-1]
+
+
+#: the layer cover reaches an interference from this gap (Newton there from the rigid rolls)
+_LAYER_START_H0 = 2e-3
+
+
+def _from_a_positive_gap(params: NipParameters, cover: str, options: LubricationOptions
+                         ) -> LubricationResult | None:
+    """Layer: Newton at H0/R = 2e-3 at the requested Es (from the rigid rolls through the
+    plain layer), then continuation in H0 to the requested gap (base case: 0.5 s against
+    2.3 s for the continuation in log(Es) from a nearly rigid cover); None if that fails."""
+    start = params.replace(h0=_LAYER_START_H0)
+    try:
+        first = solve_direct(start, cover, options)
+        if first is None:
+            return None
+        branch = trace_lubrication(start, cover, "h0", [params.h0], options=options,
+                                   guess=first, check_range=False)
+    except RollnipError:
+        return None
+    return branch.results[-1] if branch.completed else None
 
 
 def _from_a_stiffer_cover(params: NipParameters, cover: str, options: LubricationOptions

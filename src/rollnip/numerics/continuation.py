@@ -225,7 +225,8 @@ def continuation(
     except (RuntimeError, ValueError, np.linalg.LinAlgError) as exc:
         return finish(False, f"no tangent at {lam:g}: {exc}")
 
-    while k < len(targets) and steps < opts.max_steps:
+    budget = opts.max_steps + 2 * len(targets)  # a dense branch lands on many targets
+    while k < len(targets) and steps < budget:
         target = targets[k]
         direction = math.copysign(1.0, target - lam)
         dist = abs(target - lam) / lam_scale

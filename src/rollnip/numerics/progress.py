@@ -66,8 +66,25 @@ def stage(label: str, to_value: Callable[[float], float] = float) -> Iterator[No
         _STAGE.reset(token)
 
 
+#: an interrupt to raise at the next step (a signal handler's exception can be swallowed
+#: when the signal lands in a native callback; the work then stops here instead)
+_STOP: list[BaseException] = []
+
+
+def stop_at_next_step(exc: BaseException) -> None:
+    """Raise ``exc`` at the next continuation step (called from a signal handler)."""
+    _STOP[:] = [exc]
+
+
+def clear_stop() -> None:
+    _STOP.clear()
+
+
 def step(lam: float) -> None:
-    """One accepted continuation step at parameter ``lam`` (cheap without a sink)."""
+    """One accepted continuation step at parameter ``lam`` (cheap without a sink); raises
+    a pending interrupt (:func:`stop_at_next_step`)."""
+    if _STOP:
+        raise _STOP.pop()
     sink = _SINK.get()
     if sink is None:
         return

@@ -38,7 +38,7 @@ import threading
 import time
 import uuid
 import zipfile
-from collections.abc import Callable, Generator, Iterator, Sequence
+from collections.abc import Callable, Generator, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -56,10 +56,11 @@ from .._io import (
     write_inputs,
     write_netcdf_grid,
 )
-from .._models import get_model, resume, trace
+from .._models import available_memory, get_model, resume, trace
 from .._params import GROUP_NAMES, NipParameters
 from .._result import PROFILES, Result
 from .._version import __version__
+from ..numerics import progress
 
 SCALARS = ("q_star", "load", "p_max", "x_p_max", "h_min", "x_h_min", "residual_norm",
            "newton_iterations", "converged", "wall_time")
@@ -68,19 +69,21 @@ STATUS_CODES = {"missing": 0, "done": 1, "failed": 2}
 
 
 # --------------------------------------------------------------------------- study
-def parse_values(name: str, text: str | float | Sequence[float]) -> list[float]:
+def parse_values(name: str, text: str | float | Sequence[float],
+                 max_values: int | None = None) -> list[float]:
     """The values of one group: a number ``a``, a list ``a,b,c``, a range ``START:STOP:N``
     (N evenly spaced values, ends included) or ``START:STOP:N:log`` (N log-spaced values,
     ends included; both ends > 0, or both < 0).
 
     Anything else (no value, NaN, a range with an infinite end or N < 1) is an
     :class:`InputError` naming ``name``. Infinity in a list is left to the group's own
-    check (``de = inf`` is an elastic cover).
+    check (``de = inf`` is an elastic cover). More than ``max_values`` values is an
+    :class:`InputError` too, found before any list is built (a range's N is read first).
     """
     if isinstance(text, (int, float)):
         values = [float(text)]
     elif isinstance(text, str):
-        values = _parse_text(name, text)
+        values = _parse_text(name, text, max_values)
     else:
         try:
             values = [float(v) for v in text]
@@ -90,13 +93,104 @@ def parse_values(name: str, text: str | float | Sequence[float]) -> list[float]:
         raise InputError(name, f"has no value; {_USAGE}")
     if any(math.isnan(v) for v in values):
         raise InputError(name, f"NaN is not a value; got {text!r}")
+    _check_count(name, len(values), max_values)
     return values
+
+
+def _check_count(name: str, n: int, max_values: int | None) -> None:
+    if max_values is not None and n > max_values:
+        raise InputError(name, f"{n} values are more than the {max_values} points a study "
+                               "may have here; give fewer values or --max-points N")
+    if max_values is None and n > MAX_VALUES:
+        raise InputError(name, f"{n} values are more than {MAX_VALUES} (a range START:STOP:N "
+                               "of a study)")
+
+
+#: the most values :func:`parse_values` makes when no limit is given
+MAX_VALUES = 10_000_000
+#: the largest study of each model unless ``--max-points`` says otherwise: about an hour
+#: on 2 cores at the measured cost per point (:data:`COSTS`)
+MAX_POINTS = {"lubrication": 100_000, "fem": 2_000}
+#: measured cost of a study on this project's 2-core machine (shared, so +-2x), per
+#: process [s]: start (the process, imports, the first solve's compilation, tables and
+#: plot), each branch's first point (a continuation from a start gap), each further
+#: point, and writing the tables per point. Lubrication: 5-17 ms per point along a
+#: branch (164 to 10,000 sls points), 0.2 s per branch start, 3.5 s of tables for 10,000
+#: points. 2D model, coarse mesh: 0.3-1.5 s per point of the coupled nip (first of a
+#: branch 3.6 s), 0.04-1 s of rigid rolls; the default mesh costs ~2.5x, the fine ~10x
+COSTS = {"lubrication": (1.5, 0.2, 0.008, 3.5e-4), "fem": (5.0, 3.0, 0.8, 1e-3),
+         "fem-rigid": (5.0, 1.0, 0.3, 1e-3)}
+FEM_MESH_COST = {"coarse": 1.0, "default": 2.5, "fine": 10.0}
+#: profile nodes of a stored point of the 2D model, by mesh (at most)
+FEM_PROFILE_NODES = {"coarse": 161, "default": 321, "fine": 641}
+
+
+def grid_shape(grid: Mapping[str, Sequence[float]]) -> tuple[int, int, str]:
+    """(points, branches, branch axis) of a grid, without building it."""
+    sizes = {k: len(v) for k, v in grid.items()}
+    points = math.prod(sizes.values())
+    swept = [k for k, n in sizes.items() if n > 1]
+    axis = "h0" if "h0" in swept else (swept[0] if swept else next(iter(sizes), "h0"))
+    return points, points // max(sizes.get(axis, 1), 1), axis
+
+
+def estimate_seconds(model: str, cover: str, numerics: Mapping[str, Any], points: int,
+                     branches: int, processes: int = 1) -> float:
+    """Wall time of a study from the measured costs (:data:`COSTS`), ``processes`` at once."""
+    key = "fem-rigid" if model == "fem" and cover == "rigid" else model
+    start, per_branch, per_point, tables = COSTS.get(key, COSTS["fem"])
+    factor = FEM_MESH_COST.get(str(numerics.get("mesh", "coarse")), 1.0) if model == "fem" \
+        else max(1.0, float(numerics.get("n_cells", 400)) / 400.0)
+    work = factor * (branches * per_branch + max(points - branches, 0) * per_point)
+    return start + work / max(1, min(processes, branches)) + points * tables
+
+
+def describe_seconds(seconds: float) -> str:
+    """``about 40 s``, ``about 12 min``, ``about 3.5 h``, ``about 2 days``."""
+    if seconds < 60.0:
+        return f"about {max(1, round(seconds))} s"
+    if seconds < 3600.0:
+        return f"about {round(seconds / 60.0)} min"
+    if seconds < 2 * 86400.0:
+        return f"about {seconds / 3600.0:.2g} h"
+    return f"about {seconds / 86400.0:.3g} days"
+
+
+def check_grid(model: str, cover: str, numerics: Mapping[str, Any],
+               grid: Mapping[str, Sequence[float]], processes: int,
+               max_points: int | None = None) -> str:
+    """Refuse, before any work, a grid with more points than the model's limit
+    (:data:`MAX_POINTS`, or ``max_points``) or whose tables would not fit in memory
+    (InputError naming ``grid``); else the line that says what the study costs, e.g.
+    ``51 points in 3 branches, about 2 s``."""
+    points, branches, _ = grid_shape(grid)
+    limit = MAX_POINTS.get(model, min(MAX_POINTS.values())) if max_points is None \
+        else max_points
+    seconds = estimate_seconds(model, cover, numerics, points, branches, processes)
+    sizes = " x ".join(f"{k} {len(v)}" for k, v in grid.items() if len(v) > 1) or "one point"
+    if points > limit:
+        flag = "a larger --max-points" if max_points is not None else "--max-points N"
+        raise InputError("grid", f"{points} points ({sizes}) are more than the {limit} a "
+                                 f"{model} study may have ({describe_seconds(seconds)} on "
+                                 f"{processes} process{'es' if processes > 1 else ''}); "
+                                 f"give fewer values, or {flag} to run it anyway")
+    nodes = FEM_PROFILE_NODES.get(str(numerics.get("mesh", "coarse")), 641) \
+        if model == "fem" else int(numerics.get("n_cells", 400)) + 1
+    need = 2.0 * points * nodes * len(PROFILES) * 8.0  # the tables' profiles, and a copy
+    available = available_memory()
+    if available is not None and need > available:
+        raise InputError("grid", f"the tables of {points} points of {nodes} profile nodes "
+                                 f"would need {need / 1e9:.3g} GB, more than the "
+                                 f"{available / 1e9:.3g} GB available; give fewer values "
+                                 "(or fewer n_cells)")
+    return (f"{points} point{'s' if points != 1 else ''} in {branches} "
+            f"branch{'es' if branches != 1 else ''}, {describe_seconds(seconds)}")
 
 
 _USAGE = "give a number, a list a,b,c or a range START:STOP:N (START:STOP:N:log)"
 
 
-def _parse_text(name: str, text: str) -> list[float]:
+def _parse_text(name: str, text: str, max_values: int | None = None) -> list[float]:
     s = text.strip()
     if not s:
         raise InputError(name, f"is empty; {_USAGE}")
@@ -123,6 +217,7 @@ def _parse_text(name: str, text: str) -> list[float]:
     n = int(n_value)
     if n < 1:
         raise InputError(name, f"a range needs N >= 1 values, got N = {n} in {text!r}")
+    _check_count(name, n, max_values)  # before the values are made
     if not (math.isfinite(start) and math.isfinite(stop)):
         raise InputError(name, f"the ends of a range must be finite numbers; got {text!r}")
     if len(parts) == 4:
@@ -263,69 +358,145 @@ class StudySpec:
 
 # --------------------------------------------------------------------------- store
 class StudyStore:
-    """The study directory: ``study.json`` and one ``points/NNNNNN.npz`` per point."""
+    """The study directory: ``study.json`` and one ``points/NNNNNN.npz`` per point.
 
-    def __init__(self, directory: Path | str) -> None:
+    ``parameter`` is what the user called the directory (``out`` for ``rollnip sweep``,
+    ``study`` for ``rollnip plot``): every error about the store starts with it."""
+
+    def __init__(self, directory: Path | str, parameter: str = "study") -> None:
         self.directory = Path(directory)
         self.points_dir = self.directory / "points"
+        self.parameter = parameter
+        self._lock_fd: int | None = None
+
+    def error(self, message: str) -> StoreError:
+        """A :class:`StoreError` about this store, naming its parameter."""
+        return StoreError(f"{self.parameter}: {message}")
 
     # -- the study description
     def create_or_check(self, spec: StudySpec) -> None:
+        """Write ``study.json`` for a new store, or check that the store holds ``spec``.
+        Call it with the store locked (:meth:`lock`): two runs never both create it."""
         path = self.directory / "study.json"
-        if path.exists():
+        if self.points_dir.exists() and not self.points_dir.is_dir():
+            raise self.error(f"{self.points_dir} is not a directory: not a rollnip study "
+                             "store, or a damaged one; refusing to overwrite")
+        if path.exists() or path.is_symlink():
             existing = self.spec()
             if existing.to_dict() != spec.to_dict():
-                raise StoreError(f"{self.directory} holds a different study (see its "
+                raise self.error(f"{self.directory} holds a different study (see its "
                                  "study.json); choose another --out directory or remove it")
             return
         if self.points_dir.exists() and any(self.points_dir.iterdir()):
-            raise StoreError(f"{self.directory} has point files but no study.json: not a "
+            raise self.error(f"{self.directory} has point files but no study.json: not a "
                              "rollnip study store, or a damaged one; refusing to overwrite")
-        self.points_dir.mkdir(parents=True, exist_ok=True)
-        atomic_write_text(path, to_json({"rollnip_version": __version__,
-                                         "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-                                         "study": spec.to_dict()}) + "\n")
+        try:
+            self.points_dir.mkdir(parents=True, exist_ok=True)
+            atomic_write_text(path, to_json({"rollnip_version": __version__,
+                                             "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+                                             "study": spec.to_dict()}) + "\n")
+        except OSError as exc:
+            raise self.error(f"cannot write into {self.directory}: "
+                             f"{exc.strerror or type(exc).__name__}") from None
 
     def spec(self) -> StudySpec:
         path = self.directory / "study.json"
         if not path.exists():
-            raise StoreError(f"{self.directory} is not a rollnip study (no study.json)")
+            raise self.error(f"{self.directory} is not a rollnip study (no study.json)")
         try:
             data = json.loads(path.read_text())
             return StudySpec.from_dict(data["study"])
         except (json.JSONDecodeError, KeyError, TypeError, UnicodeDecodeError) as exc:
-            raise StoreError(f"{path} is corrupt ({type(exc).__name__}: {exc}); "
+            raise self.error(f"{path} is corrupt ({type(exc).__name__}: {exc}); "
                              "it is left as it is") from None
+        except OSError as exc:
+            raise self.error(f"cannot read {path}: "
+                             f"{exc.strerror or type(exc).__name__}") from None
         except InputError as exc:
-            raise StoreError(f"{path} describes an invalid study: {exc}") from None
+            raise self.error(f"{path} describes an invalid study: {exc}") from None
 
     # -- one run at a time
+    def prepare(self) -> None:
+        """Create the directory if needed, checked (:func:`rollnip._io.prepare_directory`:
+        not a file, not under a file, writable), before the lock and any work."""
+        from .._io import prepare_directory
+
+        prepare_directory(self.directory, self.parameter)
+
     def lock(self) -> None:
-        """Take the store for this process (``study.lock`` holds the pid); a lock left by a
-        process that no longer runs (killed) is taken over, and its temporary files,
-        never valid data, are removed."""
+        """Take the store for this process, atomically, before anything in it is created
+        or checked: an exclusive ``flock`` on ``study.lock`` (which also holds the pid),
+        kept until :meth:`unlock` (the kernel drops it if the process dies). A second run
+        is refused at once (:class:`InputError` naming the parameter, with the pid of the
+        run that holds it); it never waits. A lock file left by a process that no longer
+        runs holds no lock: it is taken over, and the temporary files of that run, never
+        valid data, are removed."""
+        import fcntl
+
+        if self._lock_fd is not None:
+            return
         path = self.directory / "study.lock"
-        for _ in range(2):
+        for _ in range(20):
             try:
-                fd = os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
-            except FileExistsError:
-                try:
-                    pid = int(path.read_text().strip() or 0)
-                except (OSError, ValueError):
-                    pid = 0
-                if pid and pid != os.getpid() and _alive(pid):
-                    raise StoreError(f"{self.directory} is in use by another run (pid {pid}); "
-                                     "wait for it or stop it") from None
-                path.unlink(missing_ok=True)
+                fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
+            except IsADirectoryError:
+                raise InputError(self.parameter, f"{path} is a directory, not the lock file "
+                                                 "of a study run; remove it") from None
+            except OSError as exc:
+                raise InputError(self.parameter, f"cannot open the lock file {path}: "
+                                                 f"{exc.strerror or type(exc).__name__}"
+                                 ) from None
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                pid = _lock_owner(fd)
+                os.close(fd)
+                raise InputError(self.parameter, f"{self.directory} is in use by another run "
+                                                 f"(pid {pid}); wait for it or stop it"
+                                 ) from None
+            except OSError as exc:  # e.g. a file system without locks
+                os.close(fd)
+                raise InputError(self.parameter, f"cannot lock {path}: "
+                                                 f"{exc.strerror or type(exc).__name__}"
+                                 ) from None
+            try:  # the run that held it may have removed it meanwhile: lock the new one
+                here = os.stat(path)
+                mine = os.fstat(fd)
+                same = (here.st_ino, here.st_dev) == (mine.st_ino, mine.st_dev)
+            except OSError:
+                same = False
+            if not same:
+                os.close(fd)
                 continue
-            with os.fdopen(fd, "w") as fh:
-                fh.write(str(os.getpid()))
+            try:
+                os.ftruncate(fd, 0)
+                os.write(fd, f"{os.getpid()}\n".encode())
+            except OSError as exc:
+                os.close(fd)
+                raise InputError(self.parameter, f"cannot write the lock file {path}: "
+                                                 f"{exc.strerror or type(exc).__name__}"
+                                 ) from None
+            self._lock_fd = fd
             break
-        for tmp in self.points_dir.glob(".*.tmp"):
-            tmp.unlink(missing_ok=True)
+        else:
+            raise InputError(self.parameter, f"cannot lock {path}: it keeps changing")
+        if self.points_dir.is_dir():
+            for tmp in self.points_dir.glob(".*.tmp"):
+                tmp.unlink(missing_ok=True)
 
     def unlock(self) -> None:
-        (self.directory / "study.lock").unlink(missing_ok=True)
+        """Release the store: remove ``study.lock`` while still holding it, then unlock
+        (a run waiting on the removed file sees that and locks the new one)."""
+        import fcntl
+
+        fd, self._lock_fd = self._lock_fd, None
+        if fd is None:
+            return
+        with contextlib.suppress(OSError):
+            (self.directory / "study.lock").unlink(missing_ok=True)
+        with contextlib.suppress(OSError):
+            fcntl.flock(fd, fcntl.LOCK_UN)
+        os.close(fd)
 
     # -- points
     def point_path(self, index: int) -> Path:
@@ -355,12 +526,13 @@ class StudyStore:
                             rec[k] = data[k]
         except FileNotFoundError:
             raise
-        except (OSError, ValueError, KeyError, zipfile.BadZipFile, EOFError,
+        except (OSError, ValueError, KeyError, TypeError, zipfile.BadZipFile, EOFError,
                 json.JSONDecodeError) as exc:
-            raise StoreError(f"{path} is corrupt or truncated ({type(exc).__name__}); it is "
+            raise self.error(f"{path} is corrupt or truncated ({type(exc).__name__}); it is "
                              "left as it is: move it away to recompute that point") from None
-        if rec.get("index") != index or rec.get("status") not in ("done", "failed"):
-            raise StoreError(f"{path} does not hold point {index} of this study; it is left "
+        if (not isinstance(rec, dict) or rec.get("index") != index
+                or rec.get("status") not in ("done", "failed")):
+            raise self.error(f"{path} does not hold point {index} of this study; it is left "
                              "as it is: move it away to recompute that point")
         return rec
 
@@ -375,14 +547,18 @@ class StudyStore:
         return {i: self.read_point(i, arrays=False)["status"] for i in self.indices()}
 
 
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
+def _lock_owner(fd: int) -> str:
+    """The pid written in a lock file another run holds (it writes it just after taking
+    the lock: a moment's wait for it), or "unknown"."""
+    for _ in range(20):
+        try:
+            text = os.pread(fd, 64, 0).decode(errors="replace").strip()
+        except OSError:
+            break
+        if text.isdigit():
+            return text
+        time.sleep(0.01)
+    return "unknown"
 
 
 # --------------------------------------------------------------------------- solving
@@ -520,9 +696,13 @@ class _Signals:
     def _handle(self, signum: int, frame: Any) -> None:
         if self.signum is None:
             self.signum = signum
+            # if this exception is swallowed (raised inside a native callback), the
+            # continuation raises it again at its next step
+            progress.stop_at_next_step(_Stop(signum))
             raise _Stop(signum)
 
     def __exit__(self, *exc: object) -> None:
+        progress.clear_stop()
         for sig, old in self.old.items():
             signal.signal(sig, old if old is not None else signal.SIG_DFL)
 
@@ -548,15 +728,16 @@ def run_study(spec: StudySpec, directory: Path | str, *, engine: str = "processe
         if engine != "dask":
             raise InputError("scheduler", f"needs the dask engine, not {engine}")
     t0 = time.perf_counter()
-    store = StudyStore(directory)
+    store = StudyStore(directory, "out")
     with _Signals() as signals:
         client = None
         try:
             if scheduler is not None:  # reachable before anything is written
                 client = _connect(scheduler)
-            store.create_or_check(spec)
-            store.lock()
+            store.prepare()
+            store.lock()  # before anything in the directory is created or checked
             try:
+                store.create_or_check(spec)
                 result = _run_locked(spec, store, engine, workers, scheduler, client,
                                      retry_failed, progress, plot, on_branch, t0, signals)
             finally:
@@ -592,9 +773,6 @@ def _run_locked(spec: StudySpec, store: StudyStore, engine: str, workers: int | 
                 scheduler: str | None, client: Any, retry_failed: bool, progress: bool, plot: bool,
                 on_branch: Callable[[list[dict[str, Any]]], None] | None, t0: float,
                 signals: _Signals) -> StudyResult:
-    write_inputs(store.directory, {"command": "sweep", **spec.to_dict(), "engine": engine,
-                                   "workers": workers, "scheduler": scheduler,
-                                   "retry_failed": retry_failed})
     status = store.statuses()
     skip = {i for i, s in status.items() if s == "done" or (s == "failed" and not retry_failed)}
     tasks = []
@@ -608,6 +786,14 @@ def _run_locked(spec: StudySpec, store: StudyStore, engine: str, workers: int | 
             rec = store.read_point(before[-1])
             start = (before[-1], rec["state"])
         tasks.append((todo, start))
+    # the store is readable: this run's inputs (a refused run leaves those of the last)
+    try:
+        write_inputs(store.directory, {"command": "sweep", **spec.to_dict(), "engine": engine,
+                                       "workers": workers, "scheduler": scheduler,
+                                       "retry_failed": retry_failed})
+    except OSError as exc:
+        raise store.error(f"cannot write into {store.directory}: "
+                          f"{exc.strerror or type(exc).__name__}") from None
     run_id = uuid.uuid4().hex[:12]
     bar = _Progress(sum(len(t[0]) for t in tasks), progress)
     watch = _Watch(store, [i for t in tasks for i in t[0]], bar)
@@ -981,21 +1167,33 @@ def collect(store: StudyStore) -> Collected:
     reasons: dict[int, str] = {}
     for index in store.indices():  # each file is read once
         if index >= spec.size:
-            raise StoreError(f"{store.point_path(index)} is not a point of this study")
+            raise store.error(f"{store.point_path(index)} is not a point of this study")
         rec = store.read_point(index)
         pos = np.unravel_index(index, shape) if shape else ()
         status[pos] = STATUS_CODES[rec["status"]]
         if rec["status"] == "failed":
-            reasons[index] = str(rec["reason"])
+            reasons[index] = str(rec.get("reason", ""))
             continue
-        for k in SCALARS:
-            scalars[k][pos] = float(rec[k])
-        for k in PROFILES:  # stores written before "deflection" called it "d"
-            arr = np.asarray(rec[k] if k in rec or k != "deflection" else rec["d"], dtype=float)
-            if k not in profiles:
-                profiles[k] = np.full(shape + arr.shape, np.nan)
-            if profiles[k].shape[len(shape):] == arr.shape:
-                profiles[k][pos] = arr
+        key = ""
+        try:
+            for key in SCALARS:
+                scalars[key][pos] = float(rec[key])
+            for key in PROFILES:  # stores written before "deflection" called it "d"
+                arr = np.asarray(rec[key] if key in rec or key != "deflection" else rec["d"],
+                                 dtype=float)
+                if arr.ndim != 1:
+                    raise ValueError(f"a profile of shape {arr.shape}")
+                if key not in profiles:
+                    profiles[key] = np.full(shape + arr.shape, np.nan)
+                if profiles[key].shape[len(shape):] == arr.shape:
+                    profiles[key][pos] = arr
+        except KeyError:
+            raise store.error(f"{store.point_path(index)} has no field {key!r}: not a point "
+                              "file of this rollnip; move it away to recompute that point"
+                              ) from None
+        except (TypeError, ValueError) as exc:
+            raise store.error(f"{store.point_path(index)} has a bad field {key!r} ({exc}); "
+                              "move it away to recompute that point") from None
     return spec, {"status": status, **scalars, **profiles}, reasons
 
 
@@ -1012,12 +1210,33 @@ def write_tables(store: StudyStore, plot: bool = True,
     if not np.any(data["status"]):
         return files
     d = store.directory
-    attrs = {"title": "rollnip study", "rollnip_version": __version__, "model": spec.model,
-             "cover": spec.cover, "branch_axis": spec.axis,
-             "base": json.dumps(spec.base.as_dict()), "numerics": json.dumps(spec.numerics),
-             "status_codes": "0 missing, 1 done, 2 failed",
-             "failures": json.dumps({str(k): v for k, v in reasons.items()})}
+    attrs = _attributes(spec, reasons)
     files["netcdf"] = d / "sweep.nc"
+    try:
+        _write_tables(spec, data, reasons, attrs, files)
+    except OSError as exc:
+        target = getattr(exc, "filename2", None) or exc.filename or d
+        raise store.error(f"cannot write the tables into {d} ({target}: "
+                          f"{exc.strerror or type(exc).__name__}); the point files are "
+                          "unchanged") from None
+    if plot:
+        try:
+            from ._plots import plot_study
+
+            files.update(plot_study(spec, data, d, quantities))
+        except RollnipError:
+            pass
+        except OSError as exc:
+            target = getattr(exc, "filename2", None) or exc.filename or d
+            raise store.error(f"cannot write the plots into {d} ({target}: "
+                              f"{exc.strerror or type(exc).__name__})") from None
+    return files
+
+
+def _write_tables(spec: StudySpec, data: dict[str, np.ndarray], reasons: dict[int, str],
+                  attrs: dict[str, str], files: dict[str, Path]) -> None:
+    """``sweep.nc`` and ``sweep.csv`` (:func:`write_tables`)."""
+    d = files["netcdf"].parent
     write_netcdf_grid(files["netcdf"], spec.dims, spec.grid, data, attrs)
     # CSV: one row per stored point, grid order
     flat = [i for i in range(spec.size) if data["status"].flat[i]]
@@ -1030,14 +1249,6 @@ def write_tables(store: StudyStore, plot: bool = True,
     cols["reason"] = [reasons.get(i, "") for i in flat]
     files["csv"] = d / "sweep.csv"
     atomic_write_text(files["csv"], csv_text(cols))
-    if plot:
-        try:
-            from ._plots import plot_study
-
-            files.update(plot_study(spec, data, d, quantities))
-        except RollnipError:
-            pass
-    return files
 
 
 def open_study(directory: Path | str) -> Any:
@@ -1055,6 +1266,14 @@ def open_study(directory: Path | str) -> Any:
             ds[k] = (dims, v)
         else:
             ds[k] = (dims + ("node",), v)
-    ds.attrs.update({"cover": spec.cover, "model": spec.model, "branch_axis": spec.axis,
-                     "failures": json.dumps({str(k): r for k, r in reasons.items()})})
+    ds.attrs.update(_attributes(spec, reasons))
     return ds
+
+
+def _attributes(spec: StudySpec, reasons: dict[int, str]) -> dict[str, str]:
+    """The study's global attributes, the same in ``sweep.nc`` and :func:`open_study`."""
+    return {"title": "rollnip study", "rollnip_version": __version__, "model": spec.model,
+            "cover": spec.cover, "branch_axis": spec.axis,
+            "base": json.dumps(spec.base.as_dict()), "numerics": json.dumps(spec.numerics),
+            "status_codes": "0 missing, 1 done, 2 failed",
+            "failures": json.dumps({str(k): v for k, v in reasons.items()})}
