@@ -1,12 +1,15 @@
-"""Benchmark of the coupled nip (rollnip.ehl): the base case and the Fig. 5 curve.
+"""Benchmark of the coupled nip (rollnip.ehl): the base case, the cover laws, the Fig. 5 curve.
 
-Usage: python benchmarks/bench_ehl.py [coarse|default|fine] [n_gaps]
+Usage: python benchmarks/bench_ehl.py [coarse|default|fine] [n_gaps] [--no-laws]
 
 Prints the base case (H0/R = -2e-3, Es = 1e-4, ratio 0.3, De = 1e-2, L/R = 0.05)
 with the time per Newton step split into element arrays (liquid, shape, cover
-kernels), assembly, factorisation and back-solve, against the bare SuperLU
-factorisation of the same matrix in the same run (medians of interleaved
-repeats: the machine is shared), then the elastic Fig. 5 curve
+kernels), assembly, factorisation and back-solve with its residual check
+(rollnip.numerics.linear), against the bare SuperLU factorisation of the same
+matrix in the same run (medians of interleaved repeats: the machine is shared);
+then the cover's element arrays at the same state for each cover law (Christensen's
+hand-written Jacobian, the jacfwd path of Christensen, neo-Hookean and
+Mooney-Rivlin laws) and the Mooney-Rivlin base case; then the elastic Fig. 5 curve
 (q* vs H0/R from 5e-3 to -5e-3, Es = 1e-4) and the peak memory.
 """
 
@@ -19,66 +22,106 @@ import time
 import numpy as np
 import scipy.sparse.linalg as spla
 
-from rollnip.ehl import trace_nip
+from rollnip.cover import MooneyRivlin, NeoHookean, RollingCoverProblem
+from rollnip.ehl import solve_nip, trace_nip
 
 REPEAT = 25
 
 
+def _median_ms(fn, repeat: int = 15) -> tuple[float, float]:
+    fn()  # compile / warm
+    t = []
+    for _ in range(repeat):
+        ts = time.perf_counter()
+        fn()
+        t.append(time.perf_counter() - ts)
+    return 1e3 * float(np.median(t)), 1e3 * float(np.min(t))
+
+
+def cover_laws(problem, x_cover: np.ndarray, mesh: str) -> None:
+    """Cover element arrays (residual + Jacobian, 240 elements on default) for each law."""
+    sector = problem.cover.mesh
+    print("cover element arrays at the base case (median / best of 15, ms):")
+    general = RollingCoverProblem(sector, problem.law, element_jacobian="ad")
+    rows = [("Christensen, hand-written (fast path)",
+             lambda: problem.cover.element_arrays(x_cover)),
+            ("Christensen, jacfwd (general path)", lambda: general.element_arrays(x_cover))]
+    for name, law in (("neo-Hookean, jacfwd", NeoHookean(1.0)),
+                      ("Mooney-Rivlin, jacfwd", MooneyRivlin(0.3, 0.2))):
+        other = RollingCoverProblem(sector, law)
+        x = other.initial_guess()
+        n_u = int(np.sum(other.free < other.n_u))
+        x[:n_u] = x_cover[:n_u]  # the same displacements (no histories for these laws)
+        rows.append((name, lambda other=other, x=x: other.element_arrays(x)))
+    for name, fn in rows:
+        med, best = _median_ms(fn)
+        print(f"  {name:<40} {med:7.2f} {best:7.2f}")
+    t0 = time.perf_counter()
+    mr = solve_nip(-2e-3, 1e-4, mesh=mesh, law=MooneyRivlin(0.3, 0.2))
+    print(f"Mooney-Rivlin (0.3, 0.2) base case: q* = {mr.q_star:.6e}, "
+          f"{time.perf_counter() - t0:.2f} s (trace from 4e-3, compile included)")
+
+
 def main() -> None:
-    mesh = sys.argv[1] if len(sys.argv) > 1 else "default"
-    n_gaps = int(sys.argv[2]) if len(sys.argv) > 2 else 31
+    args = [a for a in sys.argv[1:] if not a.startswith("--")]
+    mesh = args[0] if args else "default"
+    n_gaps = int(args[1]) if len(args) > 1 else 31
     t0 = time.perf_counter()
     tr = trace_nip([4e-3, -2e-3], 1e-4, ratio=0.3, de=1e-2, mesh=mesh)
     t1 = time.perf_counter()
     r = tr.results[-1]
-    P = r.problem
-    assert P is not None and r.state is not None
+    problem = r.problem
+    assert problem is not None and r.state is not None
     # Newton steps at the converged base case, split; steps and bare factorisations of
     # the same matrix interleaved (shared noise), medians and minima over REPEAT
-    uL, xc = P.split(r.state)
-    bottom = P.bottom(r.state, r.h0)
-    lq, cov = P.liquid, P.cover
-    sol = P.linear_solver()
-    res, jac = P.residual_and_jacobian(r.state, r.h0)
-    band = P._band_csc(jac)
+    u_liquid, x_cover = problem.split(r.state)
+    bottom = problem.bottom(r.state, r.h0)
+    liquid, cover = problem.liquid, problem.cover
+    solver = problem.linear_solver()
+    res, jac = problem.residual_and_jacobian(r.state, r.h0)
+    band = solver.ordered(jac)  # the station-ordered CSC the solver factorises
     parts: dict[str, list[float]] = {k: [] for k in (
         "step", "factor", "liquid", "shape", "cover", "element_arrays", "assembly",
-        "factor_in_step", "backsolve")}
+        "factor_in_step", "backsolve", "check")}
     for _ in range(REPEAT):
-        P.timings.clear()
+        problem.timings.clear()
         ts = time.perf_counter()
-        res, jac = P.residual_and_jacobian(r.state, r.h0)
-        sol(jac, -res)
+        res, jac = problem.residual_and_jacobian(r.state, r.h0)
+        solver(jac, -res)
         parts["step"].append(time.perf_counter() - ts)
         for k_in, k_out in (("element_arrays", "element_arrays"), ("assembly", "assembly"),
-                            ("factor", "factor_in_step"), ("backsolve", "backsolve")):
-            parts[k_out].append(P.timings[k_in])
+                            ("factor", "factor_in_step"), ("backsolve", "backsolve"),
+                            ("check", "check")):
+            parts[k_out].append(problem.timings[k_in])
         ts = time.perf_counter()
         spla.splu(band, permc_spec="NATURAL")
         parts["factor"].append(time.perf_counter() - ts)
-        for name, fn in (("liquid", lambda: lq.residual_and_element_jacobians(uL, bottom)),
-                         ("shape", lambda: lq.shape_element_jacobians(uL, bottom)),
-                         ("cover", lambda: cov.element_arrays(xc))):
+        for name, fn in (("liquid", lambda: liquid.residual_and_element_jacobians(u_liquid,
+                                                                                  bottom)),
+                         ("shape", lambda: liquid.shape_element_jacobians(u_liquid, bottom)),
+                         ("cover", lambda: cover.element_arrays(x_cover))):
             ts = time.perf_counter()
             fn()
             parts[name].append(time.perf_counter() - ts)
     med = {k: float(np.median(v)) for k, v in parts.items()}
     best = {k: float(np.min(v)) for k, v in parts.items()}
-    print(f"mesh {mesh}: {P.n} unknowns (liquid {P.n_liquid}, cover {P.n_cover}), "
-          f"nnz {jac.nnz}")
+    print(f"mesh {mesh}: {problem.n} unknowns (liquid {problem.n_liquid}, cover "
+          f"{problem.n_cover}), nnz {jac.nnz}")
     print(f"base case q* = {r.q_star:.6e}, load = {r.load:.6g}, p_max = {r.p_max:.6g}, "
           f"film_min = {r.h_min:.4e}, nip_width = {r.nip_width:.4f}; trace {t1 - t0:.2f} s "
           f"({tr.steps} steps)")
     print(f"Newton step (median of {REPEAT}), seconds:")
     print(f"  {'step':>8} {'elements':>9} {'(liquid':>8} {'shape':>7} {'cover)':>7} "
-          f"{'assembly':>9} {'factor':>7} {'backsolve':>10} | {'bare factor':>11} "
+          f"{'assembly':>9} {'factor':>7} {'solve+check':>11} | {'bare factor':>11} "
           f"{'step/factor':>11}")
     print(f"  {med['step']:8.4f} {med['element_arrays']:9.4f} {med['liquid']:8.4f} "
           f"{med['shape']:7.4f} {med['cover']:7.4f} {med['assembly']:9.4f} "
-          f"{med['factor_in_step']:7.4f} {med['backsolve']:10.4f} | {med['factor']:11.4f} "
-          f"{med['step'] / med['factor']:11.2f}")
+          f"{med['factor_in_step']:7.4f} {med['backsolve'] + med['check']:11.4f} | "
+          f"{med['factor']:11.4f} {med['step'] / med['factor']:11.2f}")
     print(f"  best of {REPEAT}: step {best['step']:.4f}, bare factor {best['factor']:.4f}, "
           f"step/factor {best['step'] / best['factor']:.2f}")
+    if "--no-laws" not in sys.argv:
+        cover_laws(problem, x_cover, mesh)
     t2 = time.perf_counter()
     gaps = np.linspace(5e-3, -5e-3, n_gaps)
     curve = trace_nip(gaps, 1e-4, ratio=0.0, mesh=mesh)

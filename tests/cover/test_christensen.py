@@ -56,13 +56,7 @@ def test_deborah_to_infinity_gives_the_elastic_law() -> None:
         H = history_along_path(E, dt, np.array([lam]))
         s = christensen_stress(F, pi, H, beta0, betas)
         np.testing.assert_allclose(s, elastic_stress(F, pi, beta0, betas), atol=1e-10)
-    # the approach is first order in 1/De: error at De = 1e3 is ~10x that at 1e4
-    errs = []
-    for lam in (1e3, 1e4):
-        H = history_along_path(E, dt, np.array([lam]))
-        s = christensen_stress(F, pi, H, beta0, betas)
-        errs.append(float(jnp.max(jnp.abs(s - elastic_stress(F, pi, beta0, betas)))))
-    assert 8.0 < errs[0] / errs[1] < 12.0
+    # the approach is first order in 1/De: a row of the rate table (test_rates.py)
 
 
 def test_deborah_to_zero_gives_neo_hookean_of_modulus_beta0() -> None:
@@ -109,23 +103,7 @@ def test_history_update_is_exact_for_strain_linear_in_time() -> None:
     np.testing.assert_allclose(H, exact, rtol=1e-12, atol=1e-14)
 
 
-def test_history_update_is_second_order_for_smooth_strain() -> None:
-    lam = 0.4
-    T = 3.0
-
-    def exact(t: np.ndarray) -> np.ndarray:  # lam H' + H = sin t, H(0) = 0
-        return (np.sin(t) - lam * np.cos(t) + lam * np.exp(-t / lam)) / (1 + lam**2)
-
-    ns = np.array([10, 20, 40, 80, 160])
-    errs = []
-    for n in ns:
-        t = np.linspace(0, T, n + 1)[1:]
-        E = np.zeros((n, 2, 2))
-        E[:, 0, 1] = E[:, 1, 0] = np.sin(t)
-        H = history_along_path(E, np.full(n, T / n), np.array([lam]))
-        errs.append(np.max(np.abs(np.asarray(H)[:, 0, 0, 1] - exact(t))))
-    slope = -np.polyfit(np.log(ns), np.log(errs), 1)[0]
-    assert 1.9 < slope < 2.1, (slope, errs)
+# second order of the history update for a smooth strain: test_rates.py
 
 
 @pytest.mark.parametrize("x", [0.0, 1e-12, 1e-6, 9.99e-3, 1.001e-2, 0.5, 3.0, 50.0, 800.0,

@@ -1,4 +1,8 @@
-"""Structural checks of the rolling cover (docs/physics.md, section 3.3, issue 4)."""
+"""Structural checks of the rolling cover (docs/physics.md, section 3.3).
+
+Its convergence rates (mesh refinement, the Deborah limits of the asymmetry, the
+curvature effect) are rows of the rate table in test_rates.py.
+"""
 
 from __future__ import annotations
 
@@ -244,9 +248,8 @@ def test_viscoelastic_cover_deforms_asymmetrically_and_the_asymmetry_vanishes_in
     assert asym[0.08] > 0.1
     assert dent[0.08] > 0.003  # the dent lags downstream of the symmetric load (b = 0.08)
     assert abs(dent[1e-7]) < 1e-5 and abs(dent[1e7]) < 1e-5
-    for lo, hi in ((1e-7, 1e-5), (1e7, 1e5)):  # vanishes like De and like 1/De
+    for lo in (1e-7, 1e7):  # vanishes like De and like 1/De (rates: test_rates.py)
         assert asym[lo] < 1e-4 * asym[0.08]
-        assert asym[hi] / asym[lo] == pytest.approx(100.0, rel=0.05)
 
 
 def test_newton_converges_quadratically_up_to_30_percent_strain() -> None:
@@ -263,26 +266,6 @@ def test_newton_converges_quadratically_up_to_30_percent_strain() -> None:
     # from the second iteration on, every order measured above round-off is ~2
     measured = orders[1:][r[3:] > 1e-12 * r[0]]
     assert measured.size >= 1 and np.all(measured > 1.7), (r, orders)
-
-
-def test_surface_displacement_converges_under_mesh_refinement_at_second_order_or_better() -> None:
-    # Q2 displacement with P1-disc pressure: the normal displacement of the layer is limited
-    # by the O(h^2) pressure error, and the history update is second order along the rows.
-    load = _gauss(0.05, 0.1)
-    mat = PronySeries.from_ratio(0.3, 0.2)
-    sols = []
-    for k in (1, 2, 4, 8):
-        mesh = cover_mesh(0.05, 8 * k, k, extent=0.4)
-        res = solve_rolling_cover(mesh, mat, load)
-        assert res.converged
-        sols.append(res.surface_normal_displacement[:: k])  # at the coarse nodes
-    scale = np.abs(sols[-1]).max()
-    diffs = np.array([np.abs(a - b).max()
-                      for a, b in zip(sols[:-1], sols[1:], strict=True)]) / scale
-    h = np.array([1.0, 0.5, 0.25])
-    rate = np.polyfit(np.log(h), np.log(diffs), 1)[0]
-    assert rate > 1.8, (diffs, rate)
-    assert diffs[-1] < 0.01
 
 
 def test_surface_material_velocity_is_tangent_and_its_speed_is_the_surface_stretch() -> None:
@@ -358,18 +341,3 @@ def test_non_convergence_is_reported_not_raised_and_bad_supports_are_rejected() 
         solve_rolling_cover(mesh, PronySeries(1.0), load_steps=0)
     with pytest.raises(InputError):
         RollingCoverProblem(mesh, {"beta0": 1.0})  # type: ignore[arg-type]
-
-
-@pytest.mark.slow
-def test_annulus_approaches_the_flat_layer_as_the_cover_thins() -> None:
-    # curvature effect on a short-wave response: O(L/R); measured 3.8% at L/R = 0.05
-    diffs = []
-    for L in (0.05, 0.025):
-        w = {}
-        for geo in ("strip", "annulus"):
-            mesh = cover_mesh(L, 80, 4, extent=10 * L, nip_length=2 * L, geometry=geo)
-            w[geo] = solve_rolling_cover(mesh, ELASTIC, _gauss(1e-4 * L / 0.05, L))
-        ws, wa = w["strip"].surface_normal_displacement, w["annulus"].surface_normal_displacement
-        diffs.append(np.abs(wa - ws).max() / np.abs(ws).max())
-    assert diffs[0] < 0.06
-    assert 1.6 < diffs[0] / diffs[1] < 2.4  # first order in L/R

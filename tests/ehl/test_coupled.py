@@ -107,7 +107,7 @@ def test_one_pass_assembly_equals_the_block_formula_and_drops_only_structural_ze
     assert np.all(k_ad[~mask] == 0.0)
     assert np.count_nonzero(k_ad[mask]) > 0.9 * mask.sum()
     # the station-ordered CSC gather equals the plain permutation
-    band = P._band_csc(J1)
+    band = P.linear_solver().ordered(J1)
     ref = J1[P.perm][:, P.perm].tocsc()
     assert abs(band - ref).max() == 0.0 and band.nnz == ref.nnz
 
@@ -335,7 +335,7 @@ def test_interface_traction_balances_the_force_on_roll_a(base_trace):
     f = P.interface_force(r.state, r.h0)  # consistent nodal force of the liquid on the cover
     assert np.allclose(f.sum(axis=0), -r.force_a, rtol=1e-9, atol=1e-9 * abs(r.force_a[1]))
     lam = P.interface_traction(r.state, r.h0)  # multiplier: traction per reference length
-    assert np.allclose(P._M @ lam, f, rtol=1e-10, atol=1e-10 * np.abs(f).max())
+    assert np.allclose(P.interface_mass @ lam, f, rtol=1e-10, atol=1e-10 * np.abs(f).max())
     # at the nip line the traction is (about) the liquid pressure pushing the cover in,
     # per reference length: times the surface stretch ds/dS
     k = int(np.argmin(np.abs(r.x)))

@@ -54,7 +54,15 @@ def _traction(x, n):
     return (gv + gv.T) @ n - pressure_exact(x) * n
 
 
+def _do_nothing_traction(x, n):
+    # grad(v) n - p n of the exact solution: what the "fully developed" outflow term
+    # (T n = grad(v)^T n + g) leaves to the prescribed g
+    gv = jax.jacfwd(velocity_exact)(x)
+    return gv @ n - pressure_exact(x) * n
+
+
 _g_batched = jax.jit(jax.vmap(_traction))
+_g_do_nothing = jax.jit(jax.vmap(_do_nothing_traction))
 _v_batched = jax.jit(jax.vmap(velocity_exact))
 _gv_batched = jax.jit(jax.vmap(jax.jacfwd(velocity_exact)))
 _p_batched = jax.jit(jax.vmap(pressure_exact))
@@ -62,6 +70,10 @@ _p_batched = jax.jit(jax.vmap(pressure_exact))
 
 def edge_traction(x, n):
     return np.asarray(_g_batched(x.reshape(-1, 2), n.reshape(-1, 2))).reshape(x.shape)
+
+
+def do_nothing_traction(x, n):
+    return np.asarray(_g_do_nothing(x.reshape(-1, 2), n.reshape(-1, 2))).reshape(x.shape)
 
 
 def curved_mesh(n: int) -> GapMesh:
@@ -73,12 +85,14 @@ def curved_mesh(n: int) -> GapMesh:
     return GapMesh(n, n, bottom, top, np.linspace(0.0, 1.0, 2 * n + 1))
 
 
-def solve_mms(n: int, re: float = 1.0):
+def solve_mms(n: int, re: float = 1.0, outflow: str = "traction_free"):
+    """The manufactured solution on ``curved_mesh(n)`` with either outflow form."""
     mesh = curved_mesh(n)
     va = np.asarray(_v_batched(mesh.top))
     vb = np.asarray(_v_batched(mesh.bottom))
-    prob = NavierStokesProblem(mesh, va, vb, FlowOptions(re=re), body_force=body_force(re),
-                               edge_traction=edge_traction)
+    traction = edge_traction if outflow == "traction_free" else do_nothing_traction
+    prob = NavierStokesProblem(mesh, va, vb, FlowOptions(re=re, outflow=outflow),
+                               body_force=body_force(re), edge_traction=traction)
     res = newton(prob.residual, prob.jacobian, prob.initial_state(),
                  NewtonOptions(atol=1e-11, rtol=1e-13))
     return prob, res

@@ -1,4 +1,8 @@
-"""Rigid rolls: the 2D Navier-Stokes nip against lubrication theory, mesh convergence, outputs."""
+"""Rigid rolls: the 2D Navier-Stokes nip against lubrication theory, outputs.
+
+Its convergence rates (deviation ~H0/R, mesh convergence of q*) are rows of the rate
+table in test_manufactured.py.
+"""
 
 from __future__ import annotations
 
@@ -39,26 +43,6 @@ def test_fluxes_through_all_sections_agree_to_round_off(default_1e3):
     q = default_1e3.q_star_sections
     assert q.size == 161
     assert np.ptp(q) < 1e-10 * abs(q.mean())
-
-
-def test_deviation_from_lubrication_grows_like_h0():
-    h0s = np.array([1e-3, 3e-3, 1e-2])
-    dev = np.array([solve_rigid_fem(h, EXTENT).q_star / q_lubrication(h, EXTENT) - 1
-                    for h in h0s])
-    assert np.all(dev < 0)
-    slope = np.polyfit(np.log(h0s), np.log(-dev), 1)[0]
-    assert 0.8 < slope < 1.3, (dev, slope)
-
-
-def test_q_star_mesh_converged_by_richardson_extrapolation():
-    meshes = [(16, 2), (32, 4), (64, 8)]  # refinement ratio 2 in both directions
-    q = np.array([solve_rigid_fem(1e-3, EXTENT, mesh=m).q_star for m in meshes])
-    order = np.log2((q[0] - q[1]) / (q[1] - q[2]))
-    assert 2.5 < order < 5.0, (q, order)
-    q_ext = q[2] + (q[2] - q[1]) / (2**order - 1)
-    assert abs(q[2] - q_ext) < 1e-5 * q_ext
-    dflt = solve_rigid_fem(1e-3, EXTENT).q_star
-    assert abs(dflt - q_ext) < 1e-5 * q_ext
 
 
 def test_symmetric_nip_has_antisymmetric_pressure_and_zero_load(default_1e3):
@@ -117,15 +101,6 @@ def test_bad_inputs_give_rollnip_errors():
     with pytest.raises(ConvergenceError):
         solve_rigid_fem(1e-3, EXTENT, re=1e4, mesh="coarse",
                         options=NewtonOptions(max_iterations=1))
-
-
-@pytest.mark.slow
-def test_deviation_table_h0_1e4_to_1e2_on_the_fine_mesh():
-    h0s = np.array([1e-4, 3e-4, 1e-3, 3e-3, 1e-2])
-    dev = np.array([solve_rigid_fem(h, EXTENT, mesh="fine").q_star / q_lubrication(h, EXTENT) - 1
-                    for h in h0s])
-    slope = np.polyfit(np.log(h0s), np.log(-dev), 1)[0]
-    assert 0.8 < slope < 1.3
 
 
 def test_roll_b_traction_integrates_to_the_consistent_wall_force(default_1e3):

@@ -2,7 +2,11 @@
 
 * :mod:`._christensen`: Christensen's law, its limits (elastic, neo-Hookean),
   Mooney-Rivlin and the exact history update, as pure JAX-traceable functions.
-* :mod:`._materials`: :class:`PronySeries` (from parameters, TOML, or fitted to
+* :mod:`._laws`: the laws the solver takes (:class:`CoverLaw`: pure stress and
+  history functions, strain and history in, stress and history out):
+  :class:`Christensen`, :class:`NeoHookean`, :class:`MooneyRivlin`, or your own;
+  :func:`law_from_name`.
+* :mod:`rollnip.materials`: :class:`PronySeries` (from parameters, TOML, or fitted to
   dynamic data by NNLS), Shore A to modulus (Gent 1958), spectrum plot.
 * :mod:`._rolling`: the steady rolling cover on its reference sector
   (:func:`cover_mesh`, :class:`RollingCoverProblem`, :func:`solve_rolling_cover`,
@@ -42,17 +46,37 @@ from ._christensen import (
     to_polar,
     update_history,
 )
+from ._laws import (
+    LAWS,
+    Christensen,
+    CoverLaw,
+    HyperelasticLaw,
+    MooneyRivlin,
+    NeoHookean,
+    as_law,
+    law_from_name,
+)
 from ._rolling import (
     CoverMesh,
     RollingCoverProblem,
     RollingCoverResult,
     cover_mesh,
     element_surface_kinematics,
+    law_kernel,
     rigid_velocity,
     solve_rolling_cover,
 )
 
 __all__ = [
+    "LAWS",
+    "law_from_name",
+    "Christensen",
+    "CoverLaw",
+    "HyperelasticLaw",
+    "MooneyRivlin",
+    "NeoHookean",
+    "as_law",
+    "law_kernel",
     "CoverMesh",
     "RollingCoverProblem",
     "RollingCoverResult",

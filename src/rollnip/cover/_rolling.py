@@ -1,7 +1,8 @@
 r"""Steady rolling of the viscoelastic cover on its stress-free reference sector.
 
-docs/physics.md, section 3.3. Lengths in R_B, stresses in ``beta0 + sum beta_k``,
-times in R_B/V (relaxation times are Deborah numbers ``De_k``). Roll B's
+docs/physics.md, section 3.3. Lengths in R_B, stresses in the cover law's stress
+scale (``beta0 + sum beta_k`` for Christensen's law, :mod:`._laws`), times in
+R_B/V (relaxation times are Deborah numbers ``De_k``). Roll B's
 centre is the origin of the cover's frame (the coupled model shifts it to
 ``(0, -H0 - 1)``); the nip is at the top, the surface moves in +x there.
 
@@ -19,34 +20,38 @@ Unknowns (Q2 / P1-disc with history at the quadrature points):
   ``R = 1 - L`` and on the sector ends.
 * ``pi`` (P1-disc, physical ``{1, x, y}`` basis of :mod:`rollnip.fem._element`).
 * ``Hh_k`` in the local basis ``(e_t, e_R)``, 3 components ``(tt, tR, RR)``
-  per mode. The 3x3 Gauss points at the same radial Gauss coordinate form
-  rows along the reference circles; along each row, in the direction of
-  motion, the exact update links successive points::
+  per mode (``K = law.n_modes``; none for a hyperelastic law). The 3x3 Gauss
+  points at the same radial Gauss coordinate form rows along the reference
+  circles; along each row, in the direction of motion, the law's update links
+  successive points (:meth:`CoverLaw.evaluate`; for Christensen's law the exact
+  exponential update)::
 
       Hh_q = a Hh_prev + (w - a) Eh_prev + (1 - w) Eh_q,  dt = s_q - s_prev
 
-  with ``Eh_prev = Hh_prev = 0`` at the entry line (relaxed, undeformed);
+  with ``Fh_prev = I``, ``Hh_prev = 0`` at the entry line (relaxed, undeformed);
   ``s`` is the reference surface coordinate interpolated like the geometry
   (time = angle, |Omega| = 1). Unknowns are the histories at each element's
   outflow column (its 3 last Gauss points, 9 K values); inside an element
   the histories are marched from the upstream element's outflow column, and
   the outflow equation ``H_out - H_3rd_point = 0`` closes the chain. Every
   equation couples an element with its upstream neighbour only, so the
-  exact Jacobian (per element, :func:`_element_residual_and_jacobian`) stays sparse; eliminating all
-  histories would make it dense along each circle, keeping all 9 per element
-  as unknowns triples their number (measured with benchmarks/bench_cover.py:
-  outflow-column unknowns give 3.8x fewer Jacobian non-zeros and 3.7x
-  faster Newton steps at 100 elements, K = 3; 2.4x and 2.5x at 400
-  elements, K = 1).
+  exact Jacobian stays sparse; eliminating all histories would make it dense
+  along each circle, keeping all 9 per element as unknowns triples their number
+  (measured: docs/cover.md).
 
 Equations: ``int P : grad(N) dX = int t . N dS`` with
-``P = Fh S - pi cof(Fh)``, ``S = beta0 I + sum_k beta_k (Eh - Hh_k)``
-(Cartesian components of Hh, turned from the local basis at X);
-``-int (det Fh - 1) psi dX = 0``. Surface load on ``R = 1``: a follower
-pressure ``p(s)`` on the deformed surface (``t da = -p n da``) and a dead
-shear ``tau(s)`` along the reference tangent per unit reference length; ``s``
-is the reference arc length from the nip (``s = phi`` on the annulus,
-``x = sin s``). p > 0 pushes the surface in.
+``P = Pl(Fh Q, Hh) Q^T - pi cof(Fh)``, ``Pl`` the law's first Piola extra stress
+in the local basis ``Q = [e_t | e_R]`` at X (Christensen: ``Pl = Fl Sl``,
+``Sl = beta0 I + sum_k beta_k (El - Hh_k)``); ``-int (det Fh - 1) psi dX = 0``.
+The element residual is built from the law's pure functions
+(:func:`element_residual_of`); its Jacobian is ``jacfwd`` (any law) or, for
+Christensen's law, the hand-written chain rule
+:func:`_element_residual_and_jacobian` (checked against ``jacfwd``).
+
+Surface load on ``R = 1``: a follower pressure ``p(s)`` on the deformed surface
+(``t da = -p n da``) and a dead shear ``tau(s)`` along the reference tangent per
+unit reference length; ``s`` is the reference arc length from the nip
+(``s = phi`` on the annulus, ``x = sin s``). p > 0 pushes the surface in.
 """
 
 from __future__ import annotations
@@ -70,9 +75,11 @@ from ..fem._element import (
 )
 from ..fem._mesh import element_connectivity, mesh_is_valid, nip_stations
 from ..materials import PronySeries
+from ..numerics.linear import LinearSolver, vector_norm
 from ..numerics.newton import NewtonOptions, NewtonResult, newton
 from . import _jax  # noqa: F401
-from ._christensen import cofactor, green_strain, history_coefficients, piola_stress
+from ._christensen import cofactor, green_strain, history_coefficients
+from ._laws import Christensen, CoverLaw, as_law, mat3, sym3
 
 Array = Any
 LoadFunction = Callable[[np.ndarray], np.ndarray]
@@ -238,13 +245,7 @@ def _kinematics(u: Array, X: Array) -> tuple[Array, Array, Array, Array]:
     return xq, det, grad, F
 
 
-def _sym3(T: Array) -> Array:
-    return jnp.stack([T[..., 0, 0], T[..., 0, 1], T[..., 1, 1]], -1)
-
-
-def _mat3(v: Array) -> Array:
-    return jnp.stack([jnp.stack([v[..., 0], v[..., 1]], -1),
-                      jnp.stack([v[..., 1], v[..., 2]], -1)], -2)
+_sym3, _mat3 = sym3, mat3
 
 
 def _n_modes(nd: int) -> int:
@@ -289,49 +290,88 @@ def _element_history(u: Array, X: Array, Q: Array, uup: Array, Xup: Array, Qup: 
     return xq, det, grad, F, H9
 
 
-def _element_residual(z: Array, X: Array, Xup: Array, Q: Array, Qup: Array, dt: Array,
-                      entry: Array, p_edge: Array, t_edge: Array, params: Any) -> Array:
-    """Residual of one element: momentum (18), incompressibility (3), outflow history (9 K)."""
-    u, pc, H_out, uup, Hup = _unpack(z)
-    xq, det, grad, F, H9 = _element_history(u, X, Q, uup, Xup, Qup, Hup, dt, entry,
-                                            params["lams"])
-    r_h = H_out - H9[_LAST]
+def _march(law: type[CoverLaw], u: Array, X: Array, Q: Array, uup: Array, Xup: Array,
+           Qup: Array, Hup: Array, dt: Array, entry: Array, params: Any
+           ) -> tuple[Array, Array, Array, Array, Array, Array, Array]:
+    """Kinematics, and the law's stress and history at the 9 Gauss points along the rows.
 
-    Hc = Q[:, None] @ _mat3(H9) @ jnp.swapaxes(Q, -1, -2)[:, None]  # (9, K, 2, 2) Cartesian
-    psi = pressure_basis_physical(xq, X, jnp)  # (9, 3)
-    pq = psi @ pc
-    P = piola_stress(F, pq, Hc, params["beta0"], params["betas"])
-    wdet = _WQ * det
-    r_u = jnp.einsum("q,qij,qaj->ai", wdet, P, grad)
-    detF = F[:, 0, 0] * F[:, 1, 1] - F[:, 0, 1] * F[:, 1, 0]
-    r_p = -jnp.einsum("q,q,qm->m", wdet, detF - 1.0, psi)
-
-    # surface load on the top edge (zero data for interior elements)
-    xt = X[_TOP] + u[_TOP]
-    tang = _DN1 @ xt  # (3 gauss, 2) deformed dx/dxi
-    nda = jnp.stack([-tang[:, 1], tang[:, 0]], -1)  # outward normal times da/dxi
-    tref = _DN1 @ X[_TOP]
-    scale = params["load"]
-    f_top = scale * (jnp.einsum("g,g,gn,gi->ni", _W1, p_edge, _N1, nda)
-                     - jnp.einsum("g,g,gn,gi->ni", _W1, t_edge, _N1, tref))
-    r_u = r_u.at[_TOP].add(f_top)
-    return jnp.concatenate([r_u.ravel(), r_p, r_h.ravel()])
-
-
-def _element_fields(z: Array, X: Array, Xup: Array, Q: Array, Qup: Array, dt: Array,
-                    entry: Array, params: Any) -> tuple[Array, Array, Array]:
-    """Deformation gradient, Cauchy stress and local histories at the 9 Gauss points."""
-    u, pc, _, uup, Hup = _unpack(z)
-    xq, _, _, F, H9 = _element_history(u, X, Q, uup, Xup, Qup, Hup, dt, entry, params["lams"])
-    Hc = Q[:, None] @ _mat3(H9) @ jnp.swapaxes(Q, -1, -2)[:, None]
-    pq = pressure_basis_physical(xq, X, jnp) @ pc
-    P = piola_stress(F, pq, Hc, params["beta0"], params["betas"])
-    detF = F[:, 0, 0] * F[:, 1, 1] - F[:, 0, 1] * F[:, 1, 0]
-    return F, P @ jnp.swapaxes(F, -1, -2) / detF[:, None, None], H9
+    ``F`` and its material-frame form ``Fl = F Q`` at every point; the march starts
+    from the upstream element's outflow column (``Hup`` and its ``Fl``; the relaxed,
+    undeformed entry state ``F = I``, ``H = 0`` if ``entry``) and calls
+    ``law.evaluate`` point by point (strain and history in, stress and history out).
+    Returns ``xq, det, grad, F, Fl, Pl (9, 2, 2), H9 (9, K, 3)``.
+    """
+    xq, det, grad, F = _kinematics(u, X)
+    Fl = F @ Q
+    _, _, _, Fup = _kinematics(uup, Xup)
+    keep = 1.0 - entry
+    F_prev = keep * (Fup[_LAST] @ Qup[_LAST]) + entry * jnp.eye(2)
+    H_prev = keep * Hup
+    F_rows, dt_rows = Fl.reshape(3, 3, 2, 2), dt.reshape(3, 3)  # [row j, point i]
+    stresses, histories = [], []
+    for i in range(3):
+        P_i, H_prev = law.evaluate(F_prev, H_prev, F_rows[:, i], dt_rows[:, i], params)
+        F_prev = F_rows[:, i]
+        stresses.append(P_i)
+        histories.append(H_prev)
+    Pl = jnp.stack(stresses, 1).reshape(9, 2, 2)  # q = 3 j + i
+    H9 = jnp.stack(histories, 1).reshape((9,) + Hup.shape[1:])
+    return xq, det, grad, F, Fl, Pl, H9
 
 
-_FIELDS = jax.jit(lambda z, dofs, *data: jax.vmap(_element_fields, (0,) * 7 + (None,))(
-    z[dofs], *data))
+def element_residual_of(law: type[CoverLaw]) -> Callable[..., Array]:
+    """The element residual of the rolling cover for a law class (pure, JAX-traceable).
+
+    ``residual(z, X, Xup, Q, Qup, dt, entry, p_edge, t_edge, params) -> r (21 + 9K,)``:
+    momentum (18), incompressibility (3), outflow histories (9K), with
+    ``P = Pl Q^T - pi cof(F)`` from :meth:`CoverLaw.evaluate` along the rows
+    (:func:`_march`). ``params`` is the law's :meth:`CoverLaw.params` plus ``"load"``.
+    """
+    def residual(z: Array, X: Array, Xup: Array, Q: Array, Qup: Array, dt: Array,
+                 entry: Array, p_edge: Array, t_edge: Array, params: Any) -> Array:
+        u, pc, H_out, uup, Hup = _unpack(z)
+        xq, det, grad, F, _, Pl, H9 = _march(law, u, X, Q, uup, Xup, Qup, Hup, dt, entry,
+                                             params)
+        r_h = H_out - H9[_LAST]
+        psi = pressure_basis_physical(xq, X, jnp)  # (9, 3)
+        pq = psi @ pc
+        P = Pl @ jnp.swapaxes(Q, -1, -2) - pq[:, None, None] * cofactor(F)
+        wdet = _WQ * det
+        r_u = jnp.einsum("q,qij,qaj->ai", wdet, P, grad)
+        detF = F[:, 0, 0] * F[:, 1, 1] - F[:, 0, 1] * F[:, 1, 0]
+        r_p = -jnp.einsum("q,q,qm->m", wdet, detF - 1.0, psi)
+
+        # surface load on the top edge (zero data for interior elements)
+        xt = X[_TOP] + u[_TOP]
+        tang = _DN1 @ xt  # (3 gauss, 2) deformed dx/dxi
+        nda = jnp.stack([-tang[:, 1], tang[:, 0]], -1)  # outward normal times da/dxi
+        tref = _DN1 @ X[_TOP]
+        scale = params["load"]
+        f_top = scale * (jnp.einsum("g,g,gn,gi->ni", _W1, p_edge, _N1, nda)
+                         - jnp.einsum("g,g,gn,gi->ni", _W1, t_edge, _N1, tref))
+        r_u = r_u.at[_TOP].add(f_top)
+        return jnp.concatenate([r_u.ravel(), r_p, r_h.ravel()])
+    return residual
+
+
+def element_fields_of(law: type[CoverLaw]) -> Callable[..., tuple[Array, Array, Array, Array]]:
+    """``fields(z, X, Xup, Q, Qup, dt, entry, params) -> (F, sigma, sigma_zz, H9)`` of one
+    element at its Gauss points: ``Fh``, the in-plane Cauchy stress ``P Fh^T / det Fh``,
+    ``sigma_zz = Pzz / det Fh - pi`` and the local histories ``(9, K, 3)``."""
+    def fields(z: Array, X: Array, Xup: Array, Q: Array, Qup: Array, dt: Array, entry: Array,
+               params: Any) -> tuple[Array, Array, Array, Array]:
+        u, pc, _, uup, Hup = _unpack(z)
+        xq, _, _, F, Fl, Pl, H9 = _march(law, u, X, Q, uup, Xup, Qup, Hup, dt, entry, params)
+        pq = pressure_basis_physical(xq, X, jnp) @ pc
+        P = Pl @ jnp.swapaxes(Q, -1, -2) - pq[:, None, None] * cofactor(F)
+        detF = F[:, 0, 0] * F[:, 1, 1] - F[:, 0, 1] * F[:, 1, 0]
+        sigma = P @ jnp.swapaxes(F, -1, -2) / detF[:, None, None]
+        return F, sigma, law.stress_zz(Fl, H9, params) / detF - pq, H9
+    return fields
+
+
+#: the Christensen element residual (the reference of the hand-written Jacobian below)
+_element_residual = element_residual_of(Christensen)
 
 
 def _strain_gradient(F: Array, Q: Array, grad: Array) -> Array:
@@ -402,10 +442,8 @@ def _element_residual_and_jacobian(z: Array, X: Array, Xup: Array, Q: Array, Qup
         K_up[ai, m]  = -sum_q w_q (cof(F_q) grad_qa)_i psi_qm = K_pu[m, ai]
         K_h. = I (H_out), -d H_(j,2) / d(u, uup, Hup) (the same march)
 
-    plus the follower-pressure block of the top nodes (linear in u).
-    Measured (docs/cover.md): 3.7x faster than ``jacfwd`` over the element
-    unknowns at the coupled nip's 240 elements with K = 1, 4.5x with K = 2;
-    1.4x faster than the same chain rule with ``jacfwd`` of the pointwise laws.
+    plus the follower-pressure block of the top nodes (linear in u). Its speed
+    against ``jacfwd``: docs/cover.md.
     """
     u, pc, H_out, uup, Hup = _unpack(z)
     K = Hup.shape[1]
@@ -457,7 +495,36 @@ def _element_residual_and_jacobian(z: Array, X: Array, Xup: Array, Q: Array, Qup
     return r, jnp.concatenate([rows_u, rows_p, rows_h], 0)
 
 
+#: Christensen's kernel: the hand-written Jacobian (fast path); ``residual_and_jacobian_ad``
+#: is ``jacfwd`` of the same residual (the general path every law has)
 _KERNEL = ElementKernel(_element_residual, 8, value_and_jacobian=_element_residual_and_jacobian)
+_KERNELS: dict[type, ElementKernel] = {Christensen: _KERNEL}
+_FIELD_FUNCTIONS: dict[type, Callable[..., Any]] = {}
+
+
+def law_kernel(law: CoverLaw | type[CoverLaw]) -> ElementKernel:
+    """The element kernel of a law class (one per class, compiled once per element size).
+
+    Christensen's carries its hand-written Jacobian; every other law's Jacobian is
+    ``jacfwd`` of :func:`element_residual_of` (``residual_and_jacobian_ad`` is that
+    for every law, the reference of a hand-written one).
+    """
+    cls = law if isinstance(law, type) else type(law)
+    kernel = _KERNELS.get(cls)
+    if kernel is None:
+        kernel = ElementKernel(element_residual_of(cls), 8)
+        _KERNELS[cls] = kernel
+    return kernel
+
+
+def _fields_function(law: CoverLaw) -> Callable[..., Any]:
+    cls = type(law)
+    f = _FIELD_FUNCTIONS.get(cls)
+    if f is None:
+        fields = element_fields_of(cls)
+        f = jax.jit(lambda z, dofs, *data: jax.vmap(fields, (0,) * 7 + (None,))(z[dofs], *data))
+        _FIELD_FUNCTIONS[cls] = f
+    return f
 
 
 def rigid_velocity(X: Array, geometry: str) -> Array:
@@ -503,11 +570,13 @@ class RollingCoverResult:
     Surface arrays follow :attr:`CoverMesh.surface_nodes` (direction of
     motion). ``surface_normal_displacement`` is ``u . e_R`` (outward
     positive: the gap opening is its negative), ``surface_tangential_displacement``
-    ``u . e_t``. Stresses in units of ``beta0 + sum beta_k``.
+    ``u . e_t``. Stresses in units of the law's stress scale (``beta0 + sum beta_k``
+    for Christensen's law). ``material`` is the law's :class:`PronySeries` for
+    Christensen's law, else None; ``law`` the :class:`CoverLaw` solved with.
     """
 
     mesh: CoverMesh
-    material: PronySeries
+    material: PronySeries | None
     displacement: np.ndarray  # (n_nodes, 2)
     pi: np.ndarray  # (ne, 3) P1-disc coefficients of pi (value at the centre first)
     history: np.ndarray  # (ne, 9, K, 3) local (tt, tR, RR) components at the Gauss points
@@ -522,39 +591,71 @@ class RollingCoverResult:
     max_strain: float  # max |principal stretch - 1| over the Gauss points
     newton: NewtonResult
     load_steps: tuple[NewtonResult, ...] = field(default=())
+    law: CoverLaw | None = None
 
     @property
     def converged(self) -> bool:
         return self.newton.converged
 
 
-def _as_material(material: PronySeries) -> PronySeries:
-    if not isinstance(material, PronySeries):
-        raise InputError("material", "expected a PronySeries (dimensionless: see "
-                         "PronySeries.dimensionless)")
-    return material
+#: element Jacobians of :class:`RollingCoverProblem`: the law's own (hand-written if it
+#: has one, else ``jacfwd``) or always ``jacfwd`` of the element residual
+ELEMENT_JACOBIANS = ("auto", "ad")
 
 
 class RollingCoverProblem:
     """Discrete rolling-cover equations on a mesh: residual, exact sparse Jacobian, unpacking.
+
+    Parameters
+    ----------
+    mesh:
+        The reference sector (:func:`cover_mesh`).
+    law:
+        The constitutive law: a :class:`~rollnip.cover.CoverLaw` (``Christensen``,
+        ``NeoHookean``, ``MooneyRivlin`` or your own) or a :class:`PronySeries`
+        (Christensen's law), in its own stress scale (:meth:`CoverLaw.dimensionless`;
+        loads are in that unit).
+    pressure, shear:
+        Optional surface loads ``f(s) -> array`` of the reference arc length ``s``
+        (follower pressure, dead shear per reference length), in the law's unit.
+    fixed:
+        Full-vector dof -> prescribed value; replaces the default supports (core and
+        sector ends) when given (patch tests).
+    element_jacobian:
+        ``"auto"`` (the law's hand-written element Jacobian if it has one, Christensen's:
+        the fast path) or ``"ad"`` (``jacfwd`` of the element residual: the general path).
 
     Unknown vector (free dofs only) of the full vector ``z``::
 
         z = [u (2 per node, node-major) | pi (3 per element) | H_out (ne, 3, K, 3)]
 
     (``H_out``: local history components at each element's outflow Gauss
-    column), with the Dirichlet dofs (core, sector ends, or ``fixed``) removed.
-    ``fixed`` maps full-vector dof indices to prescribed values and replaces
-    the default supports when given (patch tests). Loads are evaluated once
-    at the surface Gauss points; ``load`` scales them (continuation).
+    column), with the Dirichlet dofs removed. Loads are evaluated once at the
+    surface Gauss points; :attr:`load` scales them (continuation).
+
+    Example (a neo-Hookean cover: the unloaded state solves the unloaded problem):
+
+    >>> import numpy as np
+    >>> from rollnip.cover import NeoHookean, cover_mesh
+    >>> prob = RollingCoverProblem(cover_mesh(0.05, 8, 1, extent=0.3), NeoHookean(1.0))
+    >>> bool(np.abs(prob.residual(prob.initial_guess())).max() < 1e-15)
+    True
+    >>> prob.jacobian(prob.initial_guess()).shape == (prob.n_free, prob.n_free)
+    True
     """
 
-    def __init__(self, mesh: CoverMesh, material: PronySeries,
+    def __init__(self, mesh: CoverMesh, law: CoverLaw | PronySeries,
                  pressure: LoadFunction | None = None, shear: LoadFunction | None = None,
-                 *, fixed: dict[int, float] | None = None) -> None:
+                 *, fixed: dict[int, float] | None = None,
+                 element_jacobian: str = "auto") -> None:
+        if element_jacobian not in ELEMENT_JACOBIANS:
+            raise InputError("element_jacobian", f"one of {ELEMENT_JACOBIANS}, "
+                                                 f"got {element_jacobian!r}")
         self.mesh = mesh
-        self.material = _as_material(material)
-        K = material.n_modes
+        self._law = as_law(law)
+        self.element_jacobian = element_jacobian
+        self._kernel = law_kernel(self._law)
+        K = self._law.n_modes
         ne = mesh.n_elements
         self.n_modes = K
         self.n_u = 2 * mesh.n_nodes
@@ -631,13 +732,44 @@ class RollingCoverProblem:
         self._jdofs = jnp.asarray(self.dofs)
         self.load = 1.0
 
+    # ----------------------------------------------------------------- the law
+    @property
+    def law(self) -> CoverLaw:
+        """The :class:`CoverLaw`; a new one must be of the same class and mode count."""
+        return self._law
+
+    @law.setter
+    def law(self, law: CoverLaw | PronySeries) -> None:
+        new = self._checked_law(law)
+        if type(new) is not type(self._law):
+            raise InputError("law", f"this problem was built for {type(self._law).__name__}, "
+                                    f"got {type(new).__name__}")
+        self._law = new
+
+    @property
+    def material(self) -> PronySeries | None:
+        """Christensen's :class:`PronySeries` of :attr:`law` (None for another law);
+        setting a PronySeries sets ``law = Christensen(series)``."""
+        return self._law.series if isinstance(self._law, Christensen) else None
+
+    @material.setter
+    def material(self, material: CoverLaw | PronySeries) -> None:
+        self.law = material
+
+    def _checked_law(self, law: CoverLaw | PronySeries) -> CoverLaw:
+        new = as_law(law)
+        if new.n_modes != self.n_modes:
+            raise InputError("material", f"need {self.n_modes} mode(s), got {new.n_modes}")
+        return new
+
     # ----------------------------------------------------------------- vectors
 
-    def params(self, load: float | None = None) -> dict[str, Any]:
-        m = self.material
-        return {"beta0": jnp.asarray(m.beta0), "betas": jnp.asarray(m.betas, dtype=float),
-                "lams": jnp.asarray(m.times, dtype=float),
-                "load": jnp.asarray(self.load if load is None else load, dtype=float)}
+    def params(self, load: float | None = None, law: CoverLaw | None = None) -> dict[str, Any]:
+        """Kernel parameters: the law's constants and the load factor (JAX arrays)."""
+        m = self._law if law is None else law
+        out = {k: jnp.asarray(v, dtype=float) for k, v in m.params().items()}
+        out["load"] = jnp.asarray(self.load if load is None else load, dtype=float)
+        return out
 
     def full(self, x: np.ndarray) -> np.ndarray:
         """Full vector z from the free unknowns x (prescribed values filled in)."""
@@ -647,13 +779,13 @@ class RollingCoverProblem:
         return z
 
     def residual(self, x: np.ndarray) -> np.ndarray:
-        r_e = _KERNEL.residual(self.full(x), self._jdofs, *self._data, params=self.params())
+        """Residual ``(n_free,)`` at the free unknowns ``x``."""
+        r_e = self._kernel.residual(self.full(x), self._jdofs, *self._data, params=self.params())
         return assemble_vector(r_e, self.rows, self.n_free)
 
     def jacobian(self, x: np.ndarray) -> Any:
-        _, k_e = _KERNEL.residual_and_jacobian(self.full(x), self._jdofs, *self._data,
-                                               params=self.params())
-        return self.scatter.assemble(k_e)
+        """Exact Jacobian (CSR, free dofs)."""
+        return self.scatter.assemble(self.element_arrays(x)[1])
 
     def residual_and_jacobian(self, x: np.ndarray) -> tuple[np.ndarray, Any]:
         """Residual and exact Jacobian (CSR, free dofs) in one kernel call."""
@@ -663,9 +795,39 @@ class RollingCoverProblem:
     def element_arrays(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Element residuals ``(ne, nr)`` and Jacobians ``(ne, nr, nd)`` with :attr:`rows`,
         :attr:`cols` (free numbering, -1 = prescribed): for assembling the cover
-        block into a coupled system at an offset."""
-        return _KERNEL.residual_and_jacobian(self.full(x), self._jdofs, *self._data,
-                                             params=self.params())
+        block into a coupled system at an offset. ``nr = 21 + 9K``, ``nd = 39 + 18K``."""
+        f = (self._kernel.residual_and_jacobian if self.element_jacobian == "auto"
+             else self._kernel.residual_and_jacobian_ad)
+        return f(self.full(x), self._jdofs, *self._data, params=self.params())
+
+    def element_pattern(self) -> np.ndarray:
+        """Structurally non-zero entries ``(ne, nr, nd)`` of the element Jacobians.
+
+        Rows ``[r_u (18) | r_p (3) | r_h (9K)]``, columns ``[u (18) | pi (3) | H_out (9K) |
+        u_up (18) | H_up (9K)]`` (:func:`_unpack`): ``r_p`` depends on ``u`` only,
+        ``r_u`` not on ``H_out``, ``r_h = H_out - H_3rd(u, u_up, H_up)``; a law with
+        ``diagonal_history`` (Christensen's exact update) couples ``H_out`` and
+        ``H_up`` component by component. Entry elements, and every element of a
+        law without history, have no upstream columns. Independent of the law's
+        constants (the pattern survives a change of De or of the modes' weights).
+        """
+        K = self.n_modes
+        nh = 9 * K
+        o_h, o_uup, o_hup = 21, 21 + nh, 39 + nh
+        nr, nd = 21 + nh, 39 + 2 * nh
+        m = np.zeros((nr, nd), dtype=bool)
+        m[:18, :21] = True
+        m[18:21, :18] = True
+        if K:
+            m[:18, o_uup:] = True
+            m[21:, :18] = True
+            m[21:, o_uup:o_hup] = True
+            eye = np.eye(nh, dtype=bool)
+            m[21:, o_h:o_uup] = eye
+            m[21:, o_hup:] = eye if self._law.diagonal_history else True
+        out = np.broadcast_to(m, (self.mesh.n_elements, nr, nd)).copy()
+        out[self.entry > 0, :, o_uup:] = False
+        return out
 
     @property
     def surface_u_dofs(self) -> np.ndarray:
@@ -693,8 +855,6 @@ class RollingCoverProblem:
 
         ``xi`` defaults to the 3 Gauss points of the edge.
         """
-        import jax
-
         xi = _G1 if xi is None else np.asarray(xi, dtype=float)
         se = self.mesh.surface_elements
         u = self.displacement(x)[self.mesh.elements[se]]
@@ -703,15 +863,40 @@ class RollingCoverProblem:
         return {k: np.asarray(v) for k, v in out.items()}
 
     def displacement(self, x: np.ndarray) -> np.ndarray:
+        """Nodal displacements ``(n_nodes, 2)``."""
         return self.full(x)[: self.n_u].reshape(-1, 2)
 
+    def station_keys(self) -> np.ndarray:
+        """Node column (along the motion) of every free unknown, for a band ordering.
+
+        Displacements take their node column ``2 et + i``; an element's pressures
+        ``2 et + 1`` (its middle column) and its outflow histories ``2 et + 2`` (its
+        last column). Sorting the unknowns by these keys (stably) gives a narrow band:
+        every equation couples an element with its upstream neighbour only.
+        """
+        mesh = self.mesh
+        keys = np.empty(self.n_full)
+        keys[: self.n_u] = np.repeat(np.arange(mesh.n_nodes) // (2 * mesh.n_r + 1), 2)
+        et = np.arange(mesh.n_elements) // mesh.n_r
+        keys[self.n_u: self.n_u + self.n_p] = np.repeat(2 * et + 1, 3)
+        keys[self.n_u + self.n_p:] = np.repeat(2 * et + 2, 9 * self.n_modes)
+        return keys[self.free]
+
+    def linear_solver(self, tol: float = 1e-9) -> LinearSolver:
+        """The checked sparse solver of the cover alone: SuperLU with COLAMD
+        (:mod:`rollnip.numerics.linear`; why not the band order of :meth:`station_keys`:
+        docs/cover.md). The coupled nip orders the cover's unknowns by station."""
+        return LinearSolver("superlu-colamd", tol=tol)
+
     def admissible(self, x: np.ndarray) -> bool:
+        """No inverted element in the deformed reference mesh."""
         return mesh_is_valid(self.mesh.nodes + self.displacement(x), self.mesh.elements)
 
     def initial_guess(self) -> np.ndarray:
-        """The unloaded state: u = 0, H = 0, pi = beta0 (so that sigma = 0 exactly)."""
+        """The unloaded state: u = 0, H = 0, pi = the law's unloaded pressure (sigma = 0
+        exactly; ``beta0`` for Christensen's law)."""
         z = np.zeros(self.n_full)
-        z[self.n_u: self.n_u + self.n_p: 3] = self.material.beta0
+        z[self.n_u: self.n_u + self.n_p: 3] = self._law.unloaded_pressure()
         z[self.fixed_dofs] = self.fixed_values
         return z[self.free]
 
@@ -719,12 +904,13 @@ class RollingCoverProblem:
 
     def result(self, x: np.ndarray, newton_result: NewtonResult,
                steps: tuple[NewtonResult, ...] = ()) -> RollingCoverResult:
+        """:class:`RollingCoverResult` of the state ``x`` (fields from :attr:`law`)."""
         mesh = self.mesh
         z = self.full(x)
         u = z[: self.n_u].reshape(-1, 2)
         pc = z[self.n_u: self.n_u + self.n_p].reshape(-1, 3)
-        F, sigma, H = (np.asarray(v) for v in _FIELDS(jnp.asarray(z), self._jdofs,
-                                                      *self._data[:6], self.params()))
+        F, sigma, _, H = (np.asarray(v) for v in _fields_function(self._law)(
+            jnp.asarray(z), self._jdofs, *self._data[:6], self.params()))
         C = np.swapaxes(F, -1, -2) @ F
         stretch = np.sqrt(np.linalg.eigvalsh(C))
         max_strain = float(np.max(np.abs(stretch - 1.0)))
@@ -740,33 +926,29 @@ class RollingCoverProblem:
         return RollingCoverResult(mesh, self.material, u, pc, H, sigma, sigma_local,
                                   self.gauss_points,
                                   mesh.stations.copy(), Xs + us, un, ut, vel, max_strain,
-                                  newton_result, steps)
+                                  newton_result, steps, self._law)
 
-    def quadrature_fields(self, x: np.ndarray, material: PronySeries | None = None
+    def quadrature_fields(self, x: np.ndarray, material: CoverLaw | PronySeries | None = None
                           ) -> dict[str, np.ndarray]:
         """Fields at the 3x3 Gauss points of every element (for output; numpy arrays).
 
         ``F (ne, 9, 2, 2)`` (``Fh``), ``cauchy (ne, 9, 2, 2)`` (``P Fh^T / det Fh``,
-        in-plane), ``history (ne, 9, K, 3)`` (local ``(tt, tR, RR)`` components, the
-        row march of the residual), ``Q (ne, 9, 2, 2)`` the local basis, ``pi (ne, 9)``,
-        ``points (ne, 9, 2)`` reference positions and ``weights (ne, 9)`` (Gauss weight
-        times the reference Jacobian determinant: ``sum weights = `` reference area).
-        ``material`` (same number of modes) replaces :attr:`material` for this call only
-        (a result of a parameter continuation that shares this problem).
+        in-plane), ``cauchy_zz (ne, 9)`` (``Pzz / det Fh - pi``), ``history (ne, 9, K, 3)``
+        (local ``(tt, tR, RR)`` components, the row march of the residual), ``Q (ne, 9, 2,
+        2)`` the local basis, ``pi (ne, 9)``, ``points (ne, 9, 2)`` reference positions and
+        ``weights (ne, 9)`` (Gauss weight times the reference Jacobian determinant: ``sum
+        weights = `` reference area). ``material`` (a law or PronySeries with the same
+        mode count) replaces :attr:`law` for this call only (a result of a parameter
+        continuation that shares this problem).
         """
-        m = self.material if material is None else _as_material(material)
-        if m.n_modes != self.n_modes:
-            raise InputError("material", f"need {self.n_modes} mode(s), got {m.n_modes}")
-        params = {"beta0": jnp.asarray(m.beta0), "betas": jnp.asarray(m.betas, dtype=float),
-                  "lams": jnp.asarray(m.times, dtype=float),
-                  "load": jnp.asarray(self.load, dtype=float)}
+        law = self._law if material is None else self._checked_law(material)
         z = self.full(x)
-        F, sigma, H = (np.asarray(v) for v in _FIELDS(jnp.asarray(z), self._jdofs,
-                                                      *self._data[:6], params))
+        F, sigma, szz, H = (np.asarray(v) for v in _fields_function(law)(
+            jnp.asarray(z), self._jdofs, *self._data[:6], self.params(law=law)))
         pc = z[self.n_u: self.n_u + self.n_p].reshape(-1, 3)
         psi = pressure_basis_physical(self.gauss_points, self.X, np)  # (ne, 9, 3)
         _, _, det, _ = map_to_physical(self.X, _SHAPE, _DSHAPE, np)
-        return {"F": F, "cauchy": sigma, "history": H, "Q": self.Q.copy(),
+        return {"F": F, "cauchy": sigma, "cauchy_zz": szz, "history": H, "Q": self.Q.copy(),
                 "pi": np.einsum("eqm,em->eq", psi, pc), "points": self.gauss_points.copy(),
                 "weights": _WQ * det}
 
@@ -782,29 +964,39 @@ class RollingCoverProblem:
         return out / cnt[:, None]
 
 
-def solve_rolling_cover(mesh: CoverMesh, material: PronySeries,
+def solve_rolling_cover(mesh: CoverMesh, law: CoverLaw | PronySeries,
                         pressure: LoadFunction | None = None,
                         shear: LoadFunction | None = None, *, load_steps: int = 1,
                         options: NewtonOptions | None = None,
                         x0: np.ndarray | None = None) -> RollingCoverResult:
     """Steady rolling cover under a prescribed surface pressure (and shear) profile.
 
-    ``material`` is dimensionless (moduli over ``beta0 + sum beta_k``, times
-    as ``De_k``; see :meth:`PronySeries.dimensionless`), ``pressure(s)`` and
-    ``shear(s)`` in the same stress unit as functions of the reference arc
-    length ``s`` from the nip (arrays in, arrays out). ``load_steps`` > 1
-    ramps the load linearly (Newton from the previous step). Never raises on
-    non-convergence: check ``result.converged``.
+    ``law`` is a :class:`~rollnip.cover.CoverLaw` or a :class:`PronySeries`
+    (Christensen's law), in its own stress scale (moduli over ``beta0 + sum beta_k``,
+    times as ``De_k``; see :meth:`PronySeries.dimensionless`,
+    :meth:`CoverLaw.dimensionless`); ``pressure(s)`` and ``shear(s)`` in that unit as
+    functions of the reference arc length ``s`` from the nip (arrays in, arrays out).
+    ``load_steps`` > 1 ramps the load linearly (Newton from the previous step).
+    Newton uses the checked solver of :meth:`RollingCoverProblem.linear_solver`. Never
+    raises on non-convergence: check ``result.converged``.
+
+    >>> import numpy as np
+    >>> from rollnip.cover import NeoHookean, cover_mesh
+    >>> res = solve_rolling_cover(cover_mesh(0.05, 8, 1, extent=0.3), NeoHookean(1.0),
+    ...                           lambda s: 1e-3 * np.exp(-(s / 0.05) ** 2))
+    >>> res.converged, bool(res.surface_normal_displacement.min() < 0)
+    (True, True)
     """
     if load_steps < 1:
         raise InputError("load_steps", f"must be >= 1, got {load_steps}")
-    prob = RollingCoverProblem(mesh, material, pressure, shear)
+    prob = RollingCoverProblem(mesh, law, pressure, shear)
     x = prob.initial_guess() if x0 is None else np.asarray(x0, dtype=float)
     steps: list[NewtonResult] = []
     res: NewtonResult | None = None
     for i in range(1, load_steps + 1):
         prob.load = i / load_steps
-        res = newton(prob.residual, prob.jacobian, x, options, admissible=prob.admissible)
+        res = newton(prob.residual, prob.jacobian, x, options, admissible=prob.admissible,
+                     linear_solver=prob.linear_solver(), norm=vector_norm)
         steps.append(res)
         if not res.converged:
             break

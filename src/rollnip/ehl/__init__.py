@@ -5,7 +5,10 @@
   (:class:`NipMesh`, :func:`nip_mesh_spec`).
 * :mod:`._liquid`: the liquid with roll-A nodes sliding above the cover's nodes.
 * :mod:`._solve`: :func:`solve_nip`, :func:`trace_nip` (continuation in H0),
-  the frozen :class:`NipResult` / :class:`NipTrace`.
+  :func:`trace_parameter` (in Es, ratio, De), :func:`resume_nip`, the cover law
+  (:func:`make_law`: Christensen's from ratio/De/modes, or any
+  :class:`rollnip.cover.CoverLaw` through ``law=``), the frozen
+  :class:`NipResult` / :class:`NipTrace`.
 * :mod:`._load`: :func:`solve_for_load` (prescribed load, H0 an extra unknown).
 
 Importing this package imports JAX (through :mod:`rollnip.fem` and
@@ -22,6 +25,7 @@ from ._solve import (
     PARAMETER_GROUPS,
     NipResult,
     NipTrace,
+    make_law,
     make_material,
     newton_at,
     resume_nip,
@@ -31,6 +35,6 @@ from ._solve import (
 )
 
 __all__ = ["DEFAULT_NEWTON", "MESH_PRESETS", "CoupledNipProblem", "LoadedNip", "NipMesh",
-           "NipResult", "NipTrace", "load_and_gradient", "make_material", "newton_at",
+           "NipResult", "NipTrace", "load_and_gradient", "make_law", "make_material", "newton_at",
            "nip_mesh_spec", "resume_nip", "solve_for_load", "solve_nip", "trace_nip",
            "trace_parameter", "PARAMETER_GROUPS"]

@@ -1,4 +1,4 @@
-r"""The monolithic elastohydrodynamic nip: liquid (Navier-Stokes) + rolling cover (Christensen).
+r"""The monolithic elastohydrodynamic nip: liquid (Navier-Stokes) + rolling cover (any law).
 
 docs/physics.md, section 3. One unknown vector ``y = [u_L | x_c]``:
 
@@ -9,8 +9,10 @@ docs/physics.md, section 3. One unknown vector ``y = [u_L | x_c]``:
 * ``x_c``: the free dofs of the :class:`~rollnip.cover.RollingCoverProblem`
   (displacement, solid pressure ``pi``, outflow histories of every mode).
 
-Scales: lengths R, velocity V_B, liquid stress mu V / R, cover stress
-beta0 + sum beta_k; cover stress = Es x liquid stress.
+Scales: lengths R, velocity V_B, liquid stress mu V / R, cover stress in the
+cover law's stress scale G_scale (``beta0 + sum beta_k`` for Christensen's law,
+``mu`` neo-Hookean, ``2 (c10 + c01)`` Mooney-Rivlin: :mod:`rollnip.cover._laws`);
+cover stress = Es x liquid stress, ``Es = mu V / (G_scale R)``.
 
 Frame (liquid): roll A's centre fixed at ``(0, 1)``, roll B's at
 ``(0, -1 - 2 H0)``; the cover's reference sector (centre at the origin) is
@@ -46,11 +48,15 @@ extra unknowns, no zero diagonal block. The traction is recovered as
 The two fixed end nodes of the cover surface (``u = 0`` at the sector ends)
 take their share of the load as a support reaction.
 
-Jacobian: exact, sparse: liquid Jacobian and shape Jacobian
-(``NavierStokesProblem.shape_jacobian``, through the spine map), cover
-Jacobian (JAX ``jacfwd`` of the element residual with its histories), the
-constant ``M`` and ``D``. ``dF/dH0`` is the shape Jacobian times the rigid
-shift ``(0, -2)`` of roll B's nodes.
+Jacobian: exact, sparse, assembled in one pass (:meth:`CoupledNipProblem.residual_and_jacobian`)
+from the liquid's element Jacobians (hand-coded Q2/P1, checked against ``jacfwd``),
+its shape Jacobian (6 JVPs per element through the spine map), the cover's element
+Jacobians with their histories (for Christensen's law the hand-written chain rule of
+``rollnip.cover._rolling._element_residual_and_jacobian``, checked against ``jacfwd``
+of the same residual; for any other law ``jacfwd``), and the constant ``M`` and
+``D``. ``dF/dH0`` is the shape Jacobian times the rigid shift ``(0, -2)`` of roll
+B's nodes. Linear solves: :meth:`CoupledNipProblem.linear_solver`
+(:mod:`rollnip.numerics.linear`, station order). Measurements: docs/ehl.md.
 """
 
 from __future__ import annotations
@@ -64,10 +70,10 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .._errors import InputError
-from ..cover import PronySeries, RollingCoverProblem, cover_mesh
+from ..cover import CoverLaw, PronySeries, RollingCoverProblem, as_law, cover_mesh
 from ..fem import FlowOptions, GapMesh, gauss_legendre, lagrange_1d, nip_stations
 from ..fem._assembly import ScatterMap, assemble_vector, build_scatter
-from ..fem._linear import vector_norm
+from ..numerics.linear import LinearSolver
 from ._liquid import SlidingGapProblem
 
 __all__ = ["CoupledNipProblem", "NipMesh", "MESH_PRESETS", "nip_mesh_spec", "band_permutation",
@@ -134,31 +140,9 @@ def nip_mesh_spec(mesh: str | tuple[int, int, int] = "default", extent: float = 
 
 
 def cover_element_pattern(cover: RollingCoverProblem) -> np.ndarray:
-    """Structurally non-zero entries ``(ne, nr, nd)`` of the cover's element Jacobians.
-
-    Rows ``[r_u (18) | r_p (3) | r_h (9K)]``, columns ``[u (18) | pi (3) | H_out (9K) |
-    u_up (18) | H_up (9K)]`` (:func:`rollnip.cover._rolling._unpack`): ``r_p`` depends
-    on ``u`` only, ``r_u`` not on ``H_out``, ``r_h = H_out - H_3rd(u, u_up, H_up)`` on
-    ``H_out`` and ``H_up`` component by component (the exact update is diagonal in the
-    mode and the component); entry elements have no upstream element. Material
-    independent (the pattern survives a change of De or of the modes' weights).
-    """
-    K = cover.n_modes
-    nh = 9 * K
-    o_h, o_uup, o_hup = 21, 21 + nh, 39 + nh
-    nr, nd = 21 + nh, 39 + 2 * nh
-    m = np.zeros((nr, nd), dtype=bool)
-    m[:18, :21] = True
-    m[:18, o_uup:] = True
-    m[18:21, :18] = True
-    m[21:, :18] = True
-    m[21:, o_uup:o_hup] = True
-    eye = np.eye(nh, dtype=bool)
-    m[21:, o_h:o_uup] = eye
-    m[21:, o_hup:] = eye
-    out = np.broadcast_to(m, (cover.mesh.n_elements, nr, nd)).copy()
-    out[cover.entry > 0, :, o_uup:] = False
-    return out
+    """Structurally non-zero entries ``(ne, nr, nd)`` of the cover's element Jacobians
+    (:meth:`RollingCoverProblem.element_pattern`, which depends on the law's history)."""
+    return cover.element_pattern()
 
 
 def band_permutation(keys: np.ndarray) -> np.ndarray:
@@ -169,14 +153,38 @@ def band_permutation(keys: np.ndarray) -> np.ndarray:
 class CoupledNipProblem:
     """Discrete coupled nip: residual, exact Jacobian, ``dF/dH0``, admissibility, outputs.
 
-    ``material``: dimensionless :class:`PronySeries` (``from_ratio(ratio, De)``;
-    ``De = inf`` is Christensen's elastic limit), ``es`` the elasticity number
-    ``mu V / ((beta0 + sum beta_k) R)`` (``es = 0``: the cover is not loaded,
-    i.e. a rigid roll B moving with the cover's discrete material velocity).
+    Parameters
+    ----------
+    mesh:
+        The shared stations and element counts (:func:`nip_mesh_spec`).
+    thickness:
+        Cover thickness L/R, in (0, 0.5).
+    material:
+        The cover's law in its own stress scale: a :class:`~rollnip.cover.CoverLaw`
+        (e.g. ``MooneyRivlin(c10, c01).dimensionless()``) or a dimensionless
+        :class:`PronySeries` (Christensen's law, ``from_ratio(ratio, De)``; ``De = inf``
+        is its elastic limit).
+    es:
+        Elasticity number ``mu V / (G_scale R)``, ``G_scale`` the law's stress scale
+        (``beta0 + sum beta_k`` for Christensen's law, docs/cover.md); ``es = 0``: the
+        cover is not loaded (a rigid roll B moving with the cover's discrete material
+        velocity).
+    re, speed_ratio:
+        Reynolds number and S = V_A / V_B.
+
+    The unknowns are ``y = [u_liquid (n_liquid) | x_cover (n_cover)]`` (:meth:`split`);
+    ``h0`` (H0/R) is an argument of every method, so a trace in H0 reuses one problem.
+
+    >>> from rollnip.cover import NeoHookean
+    >>> problem = CoupledNipProblem(nip_mesh_spec((8, 1, 1)), 0.05, NeoHookean(1.0), 1e-4)
+    >>> problem.n == problem.n_liquid + problem.n_cover
+    True
+    >>> bool(abs(problem.residual(problem.initial_state(), 3e-3)).max() > 0)  # roll A moves
+    True
     """
 
-    def __init__(self, mesh: NipMesh, thickness: float, material: PronySeries, es: float, *,
-                 re: float = 0.0, speed_ratio: float = 1.0) -> None:
+    def __init__(self, mesh: NipMesh, thickness: float, material: CoverLaw | PronySeries,
+                 es: float, *, re: float = 0.0, speed_ratio: float = 1.0) -> None:
         if not (np.isfinite(es) and es >= 0.0):
             raise InputError("es", f"the elasticity number must be >= 0 and finite, got {es}")
         if not (np.isfinite(speed_ratio) and speed_ratio >= 0.0):
@@ -185,64 +193,92 @@ class CoupledNipProblem:
             raise InputError("thickness", f"L/R must be in (0, 0.5), got {thickness}")
         self.spec = mesh
         self.thickness = float(thickness)
-        self.material = material
         self.es = float(es)
         self.re = float(re)
         self.speed_ratio = float(speed_ratio)
         x = mesh.stations
         self.stations = x
-        ncol = x.size
-        self.n_columns = ncol
+        n_columns = x.size
+        self.n_columns = n_columns
 
         # cover: reference sector with the liquid's stations (surface node k = column k)
-        cm = cover_mesh(thickness, n_r=mesh.n_r, x_stations=x)
-        self.cover = RollingCoverProblem(cm, material)
-        self.X_surface = cm.nodes[cm.surface_nodes]  # (ncol, 2), cover frame
+        sector = cover_mesh(thickness, n_r=mesh.n_r, x_stations=x)
+        self.cover = RollingCoverProblem(sector, as_law(material))
+        self.X_surface = sector.nodes[sector.surface_nodes]  # (n_columns, 2), cover frame
         # liquid: roll A fixed (centre (0, 1)); built on a valid (open) B boundary,
         # evaluated later on any deformed boundary through nodes_for
-        bottom0 = self._bottom(np.zeros((ncol, 2)), 0.05)
+        bottom0 = self._bottom(np.zeros((n_columns, 2)), 0.05)
         s = np.linspace(0.0, 1.0, 2 * mesh.n_y + 1)
-        gm = GapMesh(mesh.n_x, mesh.n_y, bottom0, SlidingGapProblem.top_for(bottom0), s)
-        self.liquid = SlidingGapProblem(gm, speed_ratio, FlowOptions(re=re))
-        lq = self.liquid
-        self.n_liquid = lq.n_dofs
+        gap = GapMesh(mesh.n_x, mesh.n_y, bottom0, SlidingGapProblem.top_for(bottom0), s)
+        self.liquid = SlidingGapProblem(gap, speed_ratio, FlowOptions(re=re))
+        liquid = self.liquid
+        self.n_liquid = liquid.n_dofs
         self.n_cover = self.cover.n_free
         self.n = self.n_liquid + self.n_cover
 
         # interface index maps
-        self.b_dofs = lq.velocity_dofs[gm.roll_b_nodes].reshape(-1)  # (2 ncol,) liquid rows
-        sdofs = self.cover.surface_u_dofs.reshape(-1)  # full cover numbering
-        self.s_free = self.cover.free_map[sdofs]  # (2 ncol,) free cover index or -1
+        n_b = 2 * n_columns
+        self.b_dofs = liquid.velocity_dofs[gap.roll_b_nodes].reshape(-1)  # (2 ncol,) rows
+        surface_dofs = self.cover.surface_u_dofs.reshape(-1)  # full cover numbering
+        self.s_free = self.cover.free_map[surface_dofs]  # (2 ncol,) free cover index or -1
         keep = self.s_free >= 0
-        self._P = sp.csr_matrix((np.ones(int(keep.sum())), (np.flatnonzero(keep),
-                                 self.s_free[keep])), shape=(2 * ncol, self.n_cover))
-        self._EB = sp.csr_matrix((np.ones(2 * ncol), (np.arange(2 * ncol), self.b_dofs)),
-                                 shape=(2 * ncol, self.n_liquid))
+        #: free cover dofs -> surface node displacements ``(2 ncol, n_cover)`` (``P`` in
+        #: docs/ehl.md; the two fixed end nodes drop out)
+        self.surface_map = sp.csr_matrix(
+            (np.ones(int(keep.sum())), (np.flatnonzero(keep), self.s_free[keep])),
+            shape=(n_b, self.n_cover))
+        self._roll_b_rows = sp.csr_matrix((np.ones(n_b), (np.arange(n_b), self.b_dofs)),
+                                          shape=(n_b, self.n_liquid))  # E_B
         mask = np.ones(self.n_liquid)
         mask[self.b_dofs] = 0.0
-        self._off_b = sp.diags(mask)
-        self._M, self._D = self._interface_matrices()
-        self._Mk = sp.kron(self._M, sp.eye(2), format="csr")
-        self._Dk = sp.kron(self._D, sp.eye(2), format="csr")
-        self._constraint_rows_L = (self._EB.T @ self._Mk @ self._EB).tocsr()
-        self._constraint_rows_c = (-(self._EB.T @ self._Dk @ self._P)).tocsr()
-        self._shift_dir = np.tile([0.0, -2.0], ncol)  # d bottom / d H0
+        self._off_roll_b = sp.diags(mask)
+        #: ``M_ab = int N_a N_b dS`` and ``D_ab = int N_a dN_b/dxi dxi`` over the surface
+        #: nodes (scalar, ``(n_columns, n_columns)``): the weak no-slip ``M v_B = D x_s``
+        self.interface_mass, self.interface_tangent = self._interface_matrices()
+        self._mass_xy = sp.kron(self.interface_mass, sp.eye(2), format="csr")
+        self._tangent_xy = sp.kron(self.interface_tangent, sp.eye(2), format="csr")
+        self._constraint_liquid = (self._roll_b_rows.T @ self._mass_xy
+                                   @ self._roll_b_rows).tocsr()
+        self._constraint_cover = (-(self._roll_b_rows.T @ self._tangent_xy
+                                    @ self.surface_map)).tocsr()
+        self._dbottom_dh0 = np.tile([0.0, -2.0], n_columns)  # a change of H0 shifts roll B
         self.perm = band_permutation(self._station_keys())
         self.timings: dict[str, float] = {}
         self._scatter: Any = None
-        self._csc: Any = None
+        self._solvers: dict[float, LinearSolver] = {}
         self._last_shape: tuple[bytes, Any] = (b"", None)
 
+    # ------------------------------------------------------------------ the cover's law
+    @property
+    def law(self) -> CoverLaw:
+        """The cover's :class:`~rollnip.cover.CoverLaw` (settable: same class, same modes)."""
+        return self.cover.law
+
+    @law.setter
+    def law(self, law: CoverLaw | PronySeries) -> None:
+        self.cover.law = law
+
+    @property
+    def material(self) -> PronySeries | None:
+        """Christensen's :class:`PronySeries` of the cover (None for another law)."""
+        return self.cover.material
+
+    @material.setter
+    def material(self, material: CoverLaw | PronySeries) -> None:
+        self.cover.law = material
+
     # ------------------------------------------------------------------ geometry
-    def _bottom(self, us: np.ndarray, h0: float) -> np.ndarray:
-        return self.X_surface + us + np.array([0.0, -1.0 - 2.0 * h0])
+    def _bottom(self, u_surface: np.ndarray, h0: float) -> np.ndarray:
+        return self.X_surface + u_surface + np.array([0.0, -1.0 - 2.0 * h0])
 
     def split(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(u_liquid, x_cover)`` views of the coupled state ``y``."""
         y = np.asarray(y, dtype=float)
         return y[: self.n_liquid], y[self.n_liquid:]
 
-    def surface_displacement(self, xc: np.ndarray) -> np.ndarray:
-        return self.cover.full(xc)[self.cover.surface_u_dofs]
+    def surface_displacement(self, x_cover: np.ndarray) -> np.ndarray:
+        """Displacements ``(n_columns, 2)`` of the cover's surface nodes."""
+        return self.cover.full(x_cover)[self.cover.surface_u_dofs]
 
     def bottom(self, y: np.ndarray, h0: float) -> np.ndarray:
         """Roll B boundary nodes of the liquid mesh (deformed cover surface, liquid frame)."""
@@ -253,47 +289,45 @@ class CoupledNipProblem:
         g, w = gauss_legendre(3)
         N, dN = lagrange_1d(g)  # (3 gauss, 3 nodes)
         s = self.cover.mesh.stations
-        n_e = (s.size - 1) // 2
-        idx = 2 * np.arange(n_e)[:, None] + np.arange(3)  # (n_e, 3) columns
-        dsdxi = s[idx] @ dN.T  # (n_e, 3 gauss)
-        Me = np.einsum("g,eg,ga,gb->eab", w, dsdxi, N, N)
-        De = np.broadcast_to(np.einsum("g,ga,gb->ab", w, N, dN), Me.shape)
-        rows = np.broadcast_to(idx[:, :, None], Me.shape).reshape(-1)
-        cols = np.broadcast_to(idx[:, None, :], Me.shape).reshape(-1)
+        n_edges = (s.size - 1) // 2
+        idx = 2 * np.arange(n_edges)[:, None] + np.arange(3)  # (n_edges, 3) columns
+        dsdxi = s[idx] @ dN.T  # (n_edges, 3 gauss)
+        mass_e = np.einsum("g,eg,ga,gb->eab", w, dsdxi, N, N)
+        tangent_e = np.broadcast_to(np.einsum("g,ga,gb->ab", w, N, dN), mass_e.shape)
+        rows = np.broadcast_to(idx[:, :, None], mass_e.shape).reshape(-1)
+        cols = np.broadcast_to(idx[:, None, :], mass_e.shape).reshape(-1)
         shape = (s.size, s.size)
-        M = sp.csr_matrix((Me.reshape(-1), (rows, cols)), shape=shape)
-        D = sp.csr_matrix((np.asarray(De).reshape(-1), (rows, cols)), shape=shape)
-        return M, D
+        mass = sp.csr_matrix((mass_e.reshape(-1), (rows, cols)), shape=shape)
+        tangent = sp.csr_matrix((np.asarray(tangent_e).reshape(-1), (rows, cols)), shape=shape)
+        return mass, tangent
 
     def _station_keys(self) -> np.ndarray:
         """Station (column) of every unknown, for the band ordering of the linear solver."""
-        lq, gm = self.liquid, self.liquid.mesh
-        key_l = np.empty(self.n_liquid)
-        key_l[lq.velocity_dofs.reshape(-1)] = np.repeat(np.arange(gm.n_nodes) // gm.n_rows, 2)
-        key_l[lq.pressure_dofs.reshape(-1)] = np.repeat(2 * (np.arange(gm.n_elements)
-                                                            // gm.n_y) + 1, 3)
-        cov, cm = self.cover, self.cover.mesh
-        key_full = np.empty(cov.n_full)
-        key_full[: cov.n_u] = np.repeat(np.arange(cm.n_nodes) // (2 * cm.n_r + 1), 2)
-        et = np.arange(cm.n_elements) // cm.n_r
-        key_full[cov.n_u: cov.n_u + cov.n_p] = np.repeat(2 * et + 1, 3)
-        key_full[cov.n_u + cov.n_p:] = np.repeat(2 * et + 2, 9 * cov.n_modes)
+        liquid, gap = self.liquid, self.liquid.mesh
+        key_liquid = np.empty(self.n_liquid)
+        key_liquid[liquid.velocity_dofs.reshape(-1)] = np.repeat(
+            np.arange(gap.n_nodes) // gap.n_rows, 2)
+        key_liquid[liquid.pressure_dofs.reshape(-1)] = np.repeat(
+            2 * (np.arange(gap.n_elements) // gap.n_y) + 1, 3)
         # small offsets keep liquid before cover within a column (any fixed tie-break works)
-        return np.concatenate([key_l, key_full[cov.free] + 0.5])
+        return np.concatenate([key_liquid, self.cover.station_keys() + 0.5])
 
     # ------------------------------------------------------------------ state
     def initial_state(self) -> np.ndarray:
-        """Liquid at rest except roll A, cover unloaded (u = 0, pi = beta0, H = 0)."""
+        """Liquid at rest except roll A, cover unloaded (u = 0, H = 0, pi = the law's
+        unloaded pressure, ``beta0`` for Christensen's law)."""
         return np.concatenate([self.liquid.initial_state(), self.cover.initial_guess()])
 
     # ------------------------------------------------------------------ equations
     def residual(self, y: np.ndarray, h0: float) -> np.ndarray:
-        uL, xc = self.split(y)
-        us = self.surface_displacement(xc)
-        bottom = self._bottom(us, h0)
-        rL = self.liquid.residual(uL, bottom)
-        rL, rc = self._couple_residuals(rL, self.cover.residual(xc), uL, us)
-        return np.concatenate([rL, rc])
+        """Coupled residual ``(n,)`` at the state ``y`` and gap ``h0`` (docs/ehl.md rows)."""
+        u_liquid, x_cover = self.split(y)
+        u_surface = self.surface_displacement(x_cover)
+        bottom = self._bottom(u_surface, h0)
+        r_liquid = self.liquid.residual(u_liquid, bottom)
+        r_liquid, r_cover = self._couple_residuals(r_liquid, self.cover.residual(x_cover),
+                                                   u_liquid, u_surface)
+        return np.concatenate([r_liquid, r_cover])
 
     def residual_and_jacobian(self, y: np.ndarray, h0: float) -> tuple[np.ndarray, Any]:
         """Residual and exact Jacobian (CSR), assembled in one pass from element arrays.
@@ -304,43 +338,50 @@ class CoupledNipProblem:
         the cover's surface rows with weight ``Es``, shape columns to the cover's
         surface dofs. Same matrix as :meth:`residual_and_jacobian_blocks` (the
         readable block formula, checked against it in the tests), without the
-        sparse products.
+        sparse products. Adds ``element_arrays`` and ``assembly`` seconds to
+        :attr:`timings`.
         """
         t0 = time.perf_counter()
-        uL, xc = self.split(y)
-        us = self.surface_displacement(xc)
-        bottom = self._bottom(us, h0)
-        lq, cov = self.liquid, self.cover
-        rL, kv, kb = lq.residual_and_element_jacobians(uL, bottom)
-        ks = lq.shape_element_jacobians(uL, bottom)
-        self._last_shape = (self._state_key(uL, bottom), ks)  # dF/dH0 at this point reuses it
-        d_vals = lq.shape_dirichlet(bottom)[2]
-        rc_e, kc = cov.element_arrays(xc)
+        u_liquid, x_cover = self.split(y)
+        u_surface = self.surface_displacement(x_cover)
+        bottom = self._bottom(u_surface, h0)
+        liquid, cover = self.liquid, self.cover
+        r_liquid, k_volume, k_edge = liquid.residual_and_element_jacobians(u_liquid, bottom)
+        k_shape = liquid.shape_element_jacobians(u_liquid, bottom)
+        # dF/dH0 at this point reuses the shape matrices
+        self._last_shape = (self._state_key(u_liquid, bottom), k_shape)
+        roll_a_shape_values = liquid.shape_dirichlet(bottom)[2]
+        r_cover_e, k_cover = cover.element_arrays(x_cover)
         t1 = time.perf_counter()
-        rc = assemble_vector(rc_e, cov.rows, cov.n_free)
-        rL, rc = self._couple_residuals(rL, rc, uL, us)
-        scatter, b_rows, extra = self._coupled_scatter()
-        w = np.where(b_rows, self.es, 1.0)[:, :, None]
-        nv = kv.shape[0]
-        J = scatter.assemble([kv * w[:nv], kb * w[nv:], ks * w, kc],
-                             np.concatenate([extra[0], d_vals, extra[1]]))
+        r_cover = assemble_vector(r_cover_e, cover.rows, cover.n_free)
+        r_liquid, r_cover = self._couple_residuals(r_liquid, r_cover, u_liquid, u_surface)
+        scatter, on_roll_b, constant_values = self._coupled_scatter()
+        weight = np.where(on_roll_b, self.es, 1.0)[:, :, None]
+        n_volume = k_volume.shape[0]
+        J = scatter.assemble([k_volume * weight[:n_volume], k_edge * weight[n_volume:],
+                              k_shape * weight, k_cover],
+                             np.concatenate([constant_values[0], roll_a_shape_values,
+                                             constant_values[1]]))
         t2 = time.perf_counter()
         self.timings["element_arrays"] = self.timings.get("element_arrays", 0.0) + t1 - t0
         self.timings["assembly"] = self.timings.get("assembly", 0.0) + t2 - t1
-        return np.concatenate([rL, rc]), J
+        return np.concatenate([r_liquid, r_cover]), J
 
     @staticmethod
-    def _state_key(uL: np.ndarray, bottom: np.ndarray) -> bytes:
-        return np.asarray(uL, dtype=float).tobytes() + np.asarray(bottom, dtype=float).tobytes()
+    def _state_key(u_liquid: np.ndarray, bottom: np.ndarray) -> bytes:
+        return (np.asarray(u_liquid, dtype=float).tobytes()
+                + np.asarray(bottom, dtype=float).tobytes())
 
-    def _couple_residuals(self, rL: np.ndarray, rc: np.ndarray, uL: np.ndarray,
-                          us: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _couple_residuals(self, r_liquid: np.ndarray, r_cover: np.ndarray,
+                          u_liquid: np.ndarray, u_surface: np.ndarray
+                          ) -> tuple[np.ndarray, np.ndarray]:
         """Cover rows ``+= Es r_B``; roll B's liquid rows ``:= M v_B - D x_s`` (in place)."""
         keep = self.s_free >= 0
-        np.add.at(rc, self.s_free[keep], self.es * rL[self.b_dofs][keep])
-        xs = (self.X_surface + us).reshape(-1)
-        rL[self.b_dofs] = self._Mk @ uL[self.b_dofs] - self._Dk @ xs
-        return rL, rc
+        np.add.at(r_cover, self.s_free[keep], self.es * r_liquid[self.b_dofs][keep])
+        x_surface = (self.X_surface + u_surface).reshape(-1)
+        r_liquid[self.b_dofs] = (self._mass_xy @ u_liquid[self.b_dofs]
+                                 - self._tangent_xy @ x_surface)
+        return r_liquid, r_cover
 
     def _coupled_scatter(self) -> tuple[ScatterMap, np.ndarray, tuple[np.ndarray, np.ndarray]]:
         """Scatter map of the coupled matrix (built once), the liquid element rows that
@@ -348,21 +389,21 @@ class CoupledNipProblem:
         (Dirichlet identity, interface constraint rows)."""
         if self._scatter is not None:
             return self._scatter
-        lq, cov, nL = self.liquid, self.cover, self.n_liquid
+        liquid, cover, n_liquid = self.liquid, self.cover, self.n_liquid
 
         def shifted(idx: np.ndarray) -> np.ndarray:
-            return np.where(idx >= 0, nL + idx, -1)
+            return np.where(idx >= 0, n_liquid + idx, -1)
 
-        row_map = np.arange(nL)
+        row_map = np.arange(n_liquid)
         row_map[self.b_dofs] = shifted(self.s_free)  # roll B's rows load the cover
-        lrows = np.concatenate([lq.rows, lq.rows[lq.edge_elements]])
-        is_b = np.zeros(nL, dtype=bool)
+        liquid_rows = np.concatenate([liquid.rows, liquid.rows[liquid.edge_elements]])
+        is_b = np.zeros(n_liquid, dtype=bool)
         is_b[self.b_dofs] = True
-        b_rows = (lrows >= 0) & is_b[np.maximum(lrows, 0)]
-        lrows = np.where(lrows >= 0, row_map[np.maximum(lrows, 0)], -1)
-        lcols = np.concatenate([lq.dofs, lq.dofs[lq.edge_elements]])
-        scols = shifted(self.s_free[lq.shape_columns])
-        crows, ccols = shifted(cov.rows), shifted(cov.cols)
+        on_roll_b = (liquid_rows >= 0) & is_b[np.maximum(liquid_rows, 0)]
+        liquid_rows = np.where(liquid_rows >= 0, row_map[np.maximum(liquid_rows, 0)], -1)
+        liquid_cols = np.concatenate([liquid.dofs, liquid.dofs[liquid.edge_elements]])
+        shape_cols = shifted(self.s_free[liquid.shape_columns])
+        cover_rows, cover_cols = shifted(cover.rows), shifted(cover.cols)
 
         def coo(r: np.ndarray, c: np.ndarray, keep: np.ndarray | None = None
                 ) -> tuple[np.ndarray, np.ndarray]:
@@ -371,168 +412,124 @@ class CoupledNipProblem:
             if keep is not None:  # structural zeros of the element matrices: dropped
                 rr = np.where(keep, rr, -1)
             return rr.reshape(-1), np.broadcast_to(c[:, None, :], shape).reshape(-1)
-        nv = lq.dofs.shape[0]
+        n_volume = liquid.dofs.shape[0]
         # SuperLU factorises explicit zeros too: keep the liquid's zero pressure-pressure
         # blocks and the cover's zero blocks out of the pattern
         no_pp = np.ones((21, 21), dtype=bool)
         no_pp[18:, 18:] = False
-        blocks = [coo(lrows[:nv], lcols[:nv], no_pp), coo(lrows[nv:], lcols[nv:], no_pp),
-                  coo(lrows, scols), coo(crows, ccols, cover_element_pattern(cov))]
-        d_rows, d_bcols, _ = lq.shape_dirichlet()
-        con = sp.hstack([self._constraint_rows_L, self._constraint_rows_c]).tocoo()
-        extra_r = np.concatenate([lq.dirichlet, d_rows, con.row])
-        extra_c = np.concatenate([lq.dirichlet, shifted(self.s_free[d_bcols]), con.col])
+        blocks = [coo(liquid_rows[:n_volume], liquid_cols[:n_volume], no_pp),
+                  coo(liquid_rows[n_volume:], liquid_cols[n_volume:], no_pp),
+                  coo(liquid_rows, shape_cols),
+                  coo(cover_rows, cover_cols, cover.element_pattern())]
+        a_rows, a_cols, _ = liquid.shape_dirichlet()
+        constraint = sp.hstack([self._constraint_liquid, self._constraint_cover]).tocoo()
+        extra_rows = np.concatenate([liquid.dirichlet, a_rows, constraint.row])
+        extra_cols = np.concatenate([liquid.dirichlet, shifted(self.s_free[a_cols]),
+                                     constraint.col])
         rows = np.concatenate([b[0] for b in blocks])
         cols = np.concatenate([b[1] for b in blocks])
-        scatter = build_scatter(rows[:, None], cols[:, None], (self.n, self.n), extra_r, extra_c)
-        self._scatter = (scatter, b_rows, (np.ones(lq.dirichlet.size), con.data))
+        scatter = build_scatter(rows[:, None], cols[:, None], (self.n, self.n), extra_rows,
+                                extra_cols)
+        self._scatter = (scatter, on_roll_b, (np.ones(liquid.dirichlet.size), constraint.data))
         return self._scatter
 
     def residual_and_jacobian_blocks(self, y: np.ndarray, h0: float
                                      ) -> tuple[np.ndarray, Any]:
         """Reference: the coupled Jacobian from the liquid, shape and cover matrices by
         the block formula of docs/ehl.md (sparse products and ``bmat``)."""
-        uL, xc = self.split(y)
-        us = self.surface_displacement(xc)
-        bottom = self._bottom(us, h0)
-        rL, JL = self.liquid.residual_and_jacobian(uL, bottom)
-        SL = self.liquid.shape_jacobian(uL, bottom)  # (nL, 2 ncol)
-        rc, Jc = self.cover.residual_and_jacobian(xc)
-        rL, rc = self._couple_residuals(rL, rc, uL, us)
-        P, EB = self._P, self._EB
-        SLP = SL @ P
-        J_LL = self._off_b @ JL + self._constraint_rows_L
-        J_Lc = self._off_b @ SLP + self._constraint_rows_c
-        J_cL = self.es * (P.T @ (EB @ JL))
-        J_cc = Jc + self.es * (P.T @ (EB @ SLP))
-        J = sp.bmat([[J_LL, J_Lc], [J_cL, J_cc]], format="csr")
-        return np.concatenate([rL, rc]), J
+        u_liquid, x_cover = self.split(y)
+        u_surface = self.surface_displacement(x_cover)
+        bottom = self._bottom(u_surface, h0)
+        r_liquid, jac_liquid = self.liquid.residual_and_jacobian(u_liquid, bottom)
+        shape_liquid = self.liquid.shape_jacobian(u_liquid, bottom)  # (n_liquid, 2 ncol)
+        r_cover, jac_cover = self.cover.residual_and_jacobian(x_cover)
+        r_liquid, r_cover = self._couple_residuals(r_liquid, r_cover, u_liquid, u_surface)
+        P, E_B = self.surface_map, self._roll_b_rows
+        shape_cover = shape_liquid @ P  # liquid rows w.r.t. the cover's free dofs
+        blocks = [[self._off_roll_b @ jac_liquid + self._constraint_liquid,
+                   self._off_roll_b @ shape_cover + self._constraint_cover],
+                  [self.es * (P.T @ (E_B @ jac_liquid)),
+                   jac_cover + self.es * (P.T @ (E_B @ shape_cover))]]
+        return np.concatenate([r_liquid, r_cover]), sp.bmat(blocks, format="csr")
 
     def jacobian(self, y: np.ndarray, h0: float) -> Any:
+        """Exact Jacobian (CSR) of :meth:`residual`."""
         return self.residual_and_jacobian(y, h0)[1]
 
     def dF_dh0(self, y: np.ndarray, h0: float) -> np.ndarray:
         """``dF/dH0`` at fixed y: the shape sensitivity to the rigid shift (0, -2) of roll B."""
-        uL, xc = self.split(y)
-        bottom = self._bottom(self.surface_displacement(xc), h0)
+        u_liquid, x_cover = self.split(y)
+        bottom = self._bottom(self.surface_displacement(x_cover), h0)
         key, mats = self._last_shape
-        d = self.liquid.shape_derivative(uL, self._shift_dir, bottom,
-                                         mats if key == self._state_key(uL, bottom) else None)
-        fc = np.zeros(self.n_cover)
+        d = self.liquid.shape_derivative(
+            u_liquid, self._dbottom_dh0, bottom,
+            mats if key == self._state_key(u_liquid, bottom) else None)
+        d_cover = np.zeros(self.n_cover)
         keep = self.s_free >= 0
-        np.add.at(fc, self.s_free[keep], self.es * d[self.b_dofs][keep])
+        np.add.at(d_cover, self.s_free[keep], self.es * d[self.b_dofs][keep])
         d[self.b_dofs] = 0.0
-        return np.concatenate([d, fc])
+        return np.concatenate([d, d_cover])
+
+    def dF_des(self, y: np.ndarray, h0: float) -> np.ndarray:
+        """``dF/dEs`` at fixed y: ``[0; P^T r_B]``, the liquid's reaction on the cover rows."""
+        u_liquid, x_cover = self.split(y)
+        r_liquid = self.liquid.residual(u_liquid, self._bottom(
+            self.surface_displacement(x_cover), h0))
+        out = np.zeros(self.n)
+        keep = self.s_free >= 0
+        np.add.at(out, self.n_liquid + self.s_free[keep], r_liquid[self.b_dofs][keep])
+        return out
 
     def admissible(self, y: np.ndarray, h0: float) -> bool:
         """No inverted element in the liquid mesh (film open) nor in the deformed cover."""
-        uL, xc = self.split(y)
-        if not (np.all(np.isfinite(uL)) and np.all(np.isfinite(xc))):
+        u_liquid, x_cover = self.split(y)
+        if not (np.all(np.isfinite(u_liquid)) and np.all(np.isfinite(x_cover))):
             return False
-        return (self.liquid.admissible(self._bottom(self.surface_displacement(xc), h0))
-                and self.cover.admissible(xc))
+        return (self.liquid.admissible(self._bottom(self.surface_displacement(x_cover), h0))
+                and self.cover.admissible(x_cover))
 
     # ------------------------------------------------------------------ linear solver
-    def linear_solver(self, tol: float = 1e-8) -> Any:
-        """SuperLU (natural order) on the station-ordered matrix, with a checked residual.
+    def linear_solver(self, tol: float = 1e-8) -> LinearSolver:
+        """The checked SuperLU solver (NATURAL order) on the station-ordered matrix.
 
-        A bordered matrix ``[[J, c], [r^T, d]]`` (one extra row and column, the
-        pseudo-arclength system of the continuation) is solved by block
-        elimination with the factors of ``J``: factorising it whole puts a
-        dense row in the band, and partial pivoting on it destroyed the band
-        (measured 0.83 s against 0.057 s per factorisation at 7.8k unknowns).
+        One :class:`~rollnip.numerics.linear.LinearSolver` per tolerance and problem,
+        so the gather index of the station-ordered CSC is built once for the
+        coupled pattern. Matrices of ``n + k`` unknowns (the pseudo-arclength row and
+        column, the load row of a prescribed load, or both) are solved by block
+        elimination with the factors of ``J``. Its timings accumulate in
+        :attr:`timings` (``factor``, ``backsolve``, ``check``).
         """
-        perm = self.perm
-        acc = self.timings
-        m = perm.size
-
-        def factor(a: Any) -> Any:
-            t0 = time.perf_counter()
-            lu = spla.splu(self._band_csc(a), permc_spec="NATURAL")
-            acc["factor"] = acc.get("factor", 0.0) + time.perf_counter() - t0
-
-            def solve_j(b: np.ndarray) -> np.ndarray:
-                x = np.empty_like(b)
-                x[perm] = lu.solve(b[perm])
-                return x
-            return solve_j
-
-        def solve(a: Any, b: np.ndarray) -> np.ndarray:
-            a = sp.csr_matrix(a)
-            n = a.shape[0]
-            if n == m:
-                sj = factor(a)
-
-                def apply(rhs: np.ndarray) -> np.ndarray:
-                    return sj(rhs)
-            elif n == m + 1:
-                sj = factor(a[:m, :m])
-                c = a[:m, m].toarray().ravel()
-                rr = a[m, :m].toarray().ravel()
-                d = float(a[m, m])
-                z = sj(c)
-                den = d - rr @ z
-
-                def apply(rhs: np.ndarray) -> np.ndarray:
-                    x1 = sj(rhs[:m])
-                    xn = (rhs[m] - rr @ x1) / den
-                    return np.concatenate([x1 - z * xn, [xn]])
-            else:
-                raise ValueError(f"matrix of size {n} for a problem of {m} unknowns")
-            t1 = time.perf_counter()
-            x = apply(b)
-            bn = vector_norm(b) or 1.0
-            res = b - a @ x
-            k = 0
-            while vector_norm(res) > tol * bn and k < 3:
-                x = x + apply(res)
-                res = b - a @ x
-                k += 1
-            acc["backsolve"] = acc.get("backsolve", 0.0) + time.perf_counter() - t1
-            if vector_norm(res) > tol * bn:
-                raise RuntimeError(f"linear solve: relative residual {vector_norm(res) / bn:.2e}")
-            return x
-        return solve
-
-    def _band_csc(self, a: sp.csr_matrix) -> sp.csc_matrix:
-        """``a`` in the station order, CSC. For the matrices of :meth:`residual_and_jacobian`
-        (one sparsity pattern) this is one gather of the data array (index built once)."""
-        scatter = self._scatter[0] if self._scatter is not None else None
-        if (scatter is not None and a.shape == scatter.shape and a.nnz == scatter.nnz
-                and (a.indices is scatter.indices or (
-                    np.array_equal(a.indptr, scatter.indptr)
-                    and np.array_equal(a.indices, scatter.indices)))):
-            if self._csc is None:
-                marker = sp.csr_matrix((np.arange(1.0, scatter.nnz + 1.0), scatter.indices,
-                                        scatter.indptr), shape=scatter.shape)
-                b = marker[self.perm][:, self.perm].tocsc()
-                b.sort_indices()
-                self._csc = (b.data.astype(np.int64) - 1, b.indices, b.indptr)
-            idx, indices, indptr = self._csc
-            return sp.csc_matrix((a.data[idx], indices, indptr), shape=a.shape)
-        return a[self.perm][:, self.perm].tocsc()
+        solver = self._solvers.get(tol)
+        if solver is None:
+            solver = LinearSolver("superlu", permutation=self.perm, tol=tol, refine=3,
+                                  timings=self.timings)
+            self._solvers[tol] = solver
+        return solver
 
     # ------------------------------------------------------------------ outputs
     def interface_force(self, y: np.ndarray, h0: float) -> np.ndarray:
         """Consistent nodal force ``(ncol, 2)`` of the liquid on the cover (liquid units)."""
-        uL, xc = self.split(y)
-        rL = self.liquid.residual(uL, self._bottom(self.surface_displacement(xc), h0))
-        return -rL[self.b_dofs].reshape(-1, 2)
+        u_liquid, x_cover = self.split(y)
+        r_liquid = self.liquid.residual(u_liquid, self._bottom(
+            self.surface_displacement(x_cover), h0))
+        return -r_liquid[self.b_dofs].reshape(-1, 2)
 
     def interface_traction(self, y: np.ndarray, h0: float) -> np.ndarray:
-        """The multiplier ``lambda (ncol, 2)``: traction on the cover per reference length."""
+        """The multiplier ``lambda (ncol, 2)``: traction on the cover per reference length
+        (liquid units, ``mu V / R``; the cover carries ``Es`` times it)."""
         f = self.interface_force(y, h0)
-        return np.column_stack([spla.spsolve(self._M.tocsc(), f[:, c]) for c in range(2)])
+        mass = self.interface_mass.tocsc()
+        return np.column_stack([spla.spsolve(mass, f[:, c]) for c in range(2)])
 
     def surface_flux(self, y: np.ndarray, h0: float) -> float:
         """``int_B v . m ds`` of the liquid through the deformed cover surface (3-pt Gauss)."""
-        uL, xc = self.split(y)
-        b = self._bottom(self.surface_displacement(xc), h0)
-        v = uL[self.b_dofs].reshape(-1, 2)
+        u_liquid, x_cover = self.split(y)
+        b = self._bottom(self.surface_displacement(x_cover), h0)
+        v = u_liquid[self.b_dofs].reshape(-1, 2)
         g, w = gauss_legendre(3)
         N, dN = lagrange_1d(g)
-        n_e = (b.shape[0] - 1) // 2
-        idx = 2 * np.arange(n_e)[:, None] + np.arange(3)
+        n_edges = (b.shape[0] - 1) // 2
+        idx = 2 * np.arange(n_edges)[:, None] + np.arange(3)
         vq = np.einsum("ga,eai->egi", N, v[idx])
         tq = np.einsum("ga,eai->egi", dN, b[idx])
         return float(np.sum(w * (vq[..., 1] * tq[..., 0] - vq[..., 0] * tq[..., 1])))

@@ -5,8 +5,9 @@ Plain numpy functions over arrays shaped ``(element, quadrature point, ...)``
 :class:`rollnip.cover.RollingCoverProblem` state and :func:`cell_data` (the
 element means written to the cover VTU by :meth:`NipResult.write_vtu`).
 
-Plane strain (``F_zz = 1``) of Christensen's incompressible law
-(:mod:`rollnip.cover._christensen`), 3x3 tensors with the zz row and column::
+Plane strain (``F_zz = 1``), 3x3 tensors with the zz row and column; for
+Christensen's incompressible law (:mod:`rollnip.cover._christensen`; any other
+cover law gives its own ``P`` and ``P_zz``, :mod:`rollnip.cover._laws`)::
 
     F = Fh = I + grad_X u                    (reference configuration X)
     E = (F^T F - I) / 2                      Green-Lagrange, E_zz = 0
@@ -22,12 +23,12 @@ Piola stress (the same as :attr:`RollingCoverResult.stress`). Histories
 ``H_k`` are strain-like tensors of the reference configuration (stored in the
 local basis ``(e_t, e_R)``; here turned to Cartesian components).
 
-**Units**: stresses (``sigma``, ``pi``) in the cover's modulus
-``beta0 + sum_k beta_k``, the unit the cover solver works in. The coupled model
-loads the cover with ``Es`` times the liquid traction, so a liquid stress in
-``mu V / R`` is the cover stress divided by ``Es`` (``Es = 0``: the rigid cover,
-stress-free). ``pi = beta0`` in the unloaded state (``sigma = 0``); the mean
-stress is ``tr(sigma) / 3``.
+**Units**: stresses (``sigma``, ``pi``) in the cover law's stress scale
+(``beta0 + sum_k beta_k`` for Christensen's law), the unit the cover solver works
+in. The coupled model loads the cover with ``Es`` times the liquid traction, so a
+liquid stress in ``mu V / R`` is the cover stress divided by ``Es`` (``Es = 0``:
+the rigid cover, stress-free). ``pi`` is the law's unloaded pressure in the unloaded state
+(``beta0`` for Christensen's law, ``sigma = 0``); the mean stress is ``tr(sigma) / 3``.
 """
 
 from __future__ import annotations
@@ -163,22 +164,26 @@ def from_gauss_points(values: np.ndarray, points: np.ndarray) -> np.ndarray:
     return np.einsum("nq,eq...->en...", gauss_extrapolation(points), values)
 
 
-def cover_fields(problem: Any, xc: np.ndarray, material: Any = None) -> dict[str, np.ndarray]:
-    """Solid fields at the Gauss points of a :class:`RollingCoverProblem` state ``xc``.
+def cover_fields(problem: Any, x_cover: np.ndarray, material: Any = None
+                 ) -> dict[str, np.ndarray]:
+    """Solid fields at the Gauss points of a :class:`RollingCoverProblem` state ``x_cover``.
 
     Returns ``F (ne, 9, 2, 2)``, ``J (ne, 9)``, ``green_lagrange_strain`` and
-    ``cauchy_stress`` ``(ne, 9, 3, 3)``, ``history (ne, 9, K, 3, 3)`` (Cartesian,
-    zz = 0), ``solid_pressure (ne, 9)`` (``pi``), ``weights (ne, 9)``, ``points``
-    (reference Gauss points). ``material`` overrides the problem's (a result of a
-    parameter continuation that shares the problem object).
+    ``cauchy_stress`` ``(ne, 9, 3, 3)`` (the cover law's, from the solver's
+    quadrature fields: in-plane ``P F^T / J``, ``zz = Pzz / J - pi``),
+    ``history (ne, 9, K, 3, 3)`` (Cartesian, zz = 0; ``K = 0`` for a law without
+    history), ``solid_pressure (ne, 9)`` (``pi``), ``weights (ne, 9)``, ``points``
+    (reference Gauss points). ``material`` (a :class:`CoverLaw` or
+    :class:`PronySeries` of the same kind) overrides the problem's law (a result of
+    a parameter continuation that shares the problem object). For Christensen's law
+    the stress equals :func:`cauchy_stress` of these fields (tested).
     """
-    q = problem.quadrature_fields(xc, material)
-    m = problem.material if material is None else material
+    q = problem.quadrature_fields(x_cover, material)
     F = q["F"]
     H = local_to_cartesian(q["history"], q["Q"])
     return {
         "F": F, "J": _det2(F), "green_lagrange_strain": plane_strain_3x3(green_lagrange_strain(F)),
-        "cauchy_stress": cauchy_stress(F, q["pi"], H, m.beta0, m.betas),
+        "cauchy_stress": plane_strain_3x3(q["cauchy"], q["cauchy_zz"]),
         "history": plane_strain_3x3(H), "solid_pressure": q["pi"], "weights": q["weights"],
         "points": q["points"],
     }

@@ -5,8 +5,7 @@ an interference the tangential displacement ``u_t`` reaches ~1e-2 R (the
 incompressible layer is squeezed out of the contact), larger than the
 liquid elements at the nip. With roll A's nodes fixed
 (:class:`rollnip.fem.GapMesh`) the spines then lean over and the liquid
-elements invert (measured: H0/R = -2.8e-3, Es = 1e-4, coarse mesh: min
-Jacobian determinant 0.2% of the undeformed one). Here roll A's node ``i``
+elements invert (docs/ehl.md, "Sliding roll-A nodes"). Here roll A's node ``i``
 sits on roll A's circle at the same x as roll B's node ``i``::
 
     a_i = (b_ix, h_A(b_ix)),  h_A(x) = 1 - sqrt(1 - x^2)  (centre (0, 1), radius 1)
@@ -29,19 +28,27 @@ __all__ = ["SlidingGapProblem", "roll_a_height", "roll_a_slope"]
 
 
 def roll_a_height(x: np.ndarray) -> np.ndarray:
-    """``y`` of roll A (centre (0, 1), radius 1) above ``x`` (no cancellation)."""
+    """``y`` of roll A (centre (0, 1), radius 1) above ``x`` (no cancellation), in R.
+
+    >>> round(float(roll_a_height(np.array([0.6]))[0]), 15)  # 1 - sqrt(1 - 0.36)
+    0.2
+    """
     return x * x / (1.0 + np.sqrt(1.0 - x * x))
 
 
 def roll_a_slope(x: np.ndarray) -> np.ndarray:
+    """``dy/dx`` of roll A's surface above ``x`` (:func:`roll_a_height`)."""
     return x / np.sqrt(1.0 - x * x)
 
 
 class SlidingGapProblem(NavierStokesProblem):
     """:class:`NavierStokesProblem` with roll A's nodes above roll B's (vertical spines).
 
-    ``speed_ratio`` S: roll A's surface speed. Roll B's velocity dofs are
-    left to the coupled model (``impose_roll_b=False``).
+    ``mesh`` the gap (its ``bottom`` only sets the initial roll B boundary),
+    ``speed_ratio`` S = V_A / V_B (roll A's surface speed in V_B), ``options`` the
+    liquid's :class:`FlowOptions`. Roll B's velocity dofs are left to the coupled
+    model (``impose_roll_b=False``); every method takes roll B's boundary nodes
+    ``bottom (n_columns, 2)`` (liquid frame, in R).
     """
 
     def __init__(self, mesh: GapMesh, speed_ratio: float, options: FlowOptions) -> None:
@@ -96,12 +103,12 @@ class SlidingGapProblem(NavierStokesProblem):
         b = self.mesh.bottom if bottom is None else np.asarray(bottom)
         mesh = self.mesh
         conn = mesh.elements
-        sj = mesh.s[conn % mesh.n_rows]  # (ne, 9)
-        hp = roll_a_slope(b[:, 0])[conn // mesh.n_rows]  # (ne, 9)
+        s_node = mesh.s[conn % mesh.n_rows]  # (ne, 9)
+        slope_a = roll_a_slope(b[:, 0])[conn // mesh.n_rows]  # (ne, 9)
         chain = np.zeros(conn.shape + (2, 2))
         chain[..., 0, 0] = 1.0
-        chain[..., 1, 0] = sj * hp
-        chain[..., 1, 1] = 1.0 - sj
+        chain[..., 1, 0] = s_node * slope_a
+        chain[..., 1, 1] = 1.0 - s_node
         return chain
 
     def shape_dirichlet(self, bottom: np.ndarray | None = None

@@ -5,7 +5,10 @@ along roll A (mu V, signed), pressure in mu V / R, lengths in R. The cover
 is ``"elastic"`` (Christensen at De -> inf: ``sigma = -pi I + beta0 B +
 beta1 Fh Eh Fh^T``, so ``ratio`` still matters; ratio 0 is neo-Hookean),
 ``"viscoelastic"`` (one mode ``De``, or a :class:`PronySeries` via
-``modes``) or ``"rigid"`` (the same coupled system with Es = 0).
+``modes``) or ``"rigid"`` (the same coupled system with Es = 0). Any other
+cover law (:class:`rollnip.cover.CoverLaw`: ``NeoHookean``, ``MooneyRivlin``,
+``Christensen`` or your own) goes in through ``law=``; it is taken in its own
+stress scale (:func:`make_law`), so ``Es = mu V / (G_scale R)``.
 
 Reaching an interference: Newton from the liquid at rest and the unloaded
 cover converges at positive gaps; otherwise :func:`trace_nip` continues in
@@ -27,18 +30,18 @@ import numpy as np
 
 from .._errors import ConvergenceError, InputError
 from .._summary import core_summary
-from ..cover import PronySeries
-from ..fem._linear import vector_norm
+from ..cover import Christensen, CoverLaw, PronySeries, as_law
 from ..numerics import progress
 from ..numerics.continuation import ContinuationOptions, continuation
+from ..numerics.linear import vector_norm
 from ..numerics.newton import NewtonOptions, NewtonResult, newton
 from ..numerics.profiles import film_minimum, wall_pressure_peak
 from ._coupled import CoupledNipProblem, NipMesh, nip_mesh_spec
 
 CoverKind = Literal["rigid", "elastic", "viscoelastic"]
 
-__all__ = ["NipResult", "NipTrace", "make_material", "resume_nip", "solve_nip", "trace_nip",
-           "trace_parameter", "PARAMETER_GROUPS", "DEFAULT_NEWTON"]
+__all__ = ["NipResult", "NipTrace", "make_law", "make_material", "resume_nip", "solve_nip",
+           "trace_nip", "trace_parameter", "PARAMETER_GROUPS", "DEFAULT_NEWTON"]
 
 #: Newton tolerances of the coupled solve (absolute floor set by the pressure's round-off)
 DEFAULT_NEWTON = NewtonOptions(atol=1e-9, rtol=1e-11, step_tol=1e-12, max_iterations=30)
@@ -63,6 +66,53 @@ def make_material(cover: CoverKind, ratio: float, de: float | None,
     return PronySeries.from_ratio(ratio, math.inf)
 
 
+def make_law(cover: CoverKind, ratio: float = 0.0, de: float | None = None,
+             modes: PronySeries | None = None, law: CoverLaw | PronySeries | None = None
+             ) -> CoverLaw:
+    """The cover's :class:`~rollnip.cover.CoverLaw` in its own stress scale (validated).
+
+    Without ``law``: Christensen's law of :func:`make_material` (``ratio``, ``de``,
+    ``modes``: nothing changes). With ``law`` (a ``CoverLaw`` or a ``PronySeries``):
+    that law divided by its stress scale (:meth:`CoverLaw.dimensionless`), so the
+    constants given are relative (``MooneyRivlin(0.3, 0.1)`` is
+    ``MooneyRivlin(0.375, 0.125)``) and ``Es`` is ``mu V / (G_scale R)``; ``de`` and
+    ``modes`` must then be None and ``ratio`` 0 (they describe Christensen's law).
+
+    >>> from rollnip.cover import MooneyRivlin
+    >>> law = make_law("elastic", law=MooneyRivlin(0.3, 0.1))
+    >>> law.name, round(law.c10, 12), round(law.c01, 12)
+    ('mooney-rivlin', 0.375, 0.125)
+    >>> make_law("viscoelastic", 0.3, 1e-2).series.betas
+    (0.3,)
+    """
+    if law is None:
+        return Christensen(make_material(cover, ratio, de, modes))
+    if cover not in ("rigid", "elastic", "viscoelastic"):
+        raise InputError("cover", f"one of rigid, elastic, viscoelastic; got {cover!r}")
+    if de is not None or modes is not None or ratio != 0.0:
+        raise InputError("law", "give either a cover law or Christensen's ratio/de/modes, "
+                                f"not both (ratio = {ratio}, de = {de}, modes = {modes})")
+    out = as_law(law).dimensionless()
+    if cover != "rigid" and cover != _law_kind(out):
+        raise InputError("cover", f"a {out.name} law with relaxation={out.relaxes} is a "
+                                  f"{_law_kind(out)!r} cover, not {cover!r}")
+    return out
+
+
+def _law_kind(law: CoverLaw) -> CoverKind:
+    return "viscoelastic" if law.relaxes else "elastic"
+
+
+def _cover_kind(cover: CoverKind | None, de: float | None, modes: PronySeries | None,
+                law: CoverLaw | PronySeries | None) -> CoverKind:
+    """``cover`` if given; else the law's kind, else viscoelastic with ``de`` or ``modes``."""
+    if cover is not None:
+        return cover
+    if law is not None:
+        return _law_kind(as_law(law))
+    return "viscoelastic" if (de is not None or modes is not None) else "elastic"
+
+
 def _json_de(times: tuple[float, ...]) -> float | list[float | None] | None:
     """Deborah number(s) for JSON: None for a mode that never relaxes (elastic)."""
     vals: list[float | None] = [None if math.isinf(t) else float(t) for t in times]
@@ -71,12 +121,18 @@ def _json_de(times: tuple[float, ...]) -> float | list[float | None] | None:
 
 @dataclass(frozen=True)
 class NipResult:
-    """A solved coupled nip. Profiles follow the shared x-stations (roll A's nodes)."""
+    """A solved coupled nip. Profiles follow the shared x-stations (roll A's nodes).
+
+    Units: lengths in R, pressure and traction in mu V / R, ``q_star`` = Q / (2 V R),
+    ``load`` = int p dx along roll A in mu V; cover fields in the law's stress scale.
+    ``material`` is the cover's :class:`PronySeries` for Christensen's law (None for
+    another law); ``law`` the :class:`~rollnip.cover.CoverLaw` solved with.
+    """
 
     h0: float
     cover: str
     es: float
-    material: PronySeries
+    material: PronySeries | None
     thickness: float
     extent: float
     re: float
@@ -106,18 +162,26 @@ class NipResult:
     timings: dict[str, float] = field(default_factory=dict, repr=False)
     state: np.ndarray | None = field(default=None, repr=False)
     problem: CoupledNipProblem | None = field(default=None, repr=False)
+    law: CoverLaw | None = field(default=None, repr=False)
 
     @property
     def film_min(self) -> float:
         return self.h_min
 
     def summary(self) -> dict[str, Any]:
-        """Scalars with the lubrication models' JSON keys plus the 2D extras."""
+        """Scalars with the lubrication models' JSON keys plus the 2D extras (strict JSON).
+
+        ``ratio`` and ``de`` describe Christensen's law (None for another law); ``law``
+        is the law's description (``{"name": ..., constants}``, constants in the law's
+        stress scale).
+        """
         m = self.material
         return {
             **core_summary(self, "fem", self.cover, self.h0),
             "nip_width": self.nip_width, "es": self.es,
-            "ratio": m.ratio, "de": _json_de(m.times),
+            "ratio": None if m is None else m.ratio,
+            "de": None if m is None else _json_de(m.times),
+            "law": {"name": "christensen"} if self.law is None else self.law.describe(),
             "thickness": self.thickness, "extent": self.extent, "re": self.re,
             "speed_ratio": self.speed_ratio, "mesh": list(self.mesh),
             "n_unknowns": self.n_unknowns,
@@ -134,13 +198,15 @@ class NipResult:
         quadrature-weighted element means of the Gauss-point fields
         (:mod:`rollnip.ehl._fields`), tensors as 9 components (3x3 row-major, plane
         strain): ``cauchy_stress`` (true stress, deformed configuration, zz =
-        ``beta0 / J - pi``), ``green_lagrange_strain`` ``(F^T F - I) / 2`` (reference
-        configuration), ``history_mode_k`` (the history ``H_k`` of relaxation mode k,
-        Cartesian components, a strain of the reference configuration; zeros for an
-        elastic mode), ``solid_pressure`` (the incompressibility multiplier ``pi``;
-        ``beta0`` when unloaded). **Cover stresses are in units of the cover's modulus
-        beta0 + sum beta_k** (divide by Es for mu V / R: the cover carries Es times
-        the liquid traction).
+        ``Pzz / J - pi``, ``beta0 / J - pi`` for Christensen's law),
+        ``green_lagrange_strain`` ``(F^T F - I) / 2`` (reference configuration),
+        ``history_mode_k`` (the history ``H_k`` of relaxation mode k, Cartesian
+        components, a strain of the reference configuration; zeros for an elastic
+        mode; none for a law without history), ``solid_pressure`` (the
+        incompressibility multiplier ``pi``; the law's unloaded pressure when unloaded).
+        **Cover stresses are in units of the law's stress scale** (``beta0 + sum
+        beta_k`` for Christensen's law; divide by Es for mu V / R: the cover carries
+        Es times the liquid traction).
         """
         from ..fem import VTK_QUAD9
         from ._fields import cell_data, cover_fields
@@ -149,25 +215,25 @@ class NipResult:
             raise InputError("vtu", "this result carries no solution fields")
         import meshio
 
-        P, y = self.problem, self.state
-        uL, xc = P.split(y)
+        problem, y = self.problem, self.state
+        u_liquid, x_cover = problem.split(y)
         f_l, f_c = f"{prefix}_liquid.vtu", f"{prefix}_cover.vtu"
-        lq, gm = P.liquid, P.liquid.mesh
-        b = P.bottom(y, self.h0)
-        nodes = lq.nodes_for(b)  # the sliding spines (GapMesh.nodes_for keeps roll A fixed)
-        zeros = np.zeros((gm.n_nodes, 1))
-        meshio.Mesh(np.hstack([nodes, zeros]), [("quad9", gm.elements[:, VTK_QUAD9])],
-                    point_data={"velocity": np.hstack([lq.velocity(uL), zeros]),
-                                "pressure": lq.nodal_pressure(uL, b)},
-                    cell_data={"pressure_centre": [lq.pressure_coefficients(uL)[:, 0]]},
+        liquid, gap = problem.liquid, problem.liquid.mesh
+        b = problem.bottom(y, self.h0)
+        nodes = liquid.nodes_for(b)  # the sliding spines (GapMesh.nodes_for keeps roll A fixed)
+        zeros = np.zeros((gap.n_nodes, 1))
+        meshio.Mesh(np.hstack([nodes, zeros]), [("quad9", gap.elements[:, VTK_QUAD9])],
+                    point_data={"velocity": np.hstack([liquid.velocity(u_liquid), zeros]),
+                                "pressure": liquid.nodal_pressure(u_liquid, b)},
+                    cell_data={"pressure_centre": [liquid.pressure_coefficients(u_liquid)[:, 0]]},
                     ).write(f_l)
-        cm = P.cover.mesh
-        u = P.cover.displacement(xc)
-        pts = cm.nodes + u + np.array([0.0, -1.0 - 2.0 * self.h0])
-        cells = cell_data(cover_fields(P.cover, xc, self.material))
-        meshio.Mesh(np.column_stack([pts, np.zeros(cm.n_nodes)]),
-                    [("quad9", cm.elements[:, VTK_QUAD9])],
-                    point_data={"displacement": np.column_stack([u, np.zeros(cm.n_nodes)])},
+        sector = problem.cover.mesh
+        u = problem.cover.displacement(x_cover)
+        pts = sector.nodes + u + np.array([0.0, -1.0 - 2.0 * self.h0])
+        cells = cell_data(cover_fields(problem.cover, x_cover, self.law or self.material))
+        meshio.Mesh(np.column_stack([pts, np.zeros(sector.n_nodes)]),
+                    [("quad9", sector.elements[:, VTK_QUAD9])],
+                    point_data={"displacement": np.column_stack([u, np.zeros(sector.n_nodes)])},
                     cell_data={k: [v] for k, v in cells.items()},
                     ).write(f_c)
         return f_l, f_c
@@ -200,6 +266,10 @@ def _nip_width(x: np.ndarray, p: np.ndarray, level: float = 0.1,
 
     ``p_max`` defaults to the largest nodal value (give the interpolated peak to
     measure the level from it).
+
+    >>> _nip_width(np.array([-2.0, -1.0, 0.0, 1.0, 2.0]), np.array([0.0, 0.5, 1.0, 0.5, 0.0]),
+    ...            level=0.5)
+    2.0
     """
     pm = float(np.max(p)) if p_max is None else float(p_max)
     if not pm > 0:
@@ -215,56 +285,59 @@ def _nip_width(x: np.ndarray, p: np.ndarray, level: float = 0.1,
     return cross(i1, i1 + 1) - cross(i0, i0 - 1)
 
 
-def _result(P: CoupledNipProblem, y: np.ndarray, h0: float, res: NewtonResult, cover: str,
-            timings: dict[str, float]) -> NipResult:
-    uL, xc = P.split(y)
-    b = P.bottom(y, h0)
-    lq = P.liquid
-    q = 0.5 * lq.section_fluxes(uL, b)
-    k0 = int(np.argmin(np.abs(P.stations[0::2])))  # element end nearest x = 0
-    x_w, p_w = lq.wall_pressure_a(uL, b)
-    film = lq.gap(b)
+def _result(problem: CoupledNipProblem, y: np.ndarray, h0: float, res: NewtonResult,
+            cover: str, timings: dict[str, float]) -> NipResult:
+    u_liquid, x_cover = problem.split(y)
+    b = problem.bottom(y, h0)
+    liquid = problem.liquid
+    q = 0.5 * liquid.section_fluxes(u_liquid, b)
+    nip_section = int(np.argmin(np.abs(problem.stations[0::2])))  # element end nearest x = 0
+    x_w, p_w = liquid.wall_pressure_a(u_liquid, b)
+    film = liquid.gap(b)
     # extremes between the nodes: the pressure through the element ends (its P1
     # vertices), the film per element (rollnip.numerics.profiles)
     x_pk, p_pk = wall_pressure_peak(x_w, p_w)
     x_hk, h_mn = film_minimum(x_w, film)
-    cres = P.cover.result(xc, res)
-    spec = P.spec
+    cover_result = problem.cover.result(x_cover, res)
+    spec = problem.spec
     return NipResult(
-        h0=float(h0), cover=cover, es=P.es, material=P.material, thickness=P.thickness,
-        extent=spec.extent, re=P.re, speed_ratio=P.speed_ratio,
-        mesh=(spec.n_x, spec.n_y, spec.n_r), q_star=float(q[k0]), q_star_sections=q,
-        load=lq.load_a(uL, b), force_a=lq.wall_force(uL, "a", b), p_max=p_pk,
-        x_p_max=x_pk, h_min=h_mn, x_h_min=x_hk,
-        nip_width=_nip_width(x_w, p_w, p_max=p_pk), surface_flux=P.surface_flux(y, h0),
-        max_strain=cres.max_strain, converged=res.converged,
+        h0=float(h0), cover=cover, es=problem.es, material=problem.material,
+        thickness=problem.thickness, extent=spec.extent, re=problem.re,
+        speed_ratio=problem.speed_ratio, mesh=(spec.n_x, spec.n_y, spec.n_r),
+        q_star=float(q[nip_section]), q_star_sections=q,
+        load=liquid.load_a(u_liquid, b), force_a=liquid.wall_force(u_liquid, "a", b),
+        p_max=p_pk, x_p_max=x_pk, h_min=h_mn, x_h_min=x_hk,
+        nip_width=_nip_width(x_w, p_w, p_max=p_pk), surface_flux=problem.surface_flux(y, h0),
+        max_strain=cover_result.max_strain, converged=res.converged,
         newton_iterations=res.iterations, newton=res, x=x_w, pressure=p_w, film=film,
-        surface=b, surface_normal_displacement=cres.surface_normal_displacement,
-        traction=P.interface_traction(y, h0), n_unknowns=P.n, timings=dict(timings),
-        state=y.copy(), problem=P)
+        surface=b, surface_normal_displacement=cover_result.surface_normal_displacement,
+        traction=problem.interface_traction(y, h0), n_unknowns=problem.n,
+        timings=dict(timings), state=y.copy(), problem=problem, law=problem.law)
 
 
 def _problem(cover: CoverKind, es: float, ratio: float, de: float | None, thickness: float,
              extent: float, re: float, speed_ratio: float,
              mesh: str | tuple[int, int, int] | NipMesh, nip_length: float | None,
-             modes: PronySeries | None) -> CoupledNipProblem:
-    material = make_material(cover, ratio, de, modes)
+             modes: PronySeries | None, law: CoverLaw | PronySeries | None = None
+             ) -> CoupledNipProblem:
+    cover_law = make_law(cover, ratio, de, modes, law)
     if cover == "rigid":
         es = 0.0
     if isinstance(mesh, NipMesh):
         spec = mesh
     else:
         spec = nip_mesh_spec(mesh, extent, 0.05 if nip_length is None else nip_length)
-    return CoupledNipProblem(spec, thickness, material, es, re=re, speed_ratio=speed_ratio)
+    return CoupledNipProblem(spec, thickness, cover_law, es, re=re, speed_ratio=speed_ratio)
 
 
-def newton_at(P: CoupledNipProblem, h0: float, y0: np.ndarray,
+def newton_at(problem: CoupledNipProblem, h0: float, y0: np.ndarray,
               options: NewtonOptions | None = None) -> NewtonResult:
-    """Newton on the coupled system at fixed H0 through the shared core."""
-    return newton(lambda y: P.residual(y, h0), lambda y: P.jacobian(y, h0), y0,
-                  options or DEFAULT_NEWTON, linear_solver=P.linear_solver(),
-                  admissible=lambda y: P.admissible(y, h0), norm=vector_norm,
-                  residual_and_jacobian=lambda y: P.residual_and_jacobian(y, h0))
+    """Newton on the coupled system at fixed H0 from ``y0`` (never raises; check
+    ``.converged``), with the problem's checked linear solver and admissibility."""
+    return newton(lambda y: problem.residual(y, h0), lambda y: problem.jacobian(y, h0), y0,
+                  options or DEFAULT_NEWTON, linear_solver=problem.linear_solver(),
+                  admissible=lambda y: problem.admissible(y, h0), norm=vector_norm,
+                  residual_and_jacobian=lambda y: problem.residual_and_jacobian(y, h0))
 
 
 def trace_nip(h0_values: Any, es: float, ratio: float = 0.0, de: float | None = None,
@@ -272,38 +345,38 @@ def trace_nip(h0_values: Any, es: float, ratio: float = 0.0, de: float | None = 
               extent: float = 0.3, re: float = 0.0, speed_ratio: float = 1.0,
               mesh: str | tuple[int, int, int] | NipMesh = "default",
               nip_length: float | None = None, modes: PronySeries | None = None,
+              law: CoverLaw | PronySeries | None = None,
               start_h0: float | None = None, guess: NipResult | None = None,
               options: ContinuationOptions | None = None, y_scale: float = 1.0,
               raise_on_failure: bool = True,
               on_result: Callable[[NipResult], None] | None = None) -> NipTrace:
     """Continue the coupled nip in H0 through ``h0_values`` (in the order given).
 
-    Starts from ``guess`` (a converged :class:`NipResult` of the same problem) or
-    from Newton at ``start_h0`` (default ``max(h0_values[0], 4e-3)``, a nearly
-    rigid positive gap) from the liquid at rest. ``cover`` defaults to
-    ``"viscoelastic"`` when ``de`` or ``modes`` is given, else ``"elastic"``.
-    ``y_scale`` multiplies ``||y0||``, the state's scale in the arclength
-    (larger: steps measured more in H0). On failure raises
-    :class:`ConvergenceError` naming the last converged gap,
-    with the points already computed in ``.trace`` (or returns the partial
-    trace if ``raise_on_failure=False``). ``on_result`` receives each result as
-    soon as it is solved (a study stores it at once).
+    Parameters are those of :func:`solve_nip`. Starts from ``guess`` (a converged
+    :class:`NipResult` of the same problem) or from Newton at ``start_h0`` (default
+    ``max(h0_values[0], 4e-3)``, a nearly rigid positive gap) from the liquid at rest.
+    ``cover`` defaults to the law's kind, else ``"viscoelastic"`` when ``de`` or
+    ``modes`` is given, else ``"elastic"``. ``y_scale`` multiplies ``||y0||``, the
+    state's scale in the arclength (larger: steps measured more in H0). On failure
+    raises :class:`ConvergenceError` naming the last converged gap, with the points
+    already computed in ``.trace`` (or returns the partial trace if
+    ``raise_on_failure=False``). ``on_result`` receives each result as soon as it is
+    solved (a study stores it at once). Returns a :class:`NipTrace`.
     """
     t0 = time.perf_counter()
     values = [float(v) for v in np.atleast_1d(np.asarray(h0_values, dtype=float))]
     if not values or not all(np.isfinite(values)):
         raise InputError("h0", f"need finite gaps, got {h0_values}")
-    kind: CoverKind = cover or ("viscoelastic" if (de is not None or modes is not None)
-                                else "elastic")
+    kind = _cover_kind(cover, de, modes, law)
     if guess is not None and guess.problem is not None and guess.state is not None:
-        P, y, lam = guess.problem, guess.state, guess.h0
+        problem, y, lam = guess.problem, guess.state, guess.h0
     else:
-        P = _problem(kind, es, ratio, de, thickness, extent, re, speed_ratio, mesh, nip_length,
-                     modes)
+        problem = _problem(kind, es, ratio, de, thickness, extent, re, speed_ratio, mesh,
+                           nip_length, modes, law)
         lam = float(start_h0 if start_h0 is not None else max(values[0], 4e-3))
         if not lam > 0:
             raise InputError("start_h0", f"the start of a trace must be a positive gap, got {lam}")
-        res0 = newton_at(P, lam, P.initial_state())
+        res0 = newton_at(problem, lam, problem.initial_state())
         if not res0.converged:
             raise ConvergenceError(f"coupled Newton failed at the start gap H0/R = {lam:g}: "
                                    f"{res0.message}", None)
@@ -317,30 +390,31 @@ def trace_nip(h0_values: Any, es: float, ratio: float = 0.0, de: float | None = 
     timings: dict[str, float] = {}
 
     def on_point(pt: Any) -> None:
-        results.append(_result(P, pt.y, pt.lam, pt.newton, kind, timings))
+        results.append(_result(problem, pt.y, pt.lam, pt.newton, kind, timings))
         if on_result is not None:
             on_result(results[-1])
 
     with progress.stage("H0/R"):
-        cres = continuation(P.residual, P.jacobian, P.dF_dh0, y, lam, values, opts,
-                            admissible=P.admissible, linear_solver=P.linear_solver(),
-                            on_point=on_point, y_scale=y_scale * float(np.linalg.norm(y)))
+        branch = continuation(problem.residual, problem.jacobian, problem.dF_dh0, y, lam,
+                              values, opts, admissible=problem.admissible,
+                              linear_solver=problem.linear_solver(), on_point=on_point,
+                              y_scale=y_scale * float(np.linalg.norm(y)))
     timings["total"] = time.perf_counter() - t0
-    trace = NipTrace(tuple(results), cres.completed, cres.message, cres.last_converged,
-                     cres.folds, cres.steps, cres.rejected_steps)
-    if not cres.completed and raise_on_failure:
-        why = cres.message
+    trace = NipTrace(tuple(results), branch.completed, branch.message, branch.last_converged,
+                     branch.folds, branch.steps, branch.rejected_steps)
+    if not branch.completed and raise_on_failure:
+        why = branch.message
         if "not admissible" in why:
             why += ("; beyond this gap a liquid or cover element inverts (the film closes "
                     "or the cover is squeezed too far for this mesh)")
         strain = (f"; max cover strain {results[-1].max_strain:.2f} at H0/R = "
                   f"{results[-1].h0:.6g}" if results else "")
-        if cres.folds:  # the branch turned back: the last point is past the turning point
-            strain += (f"; the branch turned back at H0/R = {cres.folds[0]:.4g} (no solution "
+        if branch.folds:  # the branch turned back: the last point is past the turning point
+            strain += (f"; the branch turned back at H0/R = {branch.folds[0]:.4g} (no solution "
                        f"beyond it on this mesh; a finer mesh may pass)")
         err = ConvergenceError(
             f"coupled nip: continuation in H0/R stopped; last converged gap H0/R = "
-            f"{cres.last_converged:.6g}{strain} ({why})", cres.last_converged)
+            f"{branch.last_converged:.6g}{strain} ({why})", branch.last_converged)
         err.trace = trace  # type: ignore[attr-defined]
         raise err
     return trace
@@ -351,41 +425,67 @@ def solve_nip(h0: float, es: float, ratio: float = 0.0, de: float | None = None,
               extent: float = 0.3, re: float = 0.0, speed_ratio: float = 1.0,
               mesh: str | tuple[int, int, int] | NipMesh = "default",
               nip_length: float | None = None, modes: PronySeries | None = None,
+              law: CoverLaw | PronySeries | None = None,
               guess: NipResult | None = None, start_h0: float = 4e-3,
               vtu: str | None = None) -> NipResult:
     """The coupled elastohydrodynamic nip at H0/R = ``h0`` (docs/physics.md, section 3).
 
+    Parameters
+    ----------
+    h0:
+        Half the undeformed gap at x = 0 over R (< 0: interference).
+    es:
+        Elasticity number ``mu V / (G_scale R)`` (``G_scale`` the law's stress scale:
+        ``beta0 + sum beta_k`` for Christensen's law).
+    ratio, de, modes:
+        Christensen's law: ``beta1 / (beta0 + beta1)``, the Deborah number of one mode,
+        or a :class:`PronySeries` (relative moduli, Deborah numbers) for several.
+    thickness:
+        Cover thickness L/R.
+    cover:
+        ``"elastic"``, ``"viscoelastic"`` or ``"rigid"`` (Es = 0); default from
+        ``law`` / ``de`` / ``modes``.
+    extent, re, speed_ratio, mesh, nip_length:
+        Synthetic inlet/outlet at ``x = +-extent`` (R), Reynolds number, V_A / V_B,
+        mesh preset or ``(n_x, n_y, n_r)``, station grading length.
+    law:
+        Any other cover law (:class:`~rollnip.cover.CoverLaw`: ``NeoHookean(mu)``,
+        ``MooneyRivlin(c10, c01)``, ...), taken in its own stress scale
+        (:func:`make_law`); ``ratio`` must then be 0 and ``de``, ``modes`` None.
+    guess, start_h0, vtu:
+        A converged result of the same problem to start from; the positive gap a
+        continuation starts from; write ``{vtu}_liquid.vtu`` and ``{vtu}_cover.vtu``.
+
     Newton directly (from ``guess`` or, at a positive gap, from the liquid at
     rest); if that fails or the gap is not positive, continuation in H0 from
-    ``start_h0``. Raises :class:`ConvergenceError` naming the last converged gap.
-    ``vtu`` writes ``{vtu}_liquid.vtu`` and ``{vtu}_cover.vtu``.
+    ``start_h0``. Returns a :class:`NipResult`; raises :class:`ConvergenceError`
+    naming the last converged gap, :class:`InputError` naming a bad parameter.
     """
     if not np.isfinite(h0):
         raise InputError("h0", f"must be finite, got {h0}")
     t0 = time.perf_counter()
-    kind: CoverKind = cover or ("viscoelastic" if (de is not None or modes is not None)
-                                else "elastic")
+    kind = _cover_kind(cover, de, modes, law)
     timings: dict[str, float] = {}
     out: NipResult | None = None
     y0: np.ndarray | None
     if guess is not None and guess.problem is not None and guess.state is not None:
-        P, y0 = guess.problem, guess.state
+        problem, y0 = guess.problem, guess.state
     else:
-        P = _problem(kind, es, ratio, de, thickness, extent, re, speed_ratio, mesh, nip_length,
-                     modes)
-        y0 = P.initial_state() if h0 > 0 else None
+        problem = _problem(kind, es, ratio, de, thickness, extent, re, speed_ratio, mesh,
+                           nip_length, modes, law)
+        y0 = problem.initial_state() if h0 > 0 else None
     if y0 is not None:
-        res = newton_at(P, h0, y0)
+        res = newton_at(problem, h0, y0)
         if res.converged:
-            out = _result(P, res.x, h0, res, kind, timings)
+            out = _result(problem, res.x, h0, res, kind, timings)
     if out is None:
         start = None if guess is not None else max(start_h0, h0)
         if guess is not None:
             tr = trace_nip([h0], es, guess=guess)
         else:
             tr = trace_nip([h0], es, cover=kind, start_h0=start,
-                           mesh=P.spec, thickness=thickness, ratio=ratio, de=de, modes=modes,
-                           re=re, speed_ratio=speed_ratio)
+                           mesh=problem.spec, thickness=thickness, ratio=ratio, de=de,
+                           modes=modes, law=law, re=re, speed_ratio=speed_ratio)
         out = tr.results[-1]
     out.timings.update(timings)
     out.timings["total"] = time.perf_counter() - t0
@@ -398,18 +498,18 @@ def resume_nip(state: np.ndarray, h0: float, es: float, ratio: float = 0.0,
                de: float | None = None, thickness: float = 0.05, *,
                cover: CoverKind | None = None, extent: float = 0.3, re: float = 0.0,
                speed_ratio: float = 1.0, mesh: str | tuple[int, int, int] | NipMesh = "default",
-               nip_length: float | None = None, modes: PronySeries | None = None
-               ) -> NipResult | None:
+               nip_length: float | None = None, modes: PronySeries | None = None,
+               law: CoverLaw | PronySeries | None = None) -> NipResult | None:
     """Newton at H0/R = ``h0`` from a stored state vector of the same problem (a study
-    resuming a branch); None if the state does not fit the problem or Newton fails."""
-    kind: CoverKind = cover or ("viscoelastic" if (de is not None or modes is not None)
-                                else "elastic")
-    P = _problem(kind, es, ratio, de, thickness, extent, re, speed_ratio, mesh, nip_length,
-                 modes)
-    if np.asarray(state).shape != (P.n,):
+    resuming a branch; parameters as :func:`solve_nip`); None if the state does not fit
+    the problem or Newton fails."""
+    kind = _cover_kind(cover, de, modes, law)
+    problem = _problem(kind, es, ratio, de, thickness, extent, re, speed_ratio, mesh,
+                       nip_length, modes, law)
+    if np.asarray(state).shape != (problem.n,):
         return None
-    res = newton_at(P, h0, np.asarray(state, dtype=float))
-    return _result(P, res.x, h0, res, kind, {}) if res.converged else None
+    res = newton_at(problem, h0, np.asarray(state, dtype=float))
+    return _result(problem, res.x, h0, res, kind, {}) if res.converged else None
 
 
 #: groups :func:`trace_parameter` continues in (Es and De in log scale)
@@ -424,9 +524,9 @@ def trace_parameter(start: NipResult, group: str, values: Any, *,
 
     ``es`` and ``de`` are continued in their logarithm (uniform steps per decade).
     ``dF/dEs = [0; P^T r_B]`` is exact; for ``ratio`` and ``de`` (single-mode
-    covers) ``dF/dlam`` is a central difference (it only steers the predictor
-    and the bordered corrector). The start's problem object is reused and its
-    parameter is restored afterwards, so the same start can seed several traces;
+    Christensen covers) ``dF/dlam`` is a central difference (it only steers the
+    predictor and the bordered corrector). The start's problem object is reused and
+    its parameter is restored afterwards, so the same start can seed several traces;
     every result keeps its own parameters. Raises :class:`ConvergenceError` naming
     the last value reached.
     """
@@ -434,84 +534,83 @@ def trace_parameter(start: NipResult, group: str, values: Any, *,
         raise InputError("group", f"one of {PARAMETER_GROUPS}, got {group!r}")
     if start.problem is None or start.state is None:
         raise InputError("start", "the start result carries no state")
-    P = start.problem
+    problem = start.problem
     h0 = start.h0
     vals = [float(v) for v in np.atleast_1d(np.asarray(values, dtype=float))]
     log = group in ("es", "de")
     if log and not all(v > 0 for v in vals):
         raise InputError(group, f"{group} must be > 0 for a continuation, got {values}")
-    mat0 = P.material
-    if group in ("ratio", "de") and mat0.n_modes != 1:
-        raise InputError(group, "continuation in ratio or De needs a single-mode cover")
+    law0 = problem.law
+    series0 = problem.material
+    if group in ("ratio", "de") and (series0 is None or series0.n_modes != 1):
+        raise InputError(group, f"continuation in {group} needs a single-mode Christensen "
+                                "cover")
     if group == "ratio" and not all(0.0 <= v < 1.0 for v in vals):
         raise InputError("ratio", f"must be in [0, 1), got {values}")
     kind = start.cover
 
-    def setv(lam: float) -> None:
+    def set_value(lam: float) -> None:
+        """Put the continued group's value ``lam`` (its log for Es, De) into the problem."""
         v = math.exp(lam) if log else lam
         if group == "es":
-            P.es = v
+            problem.es = v
             return
-        m = P.material
-        ratio = m.ratio if group == "de" else v
-        de = m.times[0] if group == "ratio" else v
-        mat = PronySeries.from_ratio(ratio, de)
-        P.material = mat
-        P.cover.material = mat
+        series = problem.material
+        assert series is not None
+        ratio = series.ratio if group == "de" else v
+        de = series.times[0] if group == "ratio" else v
+        problem.law = Christensen(PronySeries.from_ratio(ratio, de))
 
     def F(y: np.ndarray, lam: float) -> np.ndarray:
-        setv(lam)
-        return P.residual(y, h0)
+        set_value(lam)
+        return problem.residual(y, h0)
 
     def J(y: np.ndarray, lam: float) -> Any:
-        setv(lam)
-        return P.jacobian(y, h0)
+        set_value(lam)
+        return problem.jacobian(y, h0)
 
     def F_lam(y: np.ndarray, lam: float) -> np.ndarray:
-        if group == "es":
-            setv(lam)
-            uL, xc = P.split(y)
-            rL = P.liquid.residual(uL, P._bottom(P.surface_displacement(xc), h0))
-            out = np.zeros(P.n)
-            keep = P.s_free >= 0
-            np.add.at(out, P.n_liquid + P.s_free[keep], P.es * rL[P.b_dofs][keep])
-            return out
+        if group == "es":  # d/d(log Es) = Es d/dEs
+            set_value(lam)
+            return problem.es * problem.dF_des(y, h0)
         d = 1e-6 * max(1.0, abs(lam))
         return (F(y, lam + d) - F(y, lam - d)) / (2 * d)
 
     if group == "es":
-        lam0 = math.log(P.es)
+        lam0 = math.log(problem.es)
     elif group == "de":
-        lam0 = math.log(P.material.times[0])
+        assert series0 is not None
+        lam0 = math.log(series0.times[0])
         if not np.isfinite(lam0):
             raise InputError("de", "the start is elastic (De = inf): start from a finite De")
     else:
-        lam0 = P.material.ratio
+        assert series0 is not None
+        lam0 = series0.ratio
     targets = [math.log(v) if log else v for v in vals]
     opts = options or ContinuationOptions(initial_step=0.1, max_step=1.0, min_step=1e-4,
                                           newton=DEFAULT_NEWTON, easy_iterations=5)
     results: list[NipResult] = []
 
     def on_point(pt: Any) -> None:
-        setv(pt.lam)
-        results.append(_result(P, pt.y, h0, pt.newton, kind, {}))
+        set_value(pt.lam)
+        results.append(_result(problem, pt.y, h0, pt.newton, kind, {}))
         if on_result is not None:
             on_result(results[-1])
 
-    es0 = P.es
+    es0 = problem.es
     try:
         with progress.stage(group, math.exp if log else float):
-            cres = continuation(F, J, F_lam, start.state, lam0, targets, opts,
-                                admissible=lambda y, lam: P.admissible(y, h0),
-                                linear_solver=P.linear_solver(), on_point=on_point)
+            branch = continuation(F, J, F_lam, start.state, lam0, targets, opts,
+                                  admissible=lambda y, lam: problem.admissible(y, h0),
+                                  linear_solver=problem.linear_solver(), on_point=on_point)
     finally:  # the start's problem is the start's again
-        P.es, P.material, P.cover.material = es0, mat0, mat0
-    last = math.exp(cres.last_converged) if log else cres.last_converged
-    trace = NipTrace(tuple(results), cres.completed, cres.message, last, cres.folds,
-                     cres.steps, cres.rejected_steps)
-    if not cres.completed and raise_on_failure:
+        problem.es, problem.law = es0, law0
+    last = math.exp(branch.last_converged) if log else branch.last_converged
+    trace = NipTrace(tuple(results), branch.completed, branch.message, last, branch.folds,
+                     branch.steps, branch.rejected_steps)
+    if not branch.completed and raise_on_failure:
         err = ConvergenceError(f"coupled nip: continuation in {group} at H0/R = {h0:g} stopped;"
-                               f" last converged {group} = {last:.6g} ({cres.message})", last)
+                               f" last converged {group} = {last:.6g} ({branch.message})", last)
         err.trace = trace  # type: ignore[attr-defined]
         raise err
     return trace

@@ -5,8 +5,9 @@ cache (``~/.cache/rollnip/jax``); the package root never imports it eagerly.
 
 Modules: :mod:`._element` (Q2 / P1-disc reference element), :mod:`._assembly`
 (vectorized assembly, JAX element kernels), :mod:`._mesh` (graded spine mesh of
-the gap), :mod:`._navier_stokes` (the liquid), :mod:`._linear` (checked sparse
-direct solvers), :mod:`._rigid` (rigid-roll solve), :mod:`._io` (VTU).
+the gap), :mod:`._navier_stokes` (the liquid), :mod:`._linear` (the checked sparse
+direct solvers of :mod:`rollnip.numerics.linear`, shared by every FEM model),
+:mod:`._rigid` (rigid-roll solve), :mod:`._io` (VTU).
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ from ._element import (
     shape_q2_grad,
 )
 from ._io import write_vtu
-from ._linear import SOLVERS, factorizer, make_linear_solver
+from ._linear import SOLVERS, Factor, LinearSolver, factorizer, make_linear_solver
 from ._mesh import (
     GapMesh,
     channel_mesh,
@@ -56,6 +57,7 @@ from ._rigid import MESHES, FemResult, solve_flow, solve_rigid_fem
 
 __all__ = [
     "CHUNK", "EDGE_NODES", "MESHES", "NODE_COORDS", "Q2", "SOLVERS", "VTK_QUAD9", "ElementKernel",
+    "Factor", "LinearSolver",
     "FemResult", "FlowOptions", "GapMesh", "NavierStokesProblem", "ReferenceElement", "ScatterMap",
     "assemble_vector", "build_scatter", "centre_frame", "channel_mesh", "check_mesh_quality",
     "edge_element_residual", "element_connectivity", "factorizer", "gauss_2d", "gauss_legendre",

@@ -95,6 +95,14 @@ def build_scatter(row_dofs: np.ndarray, col_dofs: np.ndarray, shape: tuple[int, 
 
     Negative dofs are dropped. ``extra_rows/extra_cols`` add COO entries after
     the element entries (their values are passed to :meth:`ScatterMap.assemble`).
+    Two 1D linear elements on nodes 0-1-2, the first node prescribed (row -1)
+    with an identity entry:
+
+    >>> rows = np.array([[-1, 1], [1, 2]]); cols = np.array([[0, 1], [1, 2]])
+    >>> m = build_scatter(rows, cols, (3, 3), np.array([0]), np.array([0]))
+    >>> k = np.array([[1.0, -1.0], [-1.0, 1.0]])
+    >>> m.assemble(np.stack([k, k]), np.array([1.0])).toarray().tolist()
+    [[1.0, 0.0, 0.0], [-1.0, 2.0, -1.0], [0.0, -1.0, 1.0]]
     """
     row_dofs = np.asarray(row_dofs, dtype=np.int64)
     col_dofs = np.asarray(col_dofs, dtype=np.int64)
@@ -118,7 +126,11 @@ def build_scatter(row_dofs: np.ndarray, col_dofs: np.ndarray, shape: tuple[int, 
 
 
 def assemble_vector(element_vectors: Array, row_dofs: np.ndarray, n: int) -> np.ndarray:
-    """Global vector from element vectors ``(ne, nr)``; negative dofs are dropped."""
+    """Global vector ``(n,)`` from element vectors ``(ne, nr)``; negative dofs are dropped.
+
+    >>> assemble_vector(np.ones((2, 2)), np.array([[-1, 1], [1, 2]]), 3).tolist()
+    [0.0, 2.0, 1.0]
+    """
     vals = np.asarray(element_vectors, dtype=float).reshape(-1)
     rows = np.asarray(row_dofs).reshape(-1)
     keep = rows >= 0
@@ -182,10 +194,8 @@ class ElementKernel:
         """``u, dofs, *data, params -> f(u[dofs], *data, params)`` in chunks of CHUNK elements.
 
         Batches larger than 2 CHUNK run as ``lax.map`` over chunks of a vmapped
-        kernel: the intermediates of a chunk stay in cache (3x faster than one
-        vmap over 13k elements, measured). Up to 2 CHUNK one vmap is faster (the
-        coupled nip's 256-element cover kernel: 3.1-3.4 ms against 3.9-4.1 ms in
-        two chunks).
+        kernel (the intermediates of a chunk stay in cache); up to 2 CHUNK, one
+        vmap (measurements in docs/fem.md and docs/cover.md).
         """
         def g(u: Array, dofs: Array, *rest: Any) -> Any:
             data, params = rest[:-1], rest[-1]

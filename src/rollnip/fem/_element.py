@@ -23,8 +23,8 @@ coordinates of the element centre,
 node and ``J_c`` the Jacobian of the map at ``(0, 0)``. It spans exactly
 ``{1, x, y}`` (the unmapped P1-disc; Boffi and Gastaldi 2002 show that the
 mapped ``{1, xi, eta}`` can lose an order in pressure on general quadrilateral
-meshes while the unmapped one keeps O(h^2); measured here: pressure L2 rate
-2.04 on a curved mesh), and for a parallelogram it equals ``{1, xi, eta}``.
+meshes while the unmapped one keeps O(h^2); the fitted rates are in
+docs/fem.md), and for a parallelogram it equals ``{1, xi, eta}``.
 Writing it in ``J_c^{-1}`` keeps the three basis functions O(1) on elements
 of aspect ratio 1e3 (the thin film), so the pressure unknowns are well
 scaled. The first coefficient is the pressure at the element centre.
@@ -64,7 +64,12 @@ NODE_COORDS = np.array([[xi, eta] for eta in (-1.0, 0.0, 1.0) for xi in (-1.0, 0
 
 
 def gauss_legendre(n: int = 3) -> tuple[np.ndarray, np.ndarray]:
-    """1D Gauss-Legendre points and weights on [-1, 1]."""
+    """1D Gauss-Legendre points and weights ``(n,)`` on [-1, 1] (exact to degree 2n - 1).
+
+    >>> p, w = gauss_legendre(3)
+    >>> round(float(w.sum()), 12), round(float(w @ p**4), 12)
+    (2.0, 0.4)
+    """
     pts, wts = np.polynomial.legendre.leggauss(n)
     return pts, wts
 
@@ -87,7 +92,14 @@ def lagrange_1d(s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def shape_q2(points: np.ndarray) -> np.ndarray:
-    """Values of the nine Q2 shape functions at reference ``points (n, 2)``: ``(n, 9)``."""
+    """Values of the nine Q2 shape functions at reference ``points (n, 2)``: ``(n, 9)``.
+
+    Node ``a = i + 3 j`` (module docstring); a partition of unity, 1 at its node:
+
+    >>> N = shape_q2(NODE_COORDS)
+    >>> bool(np.allclose(N, np.eye(9))), bool(np.allclose(shape_q2([[0.3, -0.7]]).sum(), 1.0))
+    (True, True)
+    """
     pts = np.atleast_2d(np.asarray(points, dtype=float))
     lx, _ = lagrange_1d(pts[:, 0])
     ly, _ = lagrange_1d(pts[:, 1])
@@ -146,6 +158,11 @@ def pressure_basis_physical(x_q: Array, x_nodes: Array, xp: ModuleType = np) -> 
     """Physical P1 basis ``[1, s, t]``, ``(s, t) = J_c^{-1}(x - x_c)``, at physical points.
 
     ``x_q (..., nq, 2)`` points, ``x_nodes (..., 9, 2)`` the element; returns ``(..., nq, 3)``.
+    On the element ``[0, 2] x [0, 1]`` (``x_c = (1, 0.5)``, ``J_c = diag(1, 0.5)``):
+
+    >>> xe = np.column_stack([1 + NODE_COORDS[:, 0], 0.5 + 0.5 * NODE_COORDS[:, 1]])
+    >>> pressure_basis_physical(np.array([[2.0, 1.0]]), xe).tolist()
+    [[1.0, 1.0, 1.0]]
     """
     xc, inv = centre_frame(x_nodes, xp)
     st = xp.einsum("...di,...qi->...qd", inv, x_q - xc[..., None, :])

@@ -13,7 +13,11 @@ from ._element import VTK_QUAD9
 def write_vtu(path: str, problem: Any, u: np.ndarray, bottom: np.ndarray | None = None) -> None:
     """Write nodes, quad9 cells, velocity and pressure (nodal average of P1-disc) to ``path``.
 
-    ``bottom`` moves roll B's boundary nodes (the deformed cover), as in the residual.
+    ``problem`` a :class:`NavierStokesProblem`, ``u`` its state; ``bottom`` moves roll
+    B's boundary nodes (the deformed cover), as in the residual. Point data
+    ``velocity`` (V, z = 0) and ``pressure`` (mu V / R), cell data ``pressure_centre``.
+    Raises :class:`InputError` naming ``vtu`` without meshio or if ``path`` cannot be
+    written.
     """
     try:
         import meshio

@@ -56,7 +56,11 @@ def nip_stations(n_elements: int, extent: float | tuple[float, float],
     +X_out). ``nip_length`` is the grading length ``l`` (``x = l sinh(t)``,
     ``t`` uniform); ``None`` gives uniform stations. Element ends are the even
     entries, element mid-nodes the odd ones. Symmetric extents with any
-    ``n_elements`` put a node at x = 0.
+    ``n_elements`` put a node at x = 0. Lengths in R.
+
+    >>> x = nip_stations(4, 0.3, 0.05)
+    >>> x.size, float(x[0]), float(x[4]), float(x[-1])
+    (9, -0.3, 0.0, 0.3)
     """
     if n_elements < 1:
         raise InputError("n_x", f"need at least one element along x, got {n_elements}")

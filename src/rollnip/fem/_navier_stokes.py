@@ -21,15 +21,14 @@ Boundary conditions:
   ``T n = -p_amb n``, the natural condition of the symmetric-stress form;
   ``p_amb = 0`` at both ends (fully submerged rolls). It also sets the shear
   stress to zero there, a thin boundary layer in the sheared film far from the
-  nip: q* changes by 5e-5 (relative) against the alternative at H0/R = 1e-3,
-  extent 0.25, 7e-6 at extent 0.5.
+  nip (its effect on q* against the alternative: docs/fem.md).
   ``outflow="fully_developed"``: the "do-nothing" condition
   ``grad(v) n - p n = -p_amb n`` (``p = p_amb``, ``dv/dn = 0``), i.e. the boundary
   term ``T n = grad(v)^T n - p_amb n``, which fully developed
   Couette-Poiseuille flow satisfies exactly. With the symmetric form this term
-  is not adjoint-consistent (div v_h = 0 only weakly): measured on the
-  manufactured solution the velocity L2 rate drops from 3.0 to 2.2 (H1 and
-  pressure stay at 2), which is why it is not the default.
+  is not adjoint-consistent (div v_h = 0 only weakly): it costs the velocity's
+  L2 rate on the manufactured solution (docs/fem.md), which is why it is not the
+  default.
 
 The wall reactions (rows of the Dirichlet dofs before they are replaced) are
 the true liquid traction ``T n`` in the default form, which the coupled model
@@ -103,8 +102,8 @@ def ns_element_residual_and_jacobian(ue: Any, xe: Any, fq: Any,
                                      params: dict[str, Any]) -> tuple[Any, Any]:
     """Residual (21,) and its exact Jacobian (21, 21) of one element, hand-coded.
 
-    Same equations as :func:`ns_element_residual`; 1.6-2x faster than ``jacfwd``
-    on CPU (21 vs 35 ms for 3200 elements), checked against it in the tests::
+    Same equations as :func:`ns_element_residual`, checked against its ``jacfwd``
+    in the tests (faster than it: docs/fem.md)::
 
         K_vv[ai, bj] = int d_ij grad N_a . grad N_b + dN_a/dx_j dN_b/dx_i
                        + Re N_a (d_ij v . grad N_b + dv_i/dx_j N_b)
@@ -208,15 +207,40 @@ def rigid_roll_velocities(mesh: GapMesh, h0: float, speed_ratio: float = 1.0,
 class NavierStokesProblem:
     """Discrete steady Navier-Stokes on a :class:`GapMesh` (residual, exact Jacobians, outputs).
 
-    ``velocity_a``, ``velocity_b`` ``(2 n_x + 1, 2)``: nodal no-slip velocities on
-    roll A (top) and roll B (bottom). ``body_force(x) -> (..., 2)`` and
-    ``edge_traction(x, n) -> (..., 2)`` (extra traction on inlet/outlet,
-    see :func:`edge_element_residual`) serve manufactured solutions.
+    Parameters
+    ----------
+    mesh:
+        The gap (:func:`nip_mesh`, :func:`channel_mesh`, or a :class:`GapMesh`).
+    velocity_a, velocity_b:
+        Nodal no-slip velocities ``(2 n_x + 1, 2)`` on roll A (top) and roll B
+        (bottom), in V; ``velocity_b`` may be None when ``impose_roll_b=False``.
+    options:
+        :class:`FlowOptions` (Re, outflow form, ambient pressures in mu V / R).
+    body_force, edge_traction:
+        ``f(x) -> (..., 2)`` and ``t(x, n) -> (..., 2)`` (extra traction on the
+        inlet/outlet, :func:`edge_element_residual`): manufactured solutions.
+    impose_roll_b:
+        False leaves roll B's velocity dofs free (their rows hold the plain weak
+        form, i.e. minus the nodal liquid force there): a coupled model then closes
+        them itself, e.g. with the interface traction multiplier.
+
     The state ``u`` holds all dofs (numbering: :attr:`velocity_dofs`,
-    :attr:`pressure_dofs`); Dirichlet rows are ``u - g``.
-    ``impose_roll_b=False`` leaves roll B's velocity dofs free (their rows hold the
-    plain weak form, i.e. minus the nodal liquid force there): a coupled model
-    then closes them itself, e.g. with the interface traction multiplier.
+    :attr:`pressure_dofs`, along the strip); Dirichlet rows are ``u - g``. Methods
+    take ``bottom`` (roll B's boundary nodes ``(2 n_x + 1, 2)``, default the mesh's)
+    so a coupled model can move roll B without rebuilding the problem. Units:
+    lengths R, velocity V, pressure and stress mu V / R, forces per unit width mu V.
+
+    Couette flow between plates 0.1 apart, the top plate moving at speed 1:
+
+    >>> from rollnip.fem import FlowOptions, channel_mesh
+    >>> from rollnip.numerics.newton import newton
+    >>> mesh = channel_mesh(0.4, 0.1, 4, 2)
+    >>> top = np.tile([1.0, 0.0], (mesh.n_columns, 1))
+    >>> problem = NavierStokesProblem(mesh, top, np.zeros_like(top),
+    ...                               FlowOptions(outflow="fully_developed"))
+    >>> u = newton(problem.residual, problem.jacobian, problem.initial_state()).x
+    >>> round(float(problem.section_fluxes(u)[0]), 12)  # Q = V h / 2
+    0.05
     """
 
     def __init__(self, mesh: GapMesh, velocity_a: np.ndarray, velocity_b: np.ndarray | None,

@@ -17,9 +17,9 @@ import numpy as np
 
 from .._errors import InputError
 from .._summary import core_summary
+from ..numerics.linear import make_linear_solver, vector_norm
 from ..numerics.newton import NewtonOptions, NewtonResult, newton
 from ..numerics.profiles import film_minimum, wall_pressure_peak
-from ._linear import make_linear_solver, vector_norm
 from ._mesh import GapMesh, nip_mesh
 from ._navier_stokes import FlowOptions, NavierStokesProblem, rigid_roll_velocities
 
@@ -79,9 +79,12 @@ def solve_flow(problem: NavierStokesProblem, bottom: np.ndarray | None = None,
                ) -> NewtonResult:
     """Newton solve of a :class:`NavierStokesProblem` with roll B's nodes at ``bottom``.
 
-    ``u0`` defaults to :meth:`NavierStokesProblem.initial_state`. Trial states are
-    always admissible here (the mesh does not depend on ``u``); the result's
-    ``timings`` gain ``factor``/``backsolve``/``check``/``element_jacobian``/``assembly``.
+    ``u0`` defaults to :meth:`NavierStokesProblem.initial_state`; ``solver`` names
+    the backend of the checked :class:`~rollnip.numerics.linear.LinearSolver`. Trial
+    states are always admissible here (the mesh does not depend on ``u``); the
+    result's ``timings`` gain ``factor``/``backsolve``/``check``/``element_jacobian``/
+    ``assembly``. Never raises on non-convergence (check ``.converged``); raises
+    :class:`InputError` naming ``mesh`` if ``bottom`` inverts the liquid mesh.
     """
     acc: dict[str, float] = {} if timings is None else timings
     lin = make_linear_solver(solver, timings=acc)
@@ -119,10 +122,20 @@ def solve_rigid_fem(h0: float, extent: float | tuple[float, float] = 0.25, *, re
                     raise_on_failure: bool = True) -> FemResult:
     """Steady Navier-Stokes between rigid rolls (2D FEM), S = V_A / V_B, H0 = ``h0`` R.
 
-    ``mesh`` is ``"coarse" | "default" | "fine"`` or ``(n_x, n_y)``;
-    ``solver`` one of :data:`rollnip.fem._linear.SOLVERS`. Raises
+    Parameters: ``h0`` half the gap at x = 0 over R (> 0); ``extent`` the synthetic
+    inlet/outlet at ``x = -+extent`` (or ``(X_in, X_out)``), in R; ``re`` = rho V R /
+    mu; ``speed_ratio`` S; ``radius_a`` R_A / R_B; ``mesh`` ``"coarse" | "default" |
+    "fine"`` (:data:`MESHES`) or ``(n_x, n_y)``; ``nip_length`` the station grading
+    length (default ``sqrt(2 h0)``); ``outflow`` ``"traction_free"`` or
+    ``"fully_developed"``; ``solver`` one of :data:`rollnip.numerics.linear.SOLVERS`;
+    ``vtu`` a VTU path to write. Returns a :class:`FemResult` (q* = Q / (2 V R), the
+    load int p dx on roll A in mu V, p_max in mu V / R, lengths in R). Raises
     :class:`rollnip.ConvergenceError` if Newton fails (unless
-    ``raise_on_failure=False``).
+    ``raise_on_failure=False``), :class:`InputError` naming a bad parameter.
+
+    >>> r = solve_rigid_fem(1e-3, 0.25, mesh=(40, 2))
+    >>> r.converged, round(r.q_star / 1e-3, 2)  # ~(4/3) H0/R: lubrication's value
+    (True, 1.33)
     """
     from .._errors import ConvergenceError
 
