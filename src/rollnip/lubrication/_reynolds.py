@@ -1,6 +1,6 @@
 """Lubrication (Reynolds equation) models of a fully submerged forward-roll nip.
 
-Equations (PHYSICS.md section 4), lengths scaled by R = R_B, pressure by mu V/R:
+Equations (docs/physics.md, section 2), lengths scaled by R = R_B, pressure by mu V/R:
 
     q = U h - (h^3 / 12) dp/dx  (constant),   U = (1 + S)/2,   p(-X) = p(+X) = 0,
     h(x) = 2 H0 + r_A (1 - sqrt(1 - (x/r_A)^2)) + (1 - sqrt(1 - x^2)) + d(x),
