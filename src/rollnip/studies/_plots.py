@@ -28,7 +28,8 @@ LABELS = {
     "extent": r"inlet, outlet at $x = \mp X$: $X/R$",
     "radius_ratio": r"$R_A/R_B$",
 }
-# Es and the ratio by cover (docs/physics.md, section 1: K per unit area for spring/sls, G for the layer)
+# Es and the ratio by cover (docs/physics.md, section 1): K per unit area for spring and
+# sls, G for the layer
 ES_LABELS = {
     "spring": r"$E_s = \mu V/(K R^2)$",
     "sls": r"$E_s = \mu V/((K_0+K_1) R^2)$",
