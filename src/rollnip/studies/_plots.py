@@ -29,13 +29,14 @@ LABELS = {
     "radius_ratio": r"$R_A/R_B$",
 }
 # Es and the ratio by cover (docs/physics.md, section 1): K per unit area for spring and
-# sls, G for the layer
+# sls, G for the thin layer, beta0 + beta1 for the 2D covers and the exact layer
 ES_LABELS = {
     "spring": r"$E_s = \mu V/(K R^2)$",
     "sls": r"$E_s = \mu V/((K_0+K_1) R^2)$",
     "thin-layer": r"$E_{s,G} = \mu V/(G R)$",
     "elastic": r"$E_s = \mu V/((\beta_0+\beta_1) R)$",
     "viscoelastic": r"$E_s = \mu V/((\beta_0+\beta_1) R)$",
+    "layer": r"$E_s = \mu V/((\beta_0+\beta_1) R)$",
 }
 RATIO_LABELS = {"sls": r"$K_1/(K_0+K_1)$"}
 # short names, for legends and titles
