@@ -327,3 +327,29 @@ def test_a_study_spec_takes_the_domain_of_its_model_by_default():
     fem = rollnip.StudySpec(cover="viscoelastic", model="fem", grid={"h0": (1e-3,)})
     lub = rollnip.StudySpec(cover="sls", grid={"h0": (1e-3,)})
     assert (fem.base.extent, lub.base.extent) == (0.3, 0.25)
+
+
+def test_a_mooney_rivlin_cover_runs_from_the_cli_and_toml_beside_neo_hookean(tmp_path, capsys):
+    pytest.importorskip("jax")
+    base = ["solve", "--model", "fem", "--cover", "elastic", "--mesh", "coarse", "--json"]
+    code, out, err = run([*base, "--law", "mooney-rivlin", "--c10", "0.3", "--c01", "0.2"],
+                         capsys)
+    assert code == 0, err
+    mr = json.loads(out)
+    assert mr["law"] == {"name": "mooney-rivlin", "c10": 0.3, "c01": 0.2}
+    assert "ratio" not in mr["groups"]
+    code, out, _ = run([*base, "--law", "neo-hookean"], capsys)
+    nh = json.loads(out)["q_star"]
+    # Christensen's law at ratio 0 is neo-Hookean: the same discrete equations
+    christensen = rollnip.solve(rollnip.Case(model="fem", cover="elastic", ratio=0.0,
+                                             numerics={"mesh": "coarse"})).q_star
+    assert nh == pytest.approx(christensen, rel=1e-9)
+    # Mooney-Rivlin adds c01 (J^2 - 1), zero only on average per element: close, not equal
+    assert mr["q_star"] == pytest.approx(nh, rel=2e-4) and mr["q_star"] != nh
+    case = tmp_path / "mr.toml"
+    case.write_text('[model]\nname = "fem"\ncover = "elastic"\nlaw = "mooney-rivlin"\n'
+                    '[law]\nc10 = 0.3\nc01 = 0.2\n[numerics]\nmesh = "coarse"\n')
+    assert rollnip.solve(rollnip.Case.from_toml(case)).q_star == pytest.approx(mr["q_star"])
+    code, _, err = run(["solve", "--model", "fem", "--law", "mooney-rivlin", "--c10", "1",
+                        "--c01", "1"], capsys)  # the default 2D cover is viscoelastic
+    assert code == 2 and "error: law" in err

@@ -32,8 +32,9 @@ from ._errors import InputError
 from ._params import GROUP_NAMES, SI_SOURCE, DimensionalCase, NipParameters
 
 #: TOML tables of a case file (``grid`` only in study files)
-CASE_TABLES = ("model", "groups", "dimensional", "numerics", "modes", "grid")
-MODEL_KEYS = ("name", "cover", "modes")
+CASE_TABLES = ("model", "groups", "dimensional", "numerics", "modes", "law", "grid")
+MODEL_KEYS = ("name", "cover", "modes", "law")
+LAW_KEYS = ("c10", "c01")
 MODES_KEYS = ("beta0", "betas", "times")
 
 
@@ -49,7 +50,10 @@ class Case:
     (``inf``: elastic), ``thickness`` = L/R, ``speed_ratio`` = V_A/V_B, ``re``,
     ``extent``, ``radius_ratio`` = R_A/R_B. ``modes`` is a relaxation spectrum
     (a :class:`rollnip.PronySeries` in relative moduli and Deborah numbers) used
-    instead of ``ratio``/``de`` by the 2D viscoelastic cover. ``numerics`` holds
+    instead of ``ratio``/``de`` by the 2D viscoelastic cover. ``law`` is a hyperelastic
+    cover law for the 2D elastic cover instead of Christensen's (``rollnip.cover.
+    MooneyRivlin(c10, c01)``, ``NeoHookean()``; Es is then mu V/(G R) with G its small-strain
+    shear modulus, 2 (c10 + c01) for Mooney-Rivlin). ``numerics`` holds
     the model's discretisation options (lubrication: ``n_cells``, ``grading``,
     ``gap_shape``; 2D: ``mesh``). ``dimensional`` keeps the SI inputs a case was
     made from, so results are also reported in SI.
@@ -72,6 +76,7 @@ class Case:
     extent: float | None = None            # None: the model's own domain
     radius_ratio: float = NipParameters.radius_ratio
     modes: Any = None
+    law: Any = None
     numerics: Mapping[str, Any] = field(default_factory=dict)
     dimensional: DimensionalCase | None = None
 
@@ -107,6 +112,13 @@ class Case:
                 raise InputError("modes", f"beta0 + sum(betas) = {total:.6g}: a case's "
                                           "spectrum is relative to its total (use "
                                           "PronySeries.dimensionless(speed, radius))")
+        if self.law is not None:
+            if self.model != "fem" or cover != "elastic":
+                raise InputError("law", "a hyperelastic cover law needs the 2D elastic cover "
+                                        "(model fem, cover elastic)")
+            if getattr(self.law, "relaxes", True) or not hasattr(self.law, "stress_scale"):
+                raise InputError("law", "must be a hyperelastic rollnip.cover law "
+                                        "(NeoHookean, MooneyRivlin)")
         model.check(self)
         _check_extent(params)
 
@@ -120,7 +132,7 @@ class Case:
     def used_groups(self) -> tuple[str, ...]:
         """The groups this model and cover use (the others have no effect)."""
         used = _models.get_model(self.model).uses(str(self.cover))
-        if self.modes is not None:
+        if self.modes is not None or self.law is not None:
             used = tuple(g for g in used if g not in ("ratio", "de"))
         return used
 
@@ -166,6 +178,8 @@ class Case:
         if self.modes is not None:
             out["modes"] = {"beta0": self.modes.beta0, "betas": list(self.modes.betas),
                             "times": list(self.modes.times)}
+        if self.law is not None:
+            out["law"] = self.law.describe()
         if self.dimensional is not None:
             out["dimensional"] = {k: v for k, v in self.dimensional.as_dict().items()
                                   if v is not None}
@@ -289,7 +303,7 @@ def read_case_file(path: str | os.PathLike[str]) -> dict[str, dict[str, Any]]:
                                                f"{', '.join(CASE_TABLES)}")
         if not isinstance(table, dict):
             raise InputError(name, f"must be a [{name}] table in {p}")
-    checks = {"model": MODEL_KEYS, "groups": GROUP_NAMES, "modes": MODES_KEYS,
+    checks = {"model": MODEL_KEYS, "groups": GROUP_NAMES, "modes": MODES_KEYS, "law": LAW_KEYS,
               "grid": GROUP_NAMES,
               "dimensional": tuple(f.name for f in fields(DimensionalCase))}
     for table, known in checks.items():
@@ -302,6 +316,8 @@ def read_case_file(path: str | os.PathLike[str]) -> dict[str, dict[str, Any]]:
             raise InputError(f"model.{key}", f"expected a string, got {value!r}")
     for key, value in data.get("groups", {}).items():
         _check_number(f"groups.{key}", value)
+    for key, value in data.get("law", {}).items():
+        _check_number(f"law.{key}", value)
     for key, value in data.get("dimensional", {}).items():
         _check_number(f"dimensional.{key}", value, allow_list=key == "relaxation_time")
     if "groups" in data and "dimensional" in data:
@@ -369,6 +385,28 @@ def read_case_file_loose(path: str | os.PathLike[str]) -> dict[str, Any]:
         raise InputError("modes", f"cannot read {p}: {exc}") from None
 
 
+def make_law(name: str, constants: Mapping[str, Any]) -> Any:
+    """A hyperelastic cover law by name (``neo-hookean``, ``mooney-rivlin``) and its
+    constants (``c10``, ``c01``: only their ratio matters, Es sets the modulus)."""
+    if name not in ("neo-hookean", "mooney-rivlin"):
+        raise InputError("law", f"one of neo-hookean, mooney-rivlin, got {name!r} "
+                                "(Christensen's law is the default: ratio, de or modes)")
+    if name == "neo-hookean" and constants:
+        raise InputError(f"law.{sorted(constants)[0]}", "the neo-Hookean law takes no "
+                                                         "constants (Es sets its modulus)")
+    if name == "mooney-rivlin":
+        missing = [k for k in LAW_KEYS if k not in constants]
+        if missing:
+            raise InputError(f"law.{missing[0]}", "the Mooney-Rivlin law needs c10 and c01")
+        c10, c01 = float(constants["c10"]), float(constants["c01"])
+        if not (c10 >= 0.0 and c01 >= 0.0 and c10 + c01 > 0.0):
+            raise InputError("law.c01", f"need c10, c01 >= 0 and c10 + c01 > 0, got "
+                                        f"c10 = {c10:g}, c01 = {c01:g}")
+    from .cover import law_from_name
+
+    return law_from_name(name, **dict(constants))
+
+
 def case_from_tables(data: Mapping[str, Mapping[str, Any]], base_dir: Path | None = None,
                      **overrides: Any) -> Case:
     """A :class:`Case` from the tables of a case file and overrides (flags win)."""
@@ -383,6 +421,11 @@ def case_from_tables(data: Mapping[str, Mapping[str, Any]], base_dir: Path | Non
                            "model.modes")
     if modes is None and data.get("modes"):
         modes = read_modes(data["modes"])
+    law = overrides.pop("law", None)
+    if law is None and (model_table.get("law") or data.get("law")):
+        law = make_law(model_table.get("law", "mooney-rivlin"), dict(data.get("law", {})))
+    if law is not None:
+        overrides["law"] = law
     if data.get("dimensional"):
         return _from_si(data["dimensional"], model, cover, numerics, modes, overrides)
     return Case(model=model, cover=cover, numerics=numerics, modes=modes,

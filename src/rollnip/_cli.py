@@ -167,9 +167,15 @@ def cli() -> None:
 @click.option("--modes", default=None,
               help="2D viscoelastic cover: a TOML relaxation spectrum (beta0, betas relative "
                    "to the total, times as Deborah numbers) instead of --ratio/--de.")
+@click.option("--law", type=click.Choice(["neo-hookean", "mooney-rivlin"]), default=None,
+              help="2D elastic cover: a hyperelastic law instead of Christensen's (Es = "
+                   "mu V/(G R), G = 2 (c10 + c01) its shear modulus).")
+@click.option("--c10", type=float, default=None, help="Mooney-Rivlin c10 (relative).")
+@click.option("--c01", type=float, default=None, help="Mooney-Rivlin c01 (relative).")
 def solve(case: str | None, model: str | None, cover: str | None, n_cells: int | None,
           load: float | None, as_json: bool, out: str | None, mesh: str | None,
-          modes: str | None, **flags: str | None) -> None:
+          modes: str | None, law: str | None, c10: float | None, c01: float | None,
+          **flags: str | None) -> None:
     """Solve one nip (CASE: optional TOML case file; flags override it)."""
     from ._errors import InputError
     from ._models import solve as solve_case
@@ -177,6 +183,11 @@ def solve(case: str | None, model: str | None, cover: str | None, n_cells: int |
     if load is not None and cover == "rigid":
         raise InputError("load", "rigid rolls: the gap sets the load; give --h0 instead")
     the_case, _ = _resolve(case, model, cover, flags, n_cells, mesh, modes)
+    if law is not None or c10 is not None or c01 is not None:
+        from ._case import make_law
+
+        constants = {k: v for k, v in (("c10", c10), ("c01", c01)) if v is not None}
+        the_case = the_case.replace(law=make_law(law or "mooney-rivlin", constants))
     for line in _notices(the_case, {k for k, v in flags.items() if v is not None}):
         click.echo(line, err=True)
     directory = _prepare_out(out)

@@ -435,12 +435,20 @@ class FemModel:
 
     def _kwargs(self, case: Case) -> dict[str, Any]:
         p = case.params
-        return {"cover": case.cover, "extent": p.extent, "re": p.re,
-                "speed_ratio": p.speed_ratio, "mesh": self._mesh(case), "modes": case.modes}
+        out = {"cover": case.cover, "extent": p.extent, "re": p.re,
+               "speed_ratio": p.speed_ratio, "mesh": self._mesh(case), "modes": case.modes}
+        if case.law is not None:
+            out["law"] = case.law
+        return out
 
     @staticmethod
     def _de(case: Case) -> float | None:
         return None if case.cover == "elastic" or case.modes is not None else case.de
+
+    @staticmethod
+    def _ratio(case: Case) -> float:
+        """Christensen's ratio, or 0 beside another cover law."""
+        return 0.0 if case.law is not None else case.ratio
 
     def _result(self, case: Case, nip: Any, wall: float) -> Result:
         if hasattr(nip, "p_wall"):  # Navier-Stokes alone (rigid rolls)
@@ -459,12 +467,12 @@ class FemModel:
                           native=nip, wall_time=wall)
         s = nip.summary()
         solved: dict[str, float] = {"h0": nip.h0, "es": nip.es}
-        if case.modes is None:
+        if case.modes is None and case.law is None:
             solved["ratio"] = nip.material.ratio
             if case.cover == "viscoelastic":
                 solved["de"] = nip.material.times[0]
         extras = {k: s[k] for k in ("nip_width", "mesh", "n_unknowns", "q_star_spread",
-                                    "surface_flux", "max_strain")}
+                                    "surface_flux", "max_strain", "law")}
         return Result(case=_groups_of(case, **solved), q_star=nip.q_star, load=nip.load,
                       p_max=nip.p_max, x_p_max=nip.x_p_max, h_min=nip.h_min,
                       x_h_min=nip.x_h_min, converged=nip.converged,
@@ -487,12 +495,12 @@ class FemModel:
         from . import ehl
 
         if load is not None:
-            nip = ehl.solve_for_load(load, p.es, p.ratio, self._de(case), p.thickness,
-                                     h0_guess=p.h0, **self._kwargs(case))
+            nip = ehl.solve_for_load(load, p.es, self._ratio(case), self._de(case),
+                                     p.thickness, h0_guess=p.h0, **self._kwargs(case))
         else:
             guess = start.native if start is not None else None
-            nip = ehl.solve_nip(p.h0, p.es, p.ratio, self._de(case), p.thickness, guess=guess,
-                                **self._kwargs(case))
+            nip = ehl.solve_nip(p.h0, p.es, self._ratio(case), self._de(case), p.thickness,
+                                guess=guess, **self._kwargs(case))
         return self._result(case, nip, time.perf_counter() - t0)
 
     def trace(self, case: Case, parameter: str, values: Sequence[float],
@@ -507,7 +515,7 @@ class FemModel:
         try:
             if parameter == "h0":  # rigid rolls: the coupled system with Es = 0
                 guess = start.native if start is not None and case.cover != "rigid" else None
-                nt = ehl.trace_nip(values, p.es, p.ratio, self._de(case), p.thickness,
+                nt = ehl.trace_nip(values, p.es, self._ratio(case), self._de(case), p.thickness,
                                    guess=guess, on_result=collect, **self._kwargs(case))
             else:
                 first = start if start is not None else self.solve(case, None, None)
@@ -522,7 +530,7 @@ class FemModel:
 
         t0 = time.perf_counter()
         p = case.params
-        nip = resume_nip(state, p.h0, p.es, p.ratio, self._de(case), p.thickness,
+        nip = resume_nip(state, p.h0, p.es, self._ratio(case), self._de(case), p.thickness,
                          **self._kwargs(case))
         return None if nip is None else self._result(case, nip, time.perf_counter() - t0)
 
