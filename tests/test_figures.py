@@ -113,3 +113,22 @@ def test_the_2d_model_draws_fig7_from_its_base_case_with_progress_and_inputs(tmp
     (fig7,) = inputs["cases"]["fig7"]
     assert fig7["case"]["model"] == "fem" and fig7["case"]["numerics"] == {"mesh": "coarse"}
     assert fig7["parameter"] == "ratio" and fig7["case"]["groups"]["extent"] == 0.3
+
+
+def test_the_cross_model_view_adds_springs_with_the_layers_stiffness_at_the_nip(tmp_path):
+    import math
+
+    from rollnip._figures import _Figures, figure_case
+    from rollnip.lubrication._layer import layer_compliance
+
+    view = _Figures(figure_case("lubrication"), tmp_path, lambda _: None)
+    entries = {column: case for case, _, column in view.model_cases()}
+    spring, sls = entries["q_star_lubrication_spring_k"], entries["q_star_lubrication_sls_k"]
+    base = view.lubrication()
+    k_star = math.pi / (4 * math.sqrt(2 * abs(base.h0)))
+    # a spring of the layer's compliance at k*, with the instantaneous modulus 1 - ratio/2
+    assert spring.es == pytest.approx(base.es * float(layer_compliance(k_star, 0.05))
+                                      / (1 - base.ratio / 2))
+    # the sls cover relaxes to the rubber's relaxed modulus: (1 - ratio_K) = (1 - r)/(1 - r/2)
+    assert 1 - sls.ratio == pytest.approx((1 - base.ratio) / (1 - base.ratio / 2))
+    assert "layer" in {case.cover for case in entries.values()}

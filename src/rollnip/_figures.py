@@ -203,15 +203,35 @@ class _Figures:
         return Case(model="lubrication", h0=t.h0, es=t.es, ratio=t.ratio, de=t.de,
                     thickness=t.thickness, speed_ratio=t.speed_ratio)
 
-    def model_cases(self) -> list[Case]:
-        """The deformable covers of the cross-model view (the rigid lines come apart)."""
+    def model_cases(self) -> list[tuple[Case, str, str]]:
+        """(case, legend name, CSV column) of every deformable cover of the cross-model
+        view (the rigid lines come apart).
+
+        Beside the spring and sls covers at their own Es, the same covers with the
+        stiffness of the exact layer at the nip's wavenumber, K = 1/C(k*): a spring of
+        compliance C(k*)/G, G = (beta0 + beta1)(1 - ratio/2) the instantaneous modulus, so
+        Es_K = Es C(k*)/(1 - ratio/2) with C for unit modulus; for sls, K1/(K0 + K1) =
+        (ratio/2)/(1 - ratio/2), so that its relaxed stiffness is the rubber's too.
+        k* = pi/(2 a) with a = 2 sqrt(2 |H0|), the base case's half-width of the loaded
+        nip (a measured spring fit of the 2D elastic curve is within 10%: docs/ehl.md)."""
+        from .lubrication._layer import layer_compliance
+
         lub = self.lubrication()
-        cases = [lub.replace(cover="layer", extent=self.t.extent),
-                 lub.replace(cover="spring"), lub.replace(cover="sls"),
-                 lub.replace(cover="thin-layer", es=lub.es / (1.0 - lub.ratio / 2.0))]
+        covers = [lub.replace(cover="layer", extent=self.t.extent),
+                  lub.replace(cover="spring"), lub.replace(cover="sls"),
+                  lub.replace(cover="thin-layer", es=lub.es / (1.0 - lub.ratio / 2.0))]
         if self.t.model == "fem":
-            cases.insert(0, self.t)
-        return cases
+            covers.insert(0, self.t)
+        out = [(c, _curve_name(c), f"q_star_{c.model}_{c.cover}") for c in covers]
+        k_star = math.pi / (4.0 * math.sqrt(2.0 * abs(lub.h0)))
+        soft = 1.0 - lub.ratio / 2.0
+        es_k = lub.es * float(layer_compliance(k_star, lub.thickness)) / soft
+        matched = f"K = 1/C(k*) of the layer, k* = {k_star:.3g}"
+        out.append((lub.replace(cover="spring", es=es_k),
+                    f"lubrication, spring cover, {matched}", "q_star_lubrication_spring_k"))
+        out.append((lub.replace(cover="sls", es=es_k, ratio=(lub.ratio / 2.0) / soft),
+                    f"lubrication, sls cover, {matched}", "q_star_lubrication_sls_k"))
+        return out
 
     def rigid_models(self) -> list[Case]:
         return [self.lubrication()] + ([self.t] if self.t.model == "fem" else [])
@@ -249,8 +269,8 @@ class _Figures:
         if "fig9" in which:
             cases["fig9"] = [curve(self.base_case(v.fig9_ratio), "de", v.fig9_de)]
         if "models" in which:
-            cases["models"] = ([curve(c.replace(h0=v.models_h0[0]), "h0", v.models_h0)
-                                for c in self.model_cases()]
+            cases["models"] = ([curve(c.replace(h0=v.models_h0[0]), "h0", v.models_h0, name)
+                                for c, name, _ in self.model_cases()]
                                + [rigid_line(c, v.models_h0) for c in self.rigid_models()])
         out: dict[str, Any] = {"command": "figures", "model": self.t.model}
         if self.t.model == "fem":
@@ -509,11 +529,10 @@ class _Figures:
         fig = _figure(8.0, 5.5)
         ax = fig.subplots()
         columns: dict[str, list[float]] = {"h0": list(h0)}
-        for case in self.model_cases():
-            name = _curve_name(case)
+        for case, name, column in self.model_cases():
             self.note(f"models: {name}, {len(h0)} gaps from {h0[0]:g} to {h0[-1]:g}")
             tr = self.branch(case.replace(h0=h0[0]), "h0", h0, f"models: {name}")
-            columns[f"q_star_{case.model}_{case.cover}"] = _padded(tr.q_star, len(h0))
+            columns[column] = _padded(tr.q_star, len(h0))
             ax.plot(tr.column("h0"), tr.q_star, "o-", ms=3, label=reached_label(name, tr))
         for case, style in zip(self.rigid_models(), ("k-", "k--"), strict=False):
             name = _curve_name(self.rigid(h0[0], case))
@@ -527,7 +546,7 @@ class _Figures:
                      f"De = {t.de:g}, L/R = {t.thickness:g}, S = {t.speed_ratio:g}\n"
                      f"figures run: {_model_text(t)}", fontsize=9)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
+        ax.legend(fontsize=8, loc="lower right")
         return self.save("models", fig, columns)
 
 
