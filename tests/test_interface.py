@@ -353,3 +353,16 @@ def test_a_mooney_rivlin_cover_runs_from_the_cli_and_toml_beside_neo_hookean(tmp
     code, _, err = run(["solve", "--model", "fem", "--law", "mooney-rivlin", "--c10", "1",
                         "--c01", "1"], capsys)  # the default 2D cover is viscoelastic
     assert code == 2 and "error: law" in err
+
+
+def test_a_range_gives_the_decimal_values_a_user_selects_by(tmp_path, capsys):
+    from rollnip.studies import parse_values
+
+    assert parse_values("h0", "4e-3:-2e-3:13")[9] == -5e-4
+    out = tmp_path / "s"
+    code, _, _ = run(["sweep", "--cover", "sls", "--h0", "4e-3:-2e-3:13", "--out", str(out),
+                      "--no-progress"], capsys)
+    assert code == 0
+    ds = rollnip.open_study(out)
+    assert float(ds["q_star"].sel(h0=-5e-4)) > 0
+    assert ds.attrs["rollnip_version"] and ds.attrs["status_codes"]

@@ -230,7 +230,8 @@ def _parse_text(name: str, text: str, max_values: int | None = None) -> list[flo
     grid[0] = start
     if n > 1:
         grid[-1] = stop
-    return [float(v) for v in grid]
+    # 12 significant digits: -5e-4, not -0.0005000000000000004 (so .sel(h0=-5e-4) finds it)
+    return [float(f"{v:.12g}") for v in grid]
 
 
 def check_scheduler(address: str) -> str:
