@@ -409,12 +409,14 @@ def trace_nip(h0_values: Any, es: float, ratio: float = 0.0, de: float | None = 
                     "or the cover is squeezed too far for this mesh)")
         strain = (f"; max cover strain {results[-1].max_strain:.2f} at H0/R = "
                   f"{results[-1].h0:.6g}" if results else "")
-        if branch.folds:  # the branch turned back: the last point is past the turning point
-            strain += (f"; the branch turned back at H0/R = {branch.folds[0]:.4g} (no solution "
-                       f"beyond it on this mesh; a finer mesh may pass)")
+        head = "coupled nip: continuation in H0/R stopped"
+        if branch.folds:  # the branch turned back: its last point lies on the way back
+            head += (f": the branch turned back at H0/R = {branch.folds[0]:.4g}, the deepest "
+                     "gap reached (no solution beyond it on this mesh; a finer mesh may "
+                     "pass); on the way back it stopped")
         err = ConvergenceError(
-            f"coupled nip: continuation in H0/R stopped; last converged gap H0/R = "
-            f"{branch.last_converged:.6g}{strain} ({why})", branch.last_converged)
+            f"{head}; last converged gap H0/R = {branch.last_converged:.6g}{strain} ({why})",
+            branch.last_converged)
         err.trace = trace  # type: ignore[attr-defined]
         raise err
     return trace
