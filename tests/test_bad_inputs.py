@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from cli_helpers import run
 
 from rollnip import StudyStore
 from rollnip._cli import main
@@ -315,12 +316,7 @@ def test_a_bad_input_is_one_line_naming_it_and_exit_code_2(name: str, parameter:
     store = tmp_path / "store"
     before = snapshot(store)
     capsys.readouterr()
-    try:
-        main(args)
-        code = 0
-    except SystemExit as exc:
-        code = int(exc.code or 0)
-    out, err = capsys.readouterr()
+    code, out, err = run(args, capsys)
     assert code == 2, (args, out, err)
     assert "Traceback" not in err
     assert err.count("\n") == 1 and err.endswith("\n"), err

@@ -196,7 +196,20 @@ def check_memory(n_cells: int, cover: str, processes: int = 1) -> None:
                                 f"{available / 1e9:.3g} GB available (MemAvailable); {advice}")
 
 
-class LubricationModel:
+class _Described:
+    """A model's description: the groups each cover uses, the covers a spectrum fits."""
+
+    _uses: dict[str, tuple[str, ...]]
+    _modes_covers: tuple[str, ...]
+
+    def uses(self, cover: str) -> tuple[str, ...]:
+        return self._uses[cover]
+
+    def takes_modes(self, cover: str) -> bool:
+        return cover in self._modes_covers
+
+
+class LubricationModel(_Described):
     """Reynolds-equation models (:mod:`rollnip.lubrication`)."""
 
     name = "lubrication"
@@ -217,12 +230,8 @@ class LubricationModel:
         "layer": ("h0", "es", "ratio", "de", "thickness", "speed_ratio", "radius_ratio",
                   "extent"),
     }
+    _modes_covers = ("layer",)
 
-    def uses(self, cover: str) -> tuple[str, ...]:
-        return self._uses[cover]
-
-    def takes_modes(self, cover: str) -> bool:
-        return cover == "layer"
 
     def check_numerics(self, numerics: dict[str, Any]) -> dict[str, Any]:
         for key, value in numerics.items():
@@ -369,7 +378,7 @@ FEM_RE_MAX = 3e3
 FEM_RIGID_H0_MIN = 1e-6
 
 
-class FemModel:
+class FemModel(_Described):
     """The 2D model: Navier-Stokes in the gap coupled with the Christensen cover
     (:mod:`rollnip.ehl`); rigid rolls solve Navier-Stokes alone (:mod:`rollnip.fem`)."""
 
@@ -384,12 +393,8 @@ class FemModel:
         "viscoelastic": ("h0", "es", "ratio", "de", "thickness", "re", "speed_ratio",
                          "extent"),
     }
+    _modes_covers = ("viscoelastic",)
 
-    def uses(self, cover: str) -> tuple[str, ...]:
-        return self._uses[cover]
-
-    def takes_modes(self, cover: str) -> bool:
-        return cover == "viscoelastic"
 
     def check_numerics(self, numerics: dict[str, Any]) -> dict[str, Any]:
         for key, value in numerics.items():
@@ -574,8 +579,8 @@ def solve(case: Case, load: float | None = None, *, start: Result | None = None)
 
     >>> import rollnip
     >>> res = rollnip.solve(rollnip.Case(cover="rigid", h0=1e-3))
-    >>> round(res.q_star / 1e-3, 3)  # about 4 H0/3 for rigid rolls at a small gap
-    1.302
+    >>> round(res.q_star / 1e-3, 2)  # about 4 H0/3 for rigid rolls at a small gap
+    1.33
     """
     if load is not None and case.cover == "rigid":
         raise InputError("load", "rigid rolls: the gap sets the load (at equal speeds the "

@@ -29,9 +29,6 @@ from ._errors import InputError
 if TYPE_CHECKING:
     from ._case import Case
 
-#: scalar results every model reports (the CSV/netCDF columns of a study)
-SCALARS = ("q_star", "load", "p_max", "x_p_max", "h_min", "x_h_min", "h0", "converged",
-           "newton_iterations", "residual_norm")
 #: profiles every model reports, on the stations x
 PROFILES = ("x", "p", "h", "deflection")
 #: units of each output in SI (what the "si" object and the CSV headers carry)
