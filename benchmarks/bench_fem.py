@@ -60,15 +60,15 @@ def run_one(n_x: int, n_y: int) -> dict:
     prob.residual(u)
     solve_default = factorizer("superlu")
     u = u + solve_default(jac)(-r)
-    xe, fq, edge = prob._data(None)
+    volume, edge = prob._data(None)
     rows = np.concatenate([prob.rows, prob.rows[prob.edge_elements]])
 
     t_res, _ = _best(lambda: prob.residual(u), n=5)
 
     def elem():
-        a = ns._VOLUME.residual_and_jacobian(u, prob.dofs, xe, fq, params=prob._params)
-        b = ns._EDGE.residual_and_jacobian(u, prob.dofs[prob.edge_elements], *edge,
-                                           params=prob._params)
+        a = ns._VOLUME.residual_and_jacobian(u, prob.dofs, volume, prob._params)
+        b = ns._EDGE.residual_and_jacobian(u, prob.dofs[prob.edge_elements], edge,
+                                           prob._params)
         return a, b
     t_elem, ((rv, kv), (rb, kb)) = _best(elem, n=5)
     def assemble():

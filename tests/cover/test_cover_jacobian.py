@@ -71,13 +71,13 @@ def _element_arrays(prob: RollingCoverProblem, x: np.ndarray, ad: bool
                     ) -> tuple[np.ndarray, np.ndarray]:
     kernel = rolling._KERNEL
     f = kernel.residual_and_jacobian_ad if ad else kernel.residual_and_jacobian
-    return f(prob.full(x), prob._jdofs, *prob._data, params=prob.params())
+    return f(prob.full(x), prob._jdofs, prob._data, prob.params())
 
 
 def _assert_equal_to_jacfwd(prob: RollingCoverProblem, x: np.ndarray) -> np.ndarray:
     r1, k1 = _element_arrays(prob, x, ad=False)
     r2, k2 = _element_arrays(prob, x, ad=True)
-    r0 = rolling._KERNEL.residual(prob.full(x), prob._jdofs, *prob._data,
+    r0 = rolling._KERNEL.residual(prob.full(x), prob._jdofs, prob._data,
                                   params=prob.params())
     K = prob.n_modes
     assert k1.shape == (prob.mesh.n_elements, 21 + 9 * K, 39 + 18 * K)

@@ -34,31 +34,32 @@ def test_scatter_map_equals_coo_assembly_with_dropped_dofs_and_extras():
     assert np.allclose(assemble_vector(vec, rows, n), ref_v)
 
 
-def _cubic(u, x, p):
+def _cubic(u, data, p):
+    x = data["x"]
     return jnp.array([u[0] ** 3 * x[0] + u[1], jnp.sin(u[0] * u[1]) + p * x[1] * u[1] ** 2])
 
 
 def test_element_kernel_jacobians_match_finite_differences():
-    kern = ElementKernel(_cubic, n_data=1)
+    kern = ElementKernel(_cubic)
     dofs = np.array([[0, 1], [1, 2], [2, 0]])
     x = RNG.standard_normal((3, 2))
     u = RNG.standard_normal(3)
-    r, k = kern.residual_and_jacobian(u, dofs, x, params=0.7)
-    assert np.allclose(r, kern.residual(u, dofs, x, params=0.7))
+    r, k = kern.residual_and_jacobian(u, dofs, {"x": x}, 0.7)
+    assert np.allclose(r, kern.residual(u, dofs, {"x": x}, 0.7))
     eps = 1e-6
     for e in range(3):
         for j in range(2):
             du = np.zeros(3)
             du[dofs[e, j]] = eps
-            fd = (kern.residual(u + du, dofs, x, params=0.7)[e]
-                  - kern.residual(u - du, dofs, x, params=0.7)[e]) / (2 * eps)
+            fd = (kern.residual(u + du, dofs, {"x": x}, 0.7)[e]
+                  - kern.residual(u - du, dofs, {"x": x}, 0.7)[e]) / (2 * eps)
             assert np.allclose(k[e, :, j], fd, atol=1e-7)
-    dx = kern.data_jacobian(0, u, dofs, x, params=0.7)
+    dx = kern.data_jacobian("x", u, dofs, {"x": x}, 0.7)
     assert dx.shape == (3, 2, 2)
     xp = x.copy()
     xp[:, 1] += eps
     xm = x.copy()
     xm[:, 1] -= eps
-    fd = (kern.residual(u, dofs, xp, params=0.7)
-          - kern.residual(u, dofs, xm, params=0.7)) / (2 * eps)
+    fd = (kern.residual(u, dofs, {"x": xp}, 0.7)
+          - kern.residual(u, dofs, {"x": xm}, 0.7)) / (2 * eps)
     assert np.allclose(dx[:, :, 1], fd, atol=1e-7)

@@ -67,9 +67,9 @@ def test_shape_jacobian_by_six_spine_directions_equals_the_full_nodal_chain_rule
 
     prob = _problem()
     u = _random_state(prob)
-    xe, fq, edge = prob._data(None)
-    dv = ns._VOLUME.data_jacobian(0, u, prob.dofs, xe, fq, params=prob._params)
-    db = ns._EDGE.data_jacobian(0, u, prob.dofs[prob.edge_elements], *edge, params=prob._params)
+    volume, edge = prob._data(None)
+    dv = ns._VOLUME.data_jacobian("x", u, prob.dofs, volume, prob._params)
+    db = ns._EDGE.data_jacobian("x", u, prob.dofs[prob.edge_elements], edge, prob._params)
     chain = prob.spine_chain()
     full = np.concatenate([dv.reshape(-1, 21, 9, 2), db.reshape(-1, 21, 9, 2)])
     ch = np.concatenate([chain, chain[prob.edge_elements]])
@@ -96,18 +96,24 @@ def test_newton_converges_quadratically_at_high_reynolds_number():
     assert norms[-1] < 1e-12 * norms[0]
 
 
-def test_hand_coded_element_jacobian_equals_jacfwd():
+def test_element_jacobian_derived_from_the_integrand_equals_jacfwd():
+    # volume and end-edge kernels: K = sum_q dx B^T (df/dz) B against jacfwd of the residual
     from rollnip.fem import _navier_stokes as ns
 
     prob = _problem(re=37.0)
     u = _random_state(prob)
-    xe, fq, _ = prob._data(None)
-    fq = RNG.standard_normal(fq.shape)
-    r1, k1 = ns._VOLUME.residual_and_jacobian(u, prob.dofs, xe, fq, params=prob._params)
-    r2, k2 = ns._VOLUME.residual_and_jacobian_ad(u, prob.dofs, xe, fq, params=prob._params)
-    r0 = ns._VOLUME.residual(u, prob.dofs, xe, fq, params=prob._params)
-    assert np.allclose(r1, r0, rtol=1e-13, atol=1e-12 * np.abs(r0).max())
-    assert np.allclose(k1, k2, rtol=1e-12, atol=1e-12 * np.abs(k2).max())
+    volume, edge = prob._data(None)
+    volume = {**volume, "force": RNG.standard_normal(volume["force"].shape)}
+    edge = {**edge, "traction": RNG.standard_normal(edge["traction"].shape)}
+    params = {**prob._params, "fully_developed": 1.0}
+    for kernel, dofs, data in ((ns._VOLUME, prob.dofs, volume),
+                               (ns._EDGE, prob.dofs[prob.edge_elements], edge)):
+        r1, k1 = kernel.residual_and_jacobian(u, dofs, data, params)
+        r2, k2 = kernel.residual_and_jacobian_ad(u, dofs, data, params)
+        r0 = kernel.residual(u, dofs, data, params)
+        assert np.allclose(r1, r0, rtol=1e-13, atol=1e-12 * np.abs(r0).max())
+        assert np.allclose(k1, k2, rtol=1e-12, atol=1e-12 * np.abs(k2).max())
+        assert np.abs(k2).max() > 0
 
 
 def test_free_roll_b_rows_hold_the_weak_form_and_the_reaction():

@@ -319,19 +319,30 @@ def _march(law: type[CoverLaw], u: Array, X: Array, Q: Array, uup: Array, Xup: A
     return xq, det, grad, F, Fl, Pl, H9
 
 
+#: named element data of the cover's kernels (per element, batched over elements)
+ELEMENT_DATA = {
+    "X": "reference nodes (9, 2)", "X_up": "the upstream element's reference nodes (9, 2)",
+    "Q": "local basis (e_t, e_R) at the Gauss points (9, 2, 2)",
+    "Q_up": "the upstream element's local basis (9, 2, 2)",
+    "dt": "time step from the previous point of each Gauss row (9,)",
+    "entry": "1 for an element on the entry line (relaxed, undeformed inflow), else 0",
+    "pressure": "follower surface pressure at the top edge's 3 Gauss points (3,)",
+    "shear": "dead surface shear at the top edge's 3 Gauss points (3,)"}
+
+
 def element_residual_of(law: type[CoverLaw]) -> Callable[..., Array]:
     """The element residual of the rolling cover for a law class (pure, JAX-traceable).
 
-    ``residual(z, X, Xup, Q, Qup, dt, entry, p_edge, t_edge, params) -> r (21 + 9K,)``:
-    momentum (18), incompressibility (3), outflow histories (9K), with
+    ``residual(z, data, params) -> r (21 + 9K,)``: momentum (18), incompressibility (3),
+    outflow histories (9K), with named element data (:data:`ELEMENT_DATA`) and
     ``P = Pl Q^T - pi cof(F)`` from :meth:`CoverLaw.evaluate` along the rows
     (:func:`_march`). ``params`` is the law's :meth:`CoverLaw.params` plus ``"load"``.
     """
-    def residual(z: Array, X: Array, Xup: Array, Q: Array, Qup: Array, dt: Array,
-                 entry: Array, p_edge: Array, t_edge: Array, params: Any) -> Array:
+    def residual(z: Array, data: dict[str, Array], params: Any) -> Array:
+        X, Q, p_edge, t_edge = data["X"], data["Q"], data["pressure"], data["shear"]
         u, pc, H_out, uup, Hup = _unpack(z)
-        xq, det, grad, F, _, Pl, H9 = _march(law, u, X, Q, uup, Xup, Qup, Hup, dt, entry,
-                                             params)
+        xq, det, grad, F, _, Pl, H9 = _march(law, u, X, Q, uup, data["X_up"], data["Q_up"],
+                                             Hup, data["dt"], data["entry"], params)
         r_h = H_out - H9[_LAST]
         psi = pressure_basis_physical(xq, X, jnp)  # (9, 3)
         pq = psi @ pc
@@ -355,13 +366,16 @@ def element_residual_of(law: type[CoverLaw]) -> Callable[..., Array]:
 
 
 def element_fields_of(law: type[CoverLaw]) -> Callable[..., tuple[Array, Array, Array, Array]]:
-    """``fields(z, X, Xup, Q, Qup, dt, entry, params) -> (F, sigma, sigma_zz, H9)`` of one
-    element at its Gauss points: ``Fh``, the in-plane Cauchy stress ``P Fh^T / det Fh``,
-    ``sigma_zz = Pzz / det Fh - pi`` and the local histories ``(9, K, 3)``."""
-    def fields(z: Array, X: Array, Xup: Array, Q: Array, Qup: Array, dt: Array, entry: Array,
-               params: Any) -> tuple[Array, Array, Array, Array]:
+    """``fields(z, data, params) -> (F, sigma, sigma_zz, H9)`` of one element at its Gauss
+    points (named element data as for :func:`element_residual_of`): ``Fh``, the in-plane
+    Cauchy stress ``P Fh^T / det Fh``, ``sigma_zz = Pzz / det Fh - pi`` and the local
+    histories ``(9, K, 3)``."""
+    def fields(z: Array, data: dict[str, Array], params: Any
+               ) -> tuple[Array, Array, Array, Array]:
+        X, Q = data["X"], data["Q"]
         u, pc, _, uup, Hup = _unpack(z)
-        xq, _, _, F, Fl, Pl, H9 = _march(law, u, X, Q, uup, Xup, Qup, Hup, dt, entry, params)
+        xq, _, _, F, Fl, Pl, H9 = _march(law, u, X, Q, uup, data["X_up"], data["Q_up"], Hup,
+                                         data["dt"], data["entry"], params)
         pq = pressure_basis_physical(xq, X, jnp) @ pc
         P = Pl @ jnp.swapaxes(Q, -1, -2) - pq[:, None, None] * cofactor(F)
         detF = F[:, 0, 0] * F[:, 1, 1] - F[:, 0, 1] * F[:, 1, 0]
@@ -418,9 +432,8 @@ _SYM_WEIGHT = np.array([1.0, 2.0, 1.0])  # Q Mat3(e_c) Q^T : X = m_c (Q^T X Q)_c
 _EPS = np.array([[0.0, 1.0], [-1.0, 0.0]])  # d cof(F)[i, j]/dF[k, l] = eps[i, k] eps[j, l]
 
 
-def _element_residual_and_jacobian(z: Array, X: Array, Xup: Array, Q: Array, Qup: Array,
-                                   dt: Array, entry: Array, p_edge: Array, t_edge: Array,
-                                   params: Any) -> tuple[Array, Array]:
+def _element_residual_and_jacobian(z: Array, data: dict[str, Array], params: Any
+                                   ) -> tuple[Array, Array]:
     """Residual of :func:`_element_residual` and its exact Jacobian ``(21 + 9K, 39 + 18K)``.
 
     Chain rule through the element structure, hand-coded (no AD; checked
@@ -445,12 +458,14 @@ def _element_residual_and_jacobian(z: Array, X: Array, Xup: Array, Q: Array, Qup
     plus the follower-pressure block of the top nodes (linear in u). Its speed
     against ``jacfwd``: docs/cover.md.
     """
+    X, Xup, Q, Qup = data["X"], data["X_up"], data["Q"], data["Q_up"]
+    dt, entry, p_edge = data["dt"], data["entry"], data["pressure"]
     u, pc, H_out, uup, Hup = _unpack(z)
     K = Hup.shape[1]
     nh = 9 * K
     lams, beta0, betas = params["lams"], params["beta0"], params["betas"]
     # the residual by the reference expressions (same operations, same round-off)
-    r = _element_residual(z, X, Xup, Q, Qup, dt, entry, p_edge, t_edge, params)
+    r = _element_residual(z, data, params)
     xq, det, grad, F, H9 = _element_history(u, X, Q, uup, Xup, Qup, Hup, dt, entry, lams)
     psi = pressure_basis_physical(xq, X, jnp)  # (9, 3)
     pq = psi @ pc
@@ -497,7 +512,7 @@ def _element_residual_and_jacobian(z: Array, X: Array, Xup: Array, Q: Array, Qup
 
 #: Christensen's kernel: the hand-written Jacobian (fast path); ``residual_and_jacobian_ad``
 #: is ``jacfwd`` of the same residual (the general path every law has)
-_KERNEL = ElementKernel(_element_residual, 8, value_and_jacobian=_element_residual_and_jacobian)
+_KERNEL = ElementKernel(_element_residual, value_and_jacobian=_element_residual_and_jacobian)
 _KERNELS: dict[type, ElementKernel] = {Christensen: _KERNEL}
 _FIELD_FUNCTIONS: dict[type, Callable[..., Any]] = {}
 
@@ -512,7 +527,7 @@ def law_kernel(law: CoverLaw | type[CoverLaw]) -> ElementKernel:
     cls = law if isinstance(law, type) else type(law)
     kernel = _KERNELS.get(cls)
     if kernel is None:
-        kernel = ElementKernel(element_residual_of(cls), 8)
+        kernel = ElementKernel(element_residual_of(cls))
         _KERNELS[cls] = kernel
     return kernel
 
@@ -522,7 +537,8 @@ def _fields_function(law: CoverLaw) -> Callable[..., Any]:
     f = _FIELD_FUNCTIONS.get(cls)
     if f is None:
         fields = element_fields_of(cls)
-        f = jax.jit(lambda z, dofs, *data: jax.vmap(fields, (0,) * 7 + (None,))(z[dofs], *data))
+        f = jax.jit(lambda z, dofs, data, params: jax.vmap(fields, (0, 0, None))(
+            z[dofs], data, params))
         _FIELD_FUNCTIONS[cls] = f
     return f
 
@@ -727,8 +743,9 @@ class RollingCoverProblem:
             t_edge[se] = np.broadcast_to(np.asarray(shear(st), dtype=float), st.shape)
         self.p_edge = p_edge
         self.t_edge = t_edge
-        self._data = tuple(jnp.asarray(a) for a in (X, X[up], Q, Q[up], dt, entry, p_edge,
-                                                     t_edge))
+        self._data = {k: jnp.asarray(v) for k, v in (
+            ("X", X), ("X_up", X[up]), ("Q", Q), ("Q_up", Q[up]), ("dt", dt), ("entry", entry),
+            ("pressure", p_edge), ("shear", t_edge))}
         self._jdofs = jnp.asarray(self.dofs)
         self.load = 1.0
 
@@ -780,7 +797,7 @@ class RollingCoverProblem:
 
     def residual(self, x: np.ndarray) -> np.ndarray:
         """Residual ``(n_free,)`` at the free unknowns ``x``."""
-        r_e = self._kernel.residual(self.full(x), self._jdofs, *self._data, params=self.params())
+        r_e = self._kernel.residual(self.full(x), self._jdofs, self._data, self.params())
         return assemble_vector(r_e, self.rows, self.n_free)
 
     def jacobian(self, x: np.ndarray) -> Any:
@@ -798,7 +815,7 @@ class RollingCoverProblem:
         block into a coupled system at an offset. ``nr = 21 + 9K``, ``nd = 39 + 18K``."""
         f = (self._kernel.residual_and_jacobian if self.element_jacobian == "auto"
              else self._kernel.residual_and_jacobian_ad)
-        return f(self.full(x), self._jdofs, *self._data, params=self.params())
+        return f(self.full(x), self._jdofs, self._data, self.params())
 
     def element_pattern(self) -> np.ndarray:
         """Structurally non-zero entries ``(ne, nr, nd)`` of the element Jacobians.
@@ -910,7 +927,7 @@ class RollingCoverProblem:
         u = z[: self.n_u].reshape(-1, 2)
         pc = z[self.n_u: self.n_u + self.n_p].reshape(-1, 3)
         F, sigma, _, H = (np.asarray(v) for v in _fields_function(self._law)(
-            jnp.asarray(z), self._jdofs, *self._data[:6], self.params()))
+            jnp.asarray(z), self._jdofs, self._data, self.params()))
         C = np.swapaxes(F, -1, -2) @ F
         stretch = np.sqrt(np.linalg.eigvalsh(C))
         max_strain = float(np.max(np.abs(stretch - 1.0)))
@@ -944,7 +961,7 @@ class RollingCoverProblem:
         law = self._law if material is None else self._checked_law(material)
         z = self.full(x)
         F, sigma, szz, H = (np.asarray(v) for v in _fields_function(law)(
-            jnp.asarray(z), self._jdofs, *self._data[:6], self.params(law=law)))
+            jnp.asarray(z), self._jdofs, self._data, self.params(law=law)))
         pc = z[self.n_u: self.n_u + self.n_p].reshape(-1, 3)
         psi = pressure_basis_physical(self.gauss_points, self.X, np)  # (ne, 9, 3)
         _, _, det, _ = map_to_physical(self.X, _SHAPE, _DSHAPE, np)

@@ -49,7 +49,8 @@ The two fixed end nodes of the cover surface (``u = 0`` at the sector ends)
 take their share of the load as a support reaction.
 
 Jacobian: exact, sparse, assembled in one pass (:meth:`CoupledNipProblem.residual_and_jacobian`)
-from the liquid's element Jacobians (hand-coded Q2/P1, checked against ``jacfwd``),
+from the liquid's element Jacobians (derived from its pointwise weak form, :mod:`rollnip.fem._forms`,
+checked against ``jacfwd``),
 its shape Jacobian (6 JVPs per element through the spine map), the cover's element
 Jacobians with their histories (for Christensen's law the hand-written chain rule of
 ``rollnip.cover._rolling._element_residual_and_jacobian``, checked against ``jacfwd``

@@ -3,16 +3,18 @@
 Data flow of one Newton step (any model: liquid, cover, coupled)::
 
     u (global)  --gather u[dofs] in jit-->  u_e (ne, nd)
-    element_residual(u_e, *data_e, params) --vmap--> r_e (ne, nr)
+    element_residual(u_e, data_e, params) --vmap--> r_e (ne, nr)
     jacfwd(element_residual)               --vmap--> K_e (ne, nr, nd)
     r = bincount(row_dofs, r_e)             K = CSR(data = bincount(positions, K_e))
 
 * :class:`ElementKernel` wraps a user element residual
-  ``fn(u_e, *data_e, params) -> r_e`` (plain ``jax.numpy`` on one element;
-  ``data_e`` per-element arrays such as nodal coordinates, ``params`` a pytree
-  shared by all elements). It jit-compiles the vmapped residual, the exact
-  element Jacobian by ``jacfwd`` and the Jacobian with respect to any data
-  argument (shape derivatives). Mesh and index arrays are jit *arguments*, never
+  ``fn(u_e, data_e, params) -> r_e`` (plain ``jax.numpy`` on one element;
+  ``data_e`` a dict of named per-element arrays such as nodal coordinates,
+  ``params`` a pytree shared by all elements; a model usually derives ``fn`` and
+  its Jacobian from a pointwise weak form, :mod:`._forms`). It jit-compiles the
+  vmapped residual, the exact element Jacobian by ``jacfwd`` (or the model's own)
+  and derivatives with respect to any named data entry (shape derivatives). Mesh
+  and index arrays are jit *arguments*, never
   closed-over constants (baked-in constants make XLA compile for tens of
   seconds); batches are padded to bucket sizes (:func:`padded_size`, at most
   25% extra) so one compile serves meshes of nearby sizes, and compiled
@@ -161,23 +163,31 @@ def padded_size(n: int) -> int:
 class ElementKernel:
     """Jit-compiled, element-batched residual and exact Jacobians of an element residual.
 
-    ``fn(u_e, *data_e, params) -> r_e`` on one element: ``u_e (nd,)`` the element
-    unknowns, ``data_e`` ``n_data`` per-element arrays (batched over elements),
-    ``params`` a pytree shared by every element. The global methods gather
-    ``u_e = u[dofs]`` inside the compiled function (``dofs (ne, nd)``, all >= 0).
-    ``value_and_jacobian(u_e, *data_e, params) -> (r_e, K_e)`` optionally
-    replaces the ``jacfwd`` Jacobian by a hand-coded one (it must be checked
-    against :meth:`residual_and_jacobian_ad`, which stays available).
+    ``fn(u_e, data_e, params) -> r_e`` on one element: ``u_e (nd,)`` the element
+    unknowns, ``data_e`` a dict of named per-element arrays (batched over elements:
+    nodal coordinates ``"x"``, body forces, history data, ...), ``params`` a pytree
+    shared by every element. The global methods gather ``u_e = u[dofs]`` inside the
+    compiled function (``dofs (ne, nd)``, all >= 0) and take ``data`` as a dict of
+    arrays ``(ne, ...)``. ``value_and_jacobian(u_e, data_e, params) -> (r_e, K_e)``
+    optionally replaces the ``jacfwd`` Jacobian (e.g. one derived from a pointwise
+    integrand, :class:`rollnip.fem._forms.WeakForm`, or hand-written); it must be
+    checked against :meth:`residual_and_jacobian_ad`, which stays available.
+
+    >>> import jax.numpy as jnp
+    >>> k = ElementKernel(lambda ue, d, prm: d["w"] * ue ** 2)
+    >>> r, K = k.residual_and_jacobian(np.array([1.0, 2.0]), np.array([[0, 1]]),
+    ...                                {"w": np.array([[3.0, 3.0]])})
+    >>> r.tolist(), K.tolist()
+    ([[3.0, 12.0]], [[[6.0, 0.0], [0.0, 12.0]]])
     """
 
-    def __init__(self, fn: ElementResidual, n_data: int,
+    def __init__(self, fn: ElementResidual,
                  value_and_jacobian: Callable[..., tuple[Array, Array]] | None = None) -> None:
         self.fn = fn
-        self.n_data = n_data
-        axes = (0,) * (1 + n_data) + (None,)
+        axes = (0, 0, None)
 
-        def value_and_jac(*args: Any) -> tuple[Array, Array]:
-            jac, val = jax.jacfwd(lambda u: (fn(u, *args[1:]),) * 2, has_aux=True)(args[0])
+        def value_and_jac(ue: Any, data: Any, params: Any) -> tuple[Array, Array]:
+            jac, val = jax.jacfwd(lambda u: (fn(u, data, params),) * 2, has_aux=True)(ue)
             return val, jac
 
         self._res = jax.vmap(fn, in_axes=axes)
@@ -185,34 +195,33 @@ class ElementKernel:
         self._vj = (self._vj_ad if value_and_jacobian is None
                     else jax.vmap(value_and_jacobian, in_axes=axes))
         self._jit_vj_ad = jax.jit(self._gathered(self._vj_ad))
-        self._dres: dict[int, Callable[..., Any]] = {}
+        self._dres: dict[tuple[str, str], Callable[..., Any]] = {}
         self._jit_res = jax.jit(self._gathered(self._res))
         self._jit_vj = jax.jit(self._gathered(self._vj))
 
     @staticmethod
     def _gathered(f: Callable[..., Any]) -> Callable[..., Any]:
-        """``u, dofs, *data, params -> f(u[dofs], *data, params)`` in chunks of CHUNK elements.
+        """``u, dofs, data, params -> f(u[dofs], data, params)`` in chunks of CHUNK elements.
 
         Batches larger than 2 CHUNK run as ``lax.map`` over chunks of a vmapped
         kernel (the intermediates of a chunk stay in cache); up to 2 CHUNK, one
         vmap (measurements in docs/fem.md and docs/cover.md).
         """
-        def g(u: Array, dofs: Array, *rest: Any) -> Any:
-            data, params = rest[:-1], rest[-1]
+        def g(u: Array, dofs: Array, data: Any, params: Any) -> Any:
             ne = dofs.shape[0]
             if ne <= 2 * CHUNK or ne % CHUNK:
-                return f(u[dofs], *data, params)
+                return f(u[dofs], data, params)
             n = ne // CHUNK
 
             def split(a: Array) -> Array:
                 return a.reshape((n, CHUNK) + a.shape[1:])
-            out = jax.lax.map(lambda a: f(u[a[0]], *a[1:], params),
-                              (split(dofs), *map(split, data)))
+            out = jax.lax.map(lambda a: f(u[a[0]], a[1], params),
+                              (split(dofs), jax.tree_util.tree_map(split, data)))
             return jax.tree_util.tree_map(lambda o: o.reshape((ne,) + o.shape[2:]), out)
         return g
 
     @staticmethod
-    def _padded(dofs: Array, data: tuple[Array, ...]) -> tuple[int, Array, tuple[Array, ...]]:
+    def _padded(dofs: Array, data: dict[str, Array]) -> tuple[int, Array, dict[str, Array]]:
         """Pad the element batch to a bucket size (one compile serves many meshes)."""
         ne = int(np.shape(dofs)[0])
         nb = padded_size(ne)
@@ -221,69 +230,70 @@ class ElementKernel:
         pad = nb - ne
         dofs = np.concatenate([np.asarray(dofs), np.zeros((pad,) + np.shape(dofs)[1:],
                                                           dtype=np.asarray(dofs).dtype)])
-        data = tuple(np.concatenate([np.asarray(d), np.repeat(np.asarray(d)[:1], pad, axis=0)])
-                     for d in data)
+        data = {k: np.concatenate([np.asarray(d), np.repeat(np.asarray(d)[:1], pad, axis=0)])
+                for k, d in data.items()}
         return ne, dofs, data
 
-    def residual(self, u: Array, dofs: Array, *data: Array, params: Any = None) -> np.ndarray:
+    def residual(self, u: Array, dofs: Array, data: dict[str, Array],
+                 params: Any = None) -> np.ndarray:
         """Element residuals ``(ne, nr)`` at global ``u``."""
         ne, dofs, data = self._padded(dofs, data)
-        return np.asarray(self._jit_res(jnp.asarray(u), dofs, *data, params))[:ne]
+        return np.asarray(self._jit_res(jnp.asarray(u), dofs, data, params))[:ne]
 
-    def residual_and_jacobian(self, u: Array, dofs: Array, *data: Array,
+    def residual_and_jacobian(self, u: Array, dofs: Array, data: dict[str, Array],
                               params: Any = None) -> tuple[np.ndarray, np.ndarray]:
-        """Element residuals ``(ne, nr)`` and exact Jacobians ``(ne, nr, nd)`` (``jacfwd``)."""
+        """Element residuals ``(ne, nr)`` and exact Jacobians ``(ne, nr, nd)``."""
         ne, dofs, data = self._padded(dofs, data)
-        r, k = self._jit_vj(jnp.asarray(u), dofs, *data, params)
+        r, k = self._jit_vj(jnp.asarray(u), dofs, data, params)
         return np.asarray(r)[:ne], np.asarray(k)[:ne]
 
-    def residual_and_jacobian_ad(self, u: Array, dofs: Array, *data: Array,
+    def residual_and_jacobian_ad(self, u: Array, dofs: Array, data: dict[str, Array],
                                  params: Any = None) -> tuple[np.ndarray, np.ndarray]:
-        """As :meth:`residual_and_jacobian` but always by ``jacfwd`` (checks hand-coded ones)."""
+        """As :meth:`residual_and_jacobian` but always by ``jacfwd`` (checks the others)."""
         ne, dofs, data = self._padded(dofs, data)
-        r, k = self._jit_vj_ad(jnp.asarray(u), dofs, *data, params)
+        r, k = self._jit_vj_ad(jnp.asarray(u), dofs, data, params)
         return np.asarray(r)[:ne], np.asarray(k)[:ne]
 
-    def data_directional(self, argnum: int, tangents: Array, u: Array, dofs: Array,
-                         *data: Array, params: Any = None) -> np.ndarray:
+    def data_directional(self, name: str, tangents: Array, u: Array, dofs: Array,
+                         data: dict[str, Array], params: Any = None) -> np.ndarray:
         """Derivatives ``(ne, nr, nt)`` of the element residuals along ``nt`` directions of
-        data argument ``argnum`` per element: ``tangents (ne, nt, *data_e.shape)``.
+        the data entry ``name`` per element: ``tangents (ne, nt, *data_e[name].shape)``.
 
         One forward-mode pass per direction (``jax.jvp``, vmapped): with the few
         directions a mesh map really has (e.g. 6 per liquid element: its 3 spine
         columns x 2 components) this costs a third of the full :meth:`data_jacobian`
         over 18 nodal coordinates.
         """
-        key = -1 - argnum
-        f = self._dres.get(key)
+        f = self._dres.get(("jvp", name))
         if f is None:
             fn = self.fn
 
-            def one(ue: Array, tang: Array, *rest: Any) -> Array:
-                args, prm = list(rest[:-1]), rest[-1]
+            def one(ue: Array, both: Any, prm: Any) -> Array:
+                tang, d = both
 
-                def g(d: Array) -> Array:
-                    return fn(ue, *args[:argnum], d, *args[argnum + 1:], prm)
-                return jax.vmap(lambda t: jax.jvp(g, (args[argnum],), (t,))[1],
-                                out_axes=-1)(tang)
-            df = jax.vmap(one, in_axes=(0,) * (2 + self.n_data) + (None,))
+                def g(value: Array) -> Array:
+                    return fn(ue, {**d, name: value}, prm)
+                return jax.vmap(lambda t: jax.jvp(g, (d[name],), (t,))[1], out_axes=-1)(tang)
+            df = jax.vmap(one, in_axes=(0, 0, None))
             f = jax.jit(self._gathered(df))
-            self._dres[key] = f
-        ne, dofs, padded = self._padded(dofs, (tangents, *data))
-        return np.asarray(f(jnp.asarray(u), dofs, *padded, params))[:ne]
+            self._dres[("jvp", name)] = f
+        ne, dofs, padded = self._padded(dofs, {**data, "__tangents__": tangents})
+        tang = padded.pop("__tangents__")
+        return np.asarray(f(jnp.asarray(u), dofs, (tang, padded), params))[:ne]
 
-    def data_jacobian(self, argnum: int, u: Array, dofs: Array, *data: Array,
+    def data_jacobian(self, name: str, u: Array, dofs: Array, data: dict[str, Array],
                       params: Any = None) -> np.ndarray:
-        """Jacobians ``(ne, nr, *data_e.shape)`` w.r.t. data argument ``argnum`` (0-based).
+        """Jacobians ``(ne, nr, *data_e[name].shape)`` w.r.t. the data entry ``name``.
 
-        E.g. ``argnum=0`` with nodal coordinates as the first data array gives
-        the shape derivatives ``d r_e / d x_e``.
+        E.g. ``name="x"`` (nodal coordinates) gives the shape derivatives ``d r_e / d x_e``.
         """
-        f = self._dres.get(argnum)
+        f = self._dres.get(("jac", name))
         if f is None:
-            axes = (0,) * (1 + self.n_data) + (None,)
-            df = jax.vmap(jax.jacfwd(self.fn, argnums=1 + argnum), in_axes=axes)
-            f = jax.jit(self._gathered(df))
-            self._dres[argnum] = f
+            fn = self.fn
+
+            def one(ue: Array, d: Any, prm: Any) -> Array:
+                return jax.jacfwd(lambda value: fn(ue, {**d, name: value}, prm))(d[name])
+            f = jax.jit(self._gathered(jax.vmap(one, in_axes=(0, 0, None))))
+            self._dres[("jac", name)] = f
         ne, dofs, data = self._padded(dofs, data)
-        return np.asarray(f(jnp.asarray(u), dofs, *data, params))[:ne]
+        return np.asarray(f(jnp.asarray(u), dofs, data, params))[:ne]

@@ -122,7 +122,7 @@ def pressure_basis_reference(points: np.ndarray) -> np.ndarray:
     return np.column_stack([np.ones(pts.shape[0]), pts[:, 0], pts[:, 1]])
 
 
-def map_to_physical(x_nodes: Array, shape: np.ndarray, dshape: np.ndarray,
+def map_to_physical(x_nodes: Array, shape: Array, dshape: Array,
                     xp: ModuleType = np) -> tuple[Array, Array, Array, Array]:
     """Isoparametric map of elements at quadrature points.
 

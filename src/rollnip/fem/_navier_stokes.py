@@ -34,8 +34,11 @@ The wall reactions (rows of the Dirichlet dofs before they are replaced) are
 the true liquid traction ``T n`` in the default form, which the coupled model
 needs on the cover.
 
-The pressure is P1 in physical coordinates (:mod:`._element`); element
-residuals and their exact Jacobians come from JAX (:mod:`._assembly`). The
+The pressure is P1 in physical coordinates (:mod:`._element`). The weak form is
+stated once, at a quadrature point (:func:`navier_stokes_integrand`,
+:func:`end_traction_integrand`); the element residuals and their exact Jacobians are
+derived from it (:class:`._forms.WeakForm`) and run over all elements in JAX
+(:mod:`._assembly`). The
 unknowns are numbered along the strip (station by station, the pressures of an
 element column after its middle node column), so the Jacobian is a narrow band.
 """
@@ -62,110 +65,58 @@ from ._element import (
     shape_q2,
     shape_q2_grad,
 )
+from ._forms import Field, Fields, Point, WeakForm, edge_quadrature, volume_quadrature
 from ._mesh import GapMesh
 
 Outflow = Literal["fully_developed", "traction_free"]
 N_DOF_E = 21  # 9 nodes x 2 velocity components + 3 pressure coefficients
 
 
-# --------------------------------------------------------------------- element kernels
-def _kinematics(ue: Any, xe: Any, shape: Any, dshape: Any) -> tuple[Any, ...]:
-    v = ue[:18].reshape(9, 2)
-    xq, jac, det, grad = map_to_physical(xe, shape, dshape, jnp)
-    g = jnp.einsum("ai,qaj->qij", v, grad)  # g[q, i, j] = dv_i/dx_j
-    return v, xq, jac, det, grad, g
+# --------------------------------------------------------------------- the weak form
+#: the liquid's fields: Q2 velocity, P1-disc pressure (its gradient never enters)
+FIELDS = (Field("v", (2,), "q2"), Field("p", (), "p1", gradient=False))
 
 
-def ns_element_residual(ue: Any, xe: Any, fq: Any, params: dict[str, Any]) -> Any:
-    """Residual (21,) of one element: ``ue = [v_0x, v_0y, ..., v_8x, v_8y, p_0, p_1, p_2]``.
-
-    ``xe (9, 2)`` nodes, ``fq (9, 2)`` body force at the 3x3 Gauss points,
-    ``params["re"]`` the Reynolds number.
-    """
-    v, xq, _, det, grad, g = _kinematics(ue, xe, Q2.shape, Q2.dshape)
-    psi = pressure_basis_physical(xq, xe, jnp)  # (nq, 3)
-    p = psi @ ue[18:]
-    vq = Q2.shape @ v
-    conv = jnp.einsum("qij,qj->qi", g, vq)
-    wdet = Q2.weights * det
-    sym = g + jnp.swapaxes(g, 1, 2)
-    force = params["re"] * conv - fq
-    r_v = (jnp.einsum("q,qi,qa->ai", wdet, force, Q2.shape)
-           + jnp.einsum("q,qij,qaj->ai", wdet, sym, grad)
-           - jnp.einsum("q,q,qai->ai", wdet, p, grad))
-    div = g[:, 0, 0] + g[:, 1, 1]
-    r_p = -jnp.einsum("q,qk,q->k", wdet, psi, div)
-    return jnp.concatenate([r_v.reshape(-1), r_p])
+def navier_stokes_integrand(u: Fields, point: Point, params: dict[str, Any]
+                            ) -> dict[str, tuple[Any, Any]]:
+    """The Navier-Stokes weak form at one quadrature point (the module docstring):
+    ``Re (grad v) v - f`` tested by ``w``, the stress ``grad v + grad v^T - p I`` by
+    ``grad w``, ``-div v`` by ``q``. ``point.data["force"]`` is the body force,
+    ``params["re"]`` the Reynolds number."""
+    v, grad_v, p = u.value["v"], u.grad["v"], u.value["p"]
+    stress = grad_v + grad_v.T - p * jnp.eye(2)
+    return {"v": (params["re"] * grad_v @ v - point.data["force"], stress),
+            "p": (-jnp.trace(grad_v), None)}
 
 
-def ns_element_residual_and_jacobian(ue: Any, xe: Any, fq: Any,
-                                     params: dict[str, Any]) -> tuple[Any, Any]:
-    """Residual (21,) and its exact Jacobian (21, 21) of one element, hand-coded.
-
-    Same equations as :func:`ns_element_residual`, checked against its ``jacfwd``
-    in the tests (faster than it: docs/fem.md)::
-
-        K_vv[ai, bj] = int d_ij grad N_a . grad N_b + dN_a/dx_j dN_b/dx_i
-                       + Re N_a (d_ij v . grad N_b + dv_i/dx_j N_b)
-        K_vp[ai, k]  = -int psi_k dN_a/dx_i = K_pv[k, ai]
-    """
-    v, xq, _, det, grad, g = _kinematics(ue, xe, Q2.shape, Q2.dshape)
-    psi = pressure_basis_physical(xq, xe, jnp)
-    p = psi @ ue[18:]
-    n = Q2.shape
-    vq = n @ v
-    conv = jnp.einsum("qij,qj->qi", g, vq)
-    wdet = Q2.weights * det
-    sym = g + jnp.swapaxes(g, 1, 2)
-    re = params["re"]
-    force = re * conv - fq
-    r_v = (jnp.einsum("q,qi,qa->ai", wdet, force, n)
-           + jnp.einsum("q,qij,qaj->ai", wdet, sym, grad)
-           - jnp.einsum("q,q,qai->ai", wdet, p, grad))
-    div = g[:, 0, 0] + g[:, 1, 1]
-    r_p = -jnp.einsum("q,qk,q->k", wdet, psi, div)
-    wg = wdet[:, None, None] * grad  # (q, a, k)
-    lap = jnp.einsum("qak,qbk->ab", wg, grad)
-    cross = jnp.einsum("qaj,qbi->aibj", wg, grad)
-    wn = wdet[:, None] * n  # (q, a)
-    adv = jnp.einsum("qa,qb->ab", wn, jnp.einsum("qj,qbj->qb", vq, grad))
-    react = jnp.einsum("qa,qij,qb->aibj", wn, g, n)
-    eye = jnp.eye(2, dtype=lap.dtype)
-    k_vv = (jnp.einsum("ab,ij->aibj", lap + re * adv, eye) + cross + re * react).reshape(18, 18)
-    k_vp = -jnp.einsum("qai,qk->aik", wg, psi).reshape(18, 3)
-    top = jnp.concatenate([k_vv, k_vp], axis=1)
-    bottom = jnp.concatenate([k_vp.T, jnp.zeros((3, 3), dtype=k_vp.dtype)], axis=1)
-    return jnp.concatenate([r_v.reshape(-1), r_p]), jnp.concatenate([top, bottom], axis=0)
+def end_traction_integrand(u: Fields, point: Point, params: dict[str, Any]
+                           ) -> dict[str, tuple[Any, Any]]:
+    """The inlet/outlet term ``-(T n) . w`` at one point of an end edge, with the
+    traction ``T n = fd (grad v)^T n - p_amb n + g`` (``fd = params["fully_developed"]``,
+    1 or 0; ``point.data``: the ambient pressure ``"p_amb"`` and an extra prescribed
+    traction ``"traction"``, zero in the nip, for manufactured solutions)."""
+    n = point.normal
+    traction = (params["fully_developed"] * u.grad["v"].T @ n - point.data["p_amb"] * n
+                + point.data["traction"])
+    return {"v": (-traction, None)}
 
 
-def edge_element_residual(ue: Any, xe: Any, shape: Any, dshape: Any, wts: Any, side: Any,
-                          p_amb: Any, gq: Any, params: dict[str, Any]) -> Any:
-    """Inlet/outlet boundary term (21,) of one element: ``-int (T n) . w ds``.
+#: the volume and end-edge forms: element residuals and Jacobians derived from them
+NAVIER_STOKES = WeakForm(FIELDS, navier_stokes_integrand, volume_quadrature, ("force",))
+END_TRACTION = WeakForm(FIELDS, end_traction_integrand, edge_quadrature, ("p_amb", "traction"))
 
-    ``shape (3, 9)``, ``dshape (3, 9, 2)``, ``wts (3,)`` the edge Gauss rule on
-    xi = ``side`` (-1 inlet, +1 outlet); ``T n = fd grad(v)^T n - p_amb n + g``
-    with ``fd = params["fully_developed"]`` (1 or 0) and ``gq (3, 2)`` an extra
-    prescribed traction (manufactured solutions; zero in the nip).
-    """
-    v, _, jac, _, grad, g = _kinematics(ue, xe, shape, dshape)
-    t = jac[:, :, 1]  # dx/deta
-    nds = side * jnp.stack([t[:, 1], -t[:, 0]], axis=-1)  # outward normal times ds/deta
-    ds = jnp.sqrt(t[:, 0] ** 2 + t[:, 1] ** 2)
-    tn = (params["fully_developed"] * jnp.einsum("qji,qj->qi", g, nds) - p_amb * nds
-          + gq * ds[:, None])
-    r_v = -jnp.einsum("q,qi,qa->ai", wts, tn, shape)
-    return jnp.concatenate([r_v.reshape(-1), jnp.zeros(3, dtype=r_v.dtype)])
+#: element residual ``(21,)`` of ``ue = [v_0x, v_0y, ..., v_8x, v_8y, p_0, p_1, p_2]``
+#: with named data ``{"x": nodes (9, 2), "force": body force at the 3x3 Gauss points
+#: (9, 2)}`` and ``params = {"re": Re, ...}``
+ns_element_residual = NAVIER_STOKES.residual
+#: the same residual and its exact Jacobian ``(21, 21)``, derived from the integrand
+ns_element_residual_and_jacobian = NAVIER_STOKES.residual_and_jacobian
+#: inlet/outlet element residual ``(21,)``; data ``{"x", "side" (-1 inlet, +1 outlet),
+#: "p_amb" (3,), "traction" (3, 2)}`` at the edge's 3 Gauss points
+edge_element_residual = END_TRACTION.residual
 
-
-_VOLUME = ElementKernel(ns_element_residual, n_data=2,
-                        value_and_jacobian=ns_element_residual_and_jacobian)
-_EDGE = ElementKernel(edge_element_residual, n_data=7)
-
-
-def _edge_tables(side: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    s, w = gauss_legendre(3)
-    pts = np.column_stack([np.full(3, side), s])
-    return shape_q2(pts), shape_q2_grad(pts), w
+_VOLUME = ElementKernel(NAVIER_STOKES.residual, NAVIER_STOKES.residual_and_jacobian)
+_EDGE = ElementKernel(END_TRACTION.residual, END_TRACTION.residual_and_jacobian)
 
 
 # --------------------------------------------------------------------- problem
@@ -276,14 +227,11 @@ class NavierStokesProblem:
         # inlet/outlet edge elements
         e_in, e_out = mesh.inlet_elements, mesh.outlet_elements
         self.edge_elements = np.concatenate([e_in, e_out])
-        tin, tout = _edge_tables(-1.0), _edge_tables(1.0)
         n_in, n_out = e_in.size, e_out.size
-        self._edge_data = tuple(np.concatenate([np.broadcast_to(a, (n_in,) + a.shape),
-                                                np.broadcast_to(b, (n_out,) + b.shape)])
-                                for a, b in zip(tin, tout, strict=True))
         self._edge_side = np.concatenate([np.full(n_in, -1.0), np.full(n_out, 1.0)])
-        self._edge_pamb = np.concatenate([np.full(n_in, self.options.p_inlet),
-                                          np.full(n_out, self.options.p_outlet)])
+        self._edge_pamb = np.repeat(np.concatenate([np.full(n_in, self.options.p_inlet),
+                                                    np.full(n_out, self.options.p_outlet)]
+                                                   )[:, None], 3, axis=1)
         self._body_force = body_force
         self._edge_traction = edge_traction
         self._params = {"re": jnp.asarray(float(self.options.re)),
@@ -328,7 +276,9 @@ class NavierStokesProblem:
         nodes = self.mesh.nodes if bottom is None else self.mesh.nodes_for(np.asarray(bottom))
         return nodes[self.mesh.elements]
 
-    def _data(self, bottom: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, tuple[Any, ...]]:
+    def _data(self, bottom: np.ndarray | None) -> tuple[dict[str, np.ndarray],
+                                                         dict[str, np.ndarray]]:
+        """Named kernel data of the volume and the end-edge elements (cached per ``bottom``)."""
         key = None if bottom is None else np.asarray(bottom).tobytes()
         if self._cache_bottom is not None and self._cache_bottom[0] == key:
             return self._cache_bottom[1]
@@ -342,23 +292,29 @@ class NavierStokesProblem:
         if self._edge_traction is None:
             gq = np.zeros((xb.shape[0], 3, 2))
         else:
-            nsh, dsh = self._edge_data[0], self._edge_data[1]
+            s, _ = gauss_legendre(3)
+            out_end = self._edge_side[:, None, None] > 0
+            tables = [(shape_q2(p), shape_q2_grad(p)[..., 1]) for p in
+                      (np.column_stack([np.full(3, side), s]) for side in (-1.0, 1.0))]
+            nsh = np.where(out_end, tables[1][0], tables[0][0])  # (n_edge, 3, 9)
+            dsh = np.where(out_end, tables[1][1], tables[0][1])
             xq = np.einsum("eqa,eai->eqi", nsh, xb)
-            t = np.einsum("eqa,eai->eqi", dsh[..., 1], xb)
+            t = np.einsum("eqa,eai->eqi", dsh, xb)
             n = self._edge_side[:, None, None] * np.stack([t[..., 1], -t[..., 0]], axis=-1)
             n = n / np.linalg.norm(n, axis=-1, keepdims=True)
             gq = np.asarray(self._edge_traction(xq, n), dtype=float)
-        edge = (xb, *self._edge_data, self._edge_side, self._edge_pamb, gq)
-        out = (xe, fq, edge)
+        volume = {"x": xe, "force": fq}
+        edge = {"x": xb, "side": self._edge_side, "p_amb": self._edge_pamb, "traction": gq}
+        out = (volume, edge)
         self._cache_bottom = (key, out)
         return out
 
     # ---------------------------------------------------------------- equations
     def element_residuals(self, u: np.ndarray, bottom: np.ndarray | None = None
                           ) -> tuple[np.ndarray, np.ndarray]:
-        xe, fq, edge = self._data(bottom)
-        rv = _VOLUME.residual(u, self.dofs, xe, fq, params=self._params)
-        rb = _EDGE.residual(u, self.dofs[self.edge_elements], *edge, params=self._params)
+        volume, edge = self._data(bottom)
+        rv = _VOLUME.residual(u, self.dofs, volume, self._params)
+        rb = _EDGE.residual(u, self.dofs[self.edge_elements], edge, self._params)
         return rv, rb
 
     def residual(self, u: np.ndarray, bottom: np.ndarray | None = None) -> np.ndarray:
@@ -375,10 +331,10 @@ class NavierStokesProblem:
         """Global residual and the element Jacobians: volume ``(ne, 21, 21)`` and edge
         ``(n_edge, 21, 21)``, rows :attr:`rows` (-1: Dirichlet), columns :attr:`dofs`
         (for a coupled model that assembles them into its own matrix)."""
-        xe, fq, edge = self._data(bottom)
-        rv, kv = _VOLUME.residual_and_jacobian(u, self.dofs, xe, fq, params=self._params)
-        rb, kb = _EDGE.residual_and_jacobian(u, self.dofs[self.edge_elements], *edge,
-                                             params=self._params)
+        volume, edge = self._data(bottom)
+        rv, kv = _VOLUME.residual_and_jacobian(u, self.dofs, volume, self._params)
+        rb, kb = _EDGE.residual_and_jacobian(u, self.dofs[self.edge_elements], edge,
+                                             self._params)
         r = assemble_vector(np.concatenate([rv, rb]),
                             np.concatenate([self.rows, self.rows[self.edge_elements]]),
                             self.n_dofs)
@@ -441,13 +397,13 @@ class NavierStokesProblem:
         column ``c``) give the whole shape derivative (one JVP each, JAX).
         Columns: :attr:`shape_columns`.
         """
-        xe, fq, edge = self._data(bottom)
+        volume, edge = self._data(bottom)
         chain = self.spine_chain(bottom)  # (ne, 9, 2, 2)
         on_col = (np.arange(9)[None, :] % 3 == np.arange(3)[:, None]).astype(float)  # (c, a)
         tang = np.einsum("ca,eaik->eckai", on_col, chain).reshape(-1, 6, 9, 2)
-        dv = _VOLUME.data_directional(0, tang, u, self.dofs, xe, fq, params=self._params)
-        db = _EDGE.data_directional(0, tang[self.edge_elements], u,
-                                    self.dofs[self.edge_elements], *edge, params=self._params)
+        dv = _VOLUME.data_directional("x", tang, u, self.dofs, volume, self._params)
+        db = _EDGE.data_directional("x", tang[self.edge_elements], u,
+                                    self.dofs[self.edge_elements], edge, self._params)
         return np.concatenate([dv, db])
 
     def shape_dirichlet(self, bottom: np.ndarray | None = None
