@@ -52,7 +52,7 @@ def run(n_t: int, n_r: int, K: int | str) -> dict[str, float]:
     total = time.perf_counter() - t0
     it = max(res.iterations, 1)
     nnz = prob.jacobian(res.x).nnz
-    return {"elements": mesh.n_elements, "K": K, "unknowns": prob.n_free, "nnz": nnz,
+    return {"elements": mesh.n_elements, "K": K, "unknowns": prob.n, "nnz": nnz,
             "iterations": res.iterations, "setup": setup,
             "residual": res.timings["residual"] / it, "jacobian": res.timings["jacobian"] / it,
             "solve": res.timings["solve"] / it, "total": total / it,

@@ -50,7 +50,7 @@ def cover_laws(problem, x_cover: np.ndarray, mesh: str) -> None:
                       ("Mooney-Rivlin, jacfwd", MooneyRivlin(0.3, 0.2))):
         other = RollingCoverProblem(sector, law)
         x = other.initial_guess()
-        n_u = int(np.sum(other.free < other.n_u))
+        n_u = other.n_u
         x[:n_u] = x_cover[:n_u]  # the same displacements (no histories for these laws)
         rows.append((name, lambda other=other, x=x: other.element_arrays(x)))
     for name, fn in rows:

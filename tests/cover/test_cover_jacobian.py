@@ -56,10 +56,13 @@ def _random_state(prob: RollingCoverProblem, amplitude: float, seed: int = 7) ->
     """
     rng = np.random.default_rng(seed)
     x = prob.initial_guess()
-    free = prob.free
-    is_u = free < prob.n_u
-    is_p = (free >= prob.n_u) & (free < prob.n_u + prob.n_p)
-    is_h = free >= prob.n_u + prob.n_p
+    free = np.flatnonzero(~prob.dofmap.is_prescribed)  # the supports keep their values
+    is_u = np.zeros(prob.n, dtype=bool)
+    is_u[free[free < prob.n_u]] = True
+    is_p = np.zeros(prob.n, dtype=bool)
+    is_p[prob.n_u: prob.n_u + prob.n_p] = True
+    is_h = np.zeros(prob.n, dtype=bool)
+    is_h[prob.n_u + prob.n_p:] = True
     strain = amplitude * prob.mesh.n_r  # displacement over the element thickness
     x[is_u] = amplitude * prob.mesh.thickness * rng.standard_normal(int(is_u.sum()))
     x[is_p] += 0.3 * rng.standard_normal(int(is_p.sum()))
@@ -71,13 +74,13 @@ def _element_arrays(prob: RollingCoverProblem, x: np.ndarray, ad: bool
                     ) -> tuple[np.ndarray, np.ndarray]:
     kernel = rolling._KERNEL
     f = kernel.residual_and_jacobian_ad if ad else kernel.residual_and_jacobian
-    return f(prob.full(x), prob._jdofs, prob._data, prob.params())
+    return f(x, prob._jdofs, prob._data, prob.params())
 
 
 def _assert_equal_to_jacfwd(prob: RollingCoverProblem, x: np.ndarray) -> np.ndarray:
     r1, k1 = _element_arrays(prob, x, ad=False)
     r2, k2 = _element_arrays(prob, x, ad=True)
-    r0 = rolling._KERNEL.residual(prob.full(x), prob._jdofs, prob._data,
+    r0 = rolling._KERNEL.residual(x, prob._jdofs, prob._data,
                                   params=prob.params())
     K = prob.n_modes
     assert k1.shape == (prob.mesh.n_elements, 21 + 9 * K, 39 + 18 * K)

@@ -114,7 +114,7 @@ def test_general_jacfwd_path_equals_the_laws_own_jacobian(law: CoverLaw) -> None
     fast = RollingCoverProblem(mesh, law, _pressure, lambda s: 0.1 * np.cos(3 * s))
     general = RollingCoverProblem(mesh, law, _pressure, lambda s: 0.1 * np.cos(3 * s),
                                   element_jacobian="ad")
-    x = fast.initial_guess() + 1e-2 * RNG.standard_normal(fast.n_free)
+    x = fast.initial_guess() + 1e-2 * RNG.standard_normal(fast.n)
     r1, J1 = fast.residual_and_jacobian(x)
     r2, J2 = general.residual_and_jacobian(x)
     assert np.array_equal(r1, r2)  # one residual function for both paths
@@ -127,12 +127,12 @@ def test_general_jacfwd_path_equals_the_laws_own_jacobian(law: CoverLaw) -> None
 def test_hyperelastic_rolling_jacobian_matches_central_differences(law: CoverLaw) -> None:
     mesh = cover_mesh(0.1, 4, 2, extent=0.3)
     prob = RollingCoverProblem(mesh, law, _pressure, lambda s: 0.1 * np.cos(3 * s))
-    x = prob.initial_guess() + 0.02 * RNG.standard_normal(prob.n_free)  # strains ~10%
+    x = prob.initial_guess() + 0.02 * RNG.standard_normal(prob.n)  # strains ~10%
     J = prob.jacobian(x).toarray()
     h = 1e-6
     fd = np.empty_like(J)
-    for j in range(prob.n_free):
-        e = np.zeros(prob.n_free)
+    for j in range(prob.n):
+        e = np.zeros(prob.n)
         e[j] = h
         fd[:, j] = (prob.residual(x + e) - prob.residual(x - e)) / (2 * h)
     assert np.abs(J - fd).max() < 1e-7 * np.abs(J).max()
@@ -159,7 +159,7 @@ def test_unloaded_state_is_exact_and_the_laws_are_validated() -> None:
     with pytest.raises(InputError):  # another law class needs another problem
         prob.law = MooneyRivlin(0.3, 0.2)
     prob.law = NeoHookean(0.5)
-    assert prob.material is None and prob.initial_guess()[prob.free >= prob.n_u][0] == 0.5
+    assert prob.material is None and prob.initial_guess()[prob.n_u] == 0.5
     assert as_law(PronySeries(1.0)) == Christensen(PronySeries(1.0))
 
 

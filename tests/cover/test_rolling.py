@@ -58,11 +58,11 @@ def test_patch_test_homogeneous_finite_deformation_on_a_distorted_mesh() -> None
     for material in (PronySeries(1.0), PronySeries(0.5, (0.3, 0.2), (0.0, 0.0))):
         prob = RollingCoverProblem(mesh, material, fixed=fixed)
         x0 = prob.initial_guess()
-        nu_free = int(np.sum(prob.free < n_u))  # start near, not at, the answer
-        x0[:nu_free] = u_exact.ravel()[prob.free[:nu_free]] + 2e-3 * RNG.uniform(-1, 1, nu_free)
+        free_u = np.flatnonzero(~prob.dofmap.is_prescribed[:n_u])  # start near the answer
+        x0[free_u] = u_exact.ravel()[free_u] + 2e-3 * RNG.uniform(-1, 1, free_u.size)
         res = _solve(prob, x0)
         assert res.iterations >= 3
-        z = prob.full(res.x)
+        z = res.x
         np.testing.assert_allclose(z[:n_u].reshape(-1, 2), u_exact, atol=1e-12)
         pc = z[n_u: n_u + prob.n_p].reshape(-1, 3)
         np.testing.assert_allclose(pc[:, 0], pi0, atol=1e-11)
@@ -87,18 +87,18 @@ def test_jacobian_matches_finite_differences_including_history_terms() -> None:
     mesh = cover_mesh(0.1, 4, 2, extent=0.3)
     mat = PronySeries(0.5, (0.3, 0.2), (0.05, 0.4))
     prob = RollingCoverProblem(mesh, mat, _gauss(0.3, 0.1), lambda s: 0.1 * np.cos(3 * s))
-    x = 0.02 * RNG.standard_normal(prob.n_free)
+    x = 0.02 * RNG.standard_normal(prob.n)
     J = prob.jacobian(x).toarray()
     h = 1e-6
     Jfd = np.empty_like(J)
-    for j in range(prob.n_free):
-        e = np.zeros(prob.n_free)
+    for j in range(prob.n):
+        e = np.zeros(prob.n)
         e[j] = h
         Jfd[:, j] = (prob.residual(x + e) - prob.residual(x - e)) / (2 * h)
     err = np.abs(J - Jfd).max() / np.abs(J).max()
     assert err < 1e-7
     # the history block is really there: history rows depend on upstream displacement
-    n_uf = int(np.sum(prob.free < prob.n_u))
+    n_uf = prob.n_u
     n_pf = prob.n_p
     hist_rows = slice(n_uf + n_pf, None)
     assert np.abs(Jfd[hist_rows, :n_uf]).max() > 1e-3  # dH-eq/du (strain terms)
@@ -294,7 +294,7 @@ def test_surface_material_velocity_is_tangent_and_its_speed_is_the_surface_stret
     np.testing.assert_allclose(kin["x"][:, -1], out.surface_x[2::2], atol=1e-14)
     np.testing.assert_allclose(out.surface_velocity[1::2], kin["velocity"][:, 2], atol=1e-14)
     data = prob.surface_element_data
-    u_top = prob.full(res.x)[data["u_dofs"]].reshape(-1, 9, 2)[:, 6:9]
+    u_top = res.x[data["u_dofs"]].reshape(-1, 9, 2)[:, 6:9]
     idx = 2 * np.arange(mesh.n_t)[:, None] + np.arange(3)
     np.testing.assert_allclose(u_top, out.displacement[mesh.surface_nodes][idx], atol=0)
     np.testing.assert_allclose(data["s"], mesh.stations[idx], atol=0)

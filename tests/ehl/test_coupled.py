@@ -101,7 +101,7 @@ def test_one_pass_assembly_equals_the_block_formula_and_drops_only_structural_ze
 
     cov = P.cover
     xc = P.split(y)[1]
-    _, k_ad = _rolling._KERNEL.residual_and_jacobian_ad(cov.full(xc), cov._jdofs, cov._data,
+    _, k_ad = _rolling._KERNEL.residual_and_jacobian_ad(xc, cov._jdofs, cov._data,
                                                          params=cov.params())
     mask = cover_element_pattern(cov)
     assert np.all(k_ad[~mask] == 0.0)

@@ -66,6 +66,7 @@ import numpy as np
 
 from .._errors import InputError
 from ..fem._assembly import ElementKernel, assemble_vector, build_scatter
+from ..fem._dofs import DofMap
 from ..fem._element import (
     Q2,
     gauss_legendre,
@@ -641,13 +642,14 @@ class RollingCoverProblem:
         ``"auto"`` (the law's hand-written element Jacobian if it has one, Christensen's:
         the fast path) or ``"ad"`` (``jacfwd`` of the element residual: the general path).
 
-    Unknown vector (free dofs only) of the full vector ``z``::
+    The state (:attr:`dofmap`, :mod:`rollnip.fem._dofs`: every unknown, prescribed
+    ones with the rows ``z - g``)::
 
         z = [u (2 per node, node-major) | pi (3 per element) | H_out (ne, 3, K, 3)]
 
     (``H_out``: local history components at each element's outflow Gauss
-    column), with the Dirichlet dofs removed. Loads are evaluated once at the
-    surface Gauss points; :attr:`load` scales them (continuation).
+    column). Loads are evaluated once at the surface Gauss points; :attr:`load`
+    scales them (continuation).
 
     Example (a neo-Hookean cover: the unloaded state solves the unloaded problem):
 
@@ -656,7 +658,7 @@ class RollingCoverProblem:
     >>> prob = RollingCoverProblem(cover_mesh(0.05, 8, 1, extent=0.3), NeoHookean(1.0))
     >>> bool(np.abs(prob.residual(prob.initial_guess())).max() < 1e-15)
     True
-    >>> prob.jacobian(prob.initial_guess()).shape == (prob.n_free, prob.n_free)
+    >>> prob.jacobian(prob.initial_guess()).shape == (prob.n, prob.n)
     True
     """
 
@@ -677,7 +679,7 @@ class RollingCoverProblem:
         self.n_u = 2 * mesh.n_nodes
         self.n_p = 3 * ne
         self.n_h = 9 * K * ne
-        self.n_full = self.n_u + self.n_p + self.n_h
+        self.n = self.n_u + self.n_p + self.n_h
 
         X = mesh.nodes[mesh.elements]  # (ne, 9, 2)
         self.X = X
@@ -712,25 +714,25 @@ class RollingCoverProblem:
         h_dofs = (self.n_u + self.n_p + np.arange(self.n_h)).reshape(ne, 9 * K)
         h_up = h_dofs[up]
         self.dofs = np.concatenate([node_dofs, p_dofs, h_dofs, node_dofs[up], h_up], axis=1)
-        self.row_dofs_full = np.concatenate([node_dofs, p_dofs, h_dofs], axis=1)
+        row_dofs = np.concatenate([node_dofs, p_dofs, h_dofs], axis=1)
 
         if fixed is None:
             sup = np.unique(np.concatenate([mesh.core_nodes, mesh.end_nodes]))
             fixed = {int(d): 0.0 for n in sup for d in (2 * n, 2 * n + 1)}
-        self.fixed_dofs = np.array(sorted(fixed), dtype=np.int64)
-        if self.fixed_dofs.size and (self.fixed_dofs[0] < 0
-                                     or self.fixed_dofs[-1] >= self.n_full):
-            raise InputError("fixed", f"prescribed dofs must be in [0, {self.n_full})")
-        self.fixed_values = np.array([fixed[int(d)] for d in self.fixed_dofs], dtype=float)
-        free_map = np.full(self.n_full, -1, dtype=np.int64)
-        free = np.setdiff1d(np.arange(self.n_full), self.fixed_dofs)
-        free_map[free] = np.arange(free.size)
-        self.free = free
-        self.free_map = free_map
-        self.n_free = int(free.size)
-        self.rows = free_map[self.row_dofs_full]
-        self.cols = free_map[self.dofs]
-        self.scatter = build_scatter(self.rows, self.cols, (self.n_free, self.n_free))
+        prescribed = np.array(sorted(fixed), dtype=np.int64)
+        if prescribed.size and (prescribed[0] < 0 or prescribed[-1] >= self.n):
+            raise InputError("fixed", f"prescribed dofs must be in [0, {self.n})")
+        #: the unknowns (fields ``u (nodes, 2)``, ``pi (elements, 3)``, ``history
+        #: (elements, 9 K)``), their stations (:meth:`station_keys`) and the supports
+        self.dofmap = DofMap.build(
+            {"u": np.arange(self.n_u).reshape(-1, 2), "pi": p_dofs, "history": h_dofs},
+            self._stations(), prescribed)
+        #: prescribed values ``g`` (order of ``dofmap.prescribed``)
+        self.prescribed_values = np.array([fixed[int(d)] for d in prescribed], dtype=float)
+        self.rows = self.dofmap.element_rows(row_dofs)
+        self.scatter = build_scatter(self.rows, self.dofs, (self.n, self.n), prescribed,
+                                     prescribed)
+        self._ones = np.ones(prescribed.size)
 
         # surface loads at the top-edge Gauss points of surface elements
         p_edge = np.zeros((ne, 3))
@@ -788,34 +790,34 @@ class RollingCoverProblem:
         out["load"] = jnp.asarray(self.load if load is None else load, dtype=float)
         return out
 
-    def full(self, x: np.ndarray) -> np.ndarray:
-        """Full vector z from the free unknowns x (prescribed values filled in)."""
-        z = np.zeros(self.n_full)
-        z[self.free] = x
-        z[self.fixed_dofs] = self.fixed_values
-        return z
+    def _assembled(self, x: np.ndarray, r_e: np.ndarray) -> np.ndarray:
+        r = assemble_vector(r_e, self.rows, self.n)
+        r[self.dofmap.prescribed] = self.dofmap.prescribed_residual(x, self.prescribed_values)
+        return r
 
     def residual(self, x: np.ndarray) -> np.ndarray:
-        """Residual ``(n_free,)`` at the free unknowns ``x``."""
-        r_e = self._kernel.residual(self.full(x), self._jdofs, self._data, self.params())
-        return assemble_vector(r_e, self.rows, self.n_free)
+        """Residual ``(n,)``: the weak form, and ``z - g`` on the prescribed rows."""
+        x = np.asarray(x, dtype=float)
+        return self._assembled(x, self._kernel.residual(x, self._jdofs, self._data,
+                                                        self.params()))
 
     def jacobian(self, x: np.ndarray) -> Any:
-        """Exact Jacobian (CSR, free dofs)."""
-        return self.scatter.assemble(self.element_arrays(x)[1])
+        """Exact Jacobian (CSR; identity rows where prescribed)."""
+        return self.scatter.assemble(self.element_arrays(x)[1], self._ones)
 
     def residual_and_jacobian(self, x: np.ndarray) -> tuple[np.ndarray, Any]:
-        """Residual and exact Jacobian (CSR, free dofs) in one kernel call."""
+        """Residual and exact Jacobian (CSR) in one kernel call."""
+        x = np.asarray(x, dtype=float)
         r_e, k_e = self.element_arrays(x)
-        return assemble_vector(r_e, self.rows, self.n_free), self.scatter.assemble(k_e)
+        return self._assembled(x, r_e), self.scatter.assemble(k_e, self._ones)
 
     def element_arrays(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Element residuals ``(ne, nr)`` and Jacobians ``(ne, nr, nd)`` with :attr:`rows`,
-        :attr:`cols` (free numbering, -1 = prescribed): for assembling the cover
-        block into a coupled system at an offset. ``nr = 21 + 9K``, ``nd = 39 + 18K``."""
+        """Element residuals ``(ne, nr)`` and Jacobians ``(ne, nr, nd)`` with :attr:`rows`
+        (-1: prescribed) and :attr:`dofs`: for assembling the cover block into a
+        coupled system at an offset. ``nr = 21 + 9K``, ``nd = 39 + 18K``."""
         f = (self._kernel.residual_and_jacobian if self.element_jacobian == "auto"
              else self._kernel.residual_and_jacobian_ad)
-        return f(self.full(x), self._jdofs, self._data, self.params())
+        return f(np.asarray(x, dtype=float), self._jdofs, self._data, self.params())
 
     def element_pattern(self) -> np.ndarray:
         """Structurally non-zero entries ``(ne, nr, nd)`` of the element Jacobians.
@@ -856,8 +858,8 @@ class RollingCoverProblem:
     def surface_element_data(self) -> dict[str, np.ndarray]:
         """What an interface kernel needs per surface element (direction of motion).
 
-        ``u_dofs (n_t, 18)`` full-vector u dofs of the 9 nodes (node-major, x then
-        y; ``free_map[u_dofs]`` gives free numbers, -1 where prescribed), ``X
+        ``u_dofs (n_t, 18)`` state indices of the u dofs of the 9 nodes (node-major, x
+        then y), ``X
         (n_t, 9, 2)`` reference nodes, ``s (n_t, 3)`` surface coordinates of the
         top nodes 6, 7, 8 (the arguments of :func:`element_surface_kinematics`).
         """
@@ -881,23 +883,27 @@ class RollingCoverProblem:
 
     def displacement(self, x: np.ndarray) -> np.ndarray:
         """Nodal displacements ``(n_nodes, 2)``."""
-        return self.full(x)[: self.n_u].reshape(-1, 2)
+        return np.asarray(x)[: self.n_u].reshape(-1, 2)
 
     def station_keys(self) -> np.ndarray:
-        """Node column (along the motion) of every free unknown, for a band ordering.
+        """Node column (along the motion) of every unknown (:attr:`dofmap`), for a band
+        ordering.
 
         Displacements take their node column ``2 et + i``; an element's pressures
         ``2 et + 1`` (its middle column) and its outflow histories ``2 et + 2`` (its
         last column). Sorting the unknowns by these keys (stably) gives a narrow band:
         every equation couples an element with its upstream neighbour only.
         """
+        return self.dofmap.stations
+
+    def _stations(self) -> np.ndarray:
         mesh = self.mesh
-        keys = np.empty(self.n_full)
+        keys = np.empty(self.n)
         keys[: self.n_u] = np.repeat(np.arange(mesh.n_nodes) // (2 * mesh.n_r + 1), 2)
         et = np.arange(mesh.n_elements) // mesh.n_r
         keys[self.n_u: self.n_u + self.n_p] = np.repeat(2 * et + 1, 3)
         keys[self.n_u + self.n_p:] = np.repeat(2 * et + 2, 9 * self.n_modes)
-        return keys[self.free]
+        return keys
 
     def linear_solver(self, tol: float = 1e-9) -> LinearSolver:
         """The checked sparse solver of the cover alone: SuperLU with COLAMD
@@ -912,10 +918,10 @@ class RollingCoverProblem:
     def initial_guess(self) -> np.ndarray:
         """The unloaded state: u = 0, H = 0, pi = the law's unloaded pressure (sigma = 0
         exactly; ``beta0`` for Christensen's law)."""
-        z = np.zeros(self.n_full)
+        z = np.zeros(self.n)
         z[self.n_u: self.n_u + self.n_p: 3] = self._law.unloaded_pressure()
-        z[self.fixed_dofs] = self.fixed_values
-        return z[self.free]
+        z[self.dofmap.prescribed] = self.prescribed_values
+        return z
 
     # ----------------------------------------------------------------- results
 
@@ -923,7 +929,7 @@ class RollingCoverProblem:
                steps: tuple[NewtonResult, ...] = ()) -> RollingCoverResult:
         """:class:`RollingCoverResult` of the state ``x`` (fields from :attr:`law`)."""
         mesh = self.mesh
-        z = self.full(x)
+        z = np.asarray(x, dtype=float)
         u = z[: self.n_u].reshape(-1, 2)
         pc = z[self.n_u: self.n_u + self.n_p].reshape(-1, 3)
         F, sigma, _, H = (np.asarray(v) for v in _fields_function(self._law)(
@@ -959,7 +965,7 @@ class RollingCoverProblem:
         continuation that shares this problem).
         """
         law = self._law if material is None else self._checked_law(material)
-        z = self.full(x)
+        z = np.asarray(x, dtype=float)
         F, sigma, szz, H = (np.asarray(v) for v in _fields_function(law)(
             jnp.asarray(z), self._jdofs, self._data, self.params(law=law)))
         pc = z[self.n_u: self.n_u + self.n_p].reshape(-1, 3)

@@ -6,7 +6,7 @@ docs/physics.md, section 3. One unknown vector ``y = [u_L | x_c]``:
   :class:`~rollnip.fem.NavierStokesProblem` whose roll-A nodes stay above the
   cover's surface nodes; Q2 velocity, P1-disc pressure), roll B's velocity
   dofs left free (``impose_roll_b=False``);
-* ``x_c``: the free dofs of the :class:`~rollnip.cover.RollingCoverProblem`
+* ``x_c``: the state of the :class:`~rollnip.cover.RollingCoverProblem`
   (displacement, solid pressure ``pi``, outflow histories of every mode).
 
 Scales: lengths R, velocity V_B, liquid stress mu V / R, cover stress in the
@@ -49,8 +49,8 @@ The two fixed end nodes of the cover surface (``u = 0`` at the sector ends)
 take their share of the load as a support reaction.
 
 Jacobian: exact, sparse, assembled in one pass (:meth:`CoupledNipProblem.residual_and_jacobian`)
-from the liquid's element Jacobians (derived from its pointwise weak form, :mod:`rollnip.fem._forms`,
-checked against ``jacfwd``),
+from the liquid's element Jacobians (derived from its pointwise weak form,
+:mod:`rollnip.fem._forms`, checked against ``jacfwd``),
 its shape Jacobian (6 JVPs per element through the spine map), the cover's element
 Jacobians with their histories (for Christensen's law the hand-written chain rule of
 ``rollnip.cover._rolling._element_residual_and_jacobian``, checked against ``jacfwd``
@@ -73,11 +73,12 @@ import scipy.sparse.linalg as spla
 from .._errors import InputError
 from ..cover import CoverLaw, PronySeries, RollingCoverProblem, as_law, cover_mesh
 from ..fem import FlowOptions, GapMesh, gauss_legendre, lagrange_1d, nip_stations
-from ..fem._assembly import ScatterMap, assemble_vector, build_scatter
+from ..fem._assembly import ScatterMap, build_scatter
+from ..fem._dofs import DofMap
 from ..numerics.linear import LinearSolver
 from ._liquid import SlidingGapProblem
 
-__all__ = ["CoupledNipProblem", "NipMesh", "MESH_PRESETS", "nip_mesh_spec", "band_permutation",
+__all__ = ["CoupledNipProblem", "NipMesh", "MESH_PRESETS", "nip_mesh_spec",
            "cover_element_pattern"]
 
 #: named meshes: (liquid/cover elements along x, liquid elements across, cover elements across)
@@ -146,11 +147,6 @@ def cover_element_pattern(cover: RollingCoverProblem) -> np.ndarray:
     return cover.element_pattern()
 
 
-def band_permutation(keys: np.ndarray) -> np.ndarray:
-    """Stable ordering of unknowns by station key (a narrow band for SuperLU NATURAL)."""
-    return np.argsort(keys, kind="stable")
-
-
 class CoupledNipProblem:
     """Discrete coupled nip: residual, exact Jacobian, ``dF/dH0``, admissibility, outputs.
 
@@ -214,19 +210,29 @@ class CoupledNipProblem:
         self.liquid = SlidingGapProblem(gap, speed_ratio, FlowOptions(re=re))
         liquid = self.liquid
         self.n_liquid = liquid.n_dofs
-        self.n_cover = self.cover.n_free
+        self.n_cover = self.cover.n
         self.n = self.n_liquid + self.n_cover
+        #: the unknowns: ``liquid.velocity``, ``liquid.pressure``, ``cover.u``, ``cover.pi``,
+        #: ``cover.history`` (:class:`rollnip.fem._dofs.DofMap`: every unknown in the state,
+        #: prescribed ones with identity rows; the cover after the liquid within a station)
+        self.dofmap = DofMap.stack({"liquid": liquid.dofmap, "cover": self.cover.dofmap})
 
         # interface index maps
         n_b = 2 * n_columns
         self.b_dofs = liquid.velocity_dofs[gap.roll_b_nodes].reshape(-1)  # (2 ncol,) rows
-        surface_dofs = self.cover.surface_u_dofs.reshape(-1)  # full cover numbering
-        self.s_free = self.cover.free_map[surface_dofs]  # (2 ncol,) free cover index or -1
-        keep = self.s_free >= 0
-        #: free cover dofs -> surface node displacements ``(2 ncol, n_cover)`` (``P`` in
-        #: docs/ehl.md; the two fixed end nodes drop out)
+        surface_dofs = self.cover.surface_u_dofs.reshape(-1)  # (2 ncol,) cover state indices
+        #: the cover rows the liquid's reaction on the surface loads: the surface dofs,
+        #: -1 where prescribed (the two fixed end nodes carry it as a support reaction)
+        self.surface_rows = self.cover.dofmap.element_rows(surface_dofs)
+        #: cover state -> surface node displacements ``(2 ncol, n_cover)`` (``P`` in
+        #: docs/ehl.md)
         self.surface_map = sp.csr_matrix(
-            (np.ones(int(keep.sum())), (np.flatnonzero(keep), self.s_free[keep])),
+            (np.ones(n_b), (np.arange(n_b), surface_dofs)), shape=(n_b, self.n_cover))
+        keep = self.surface_rows >= 0
+        #: the same without the prescribed dofs: ``P_load^T`` sends the liquid's reaction
+        #: to the cover rows it loads
+        self._surface_load = sp.csr_matrix(
+            (np.ones(int(keep.sum())), (np.flatnonzero(keep), self.surface_rows[keep])),
             shape=(n_b, self.n_cover))
         self._roll_b_rows = sp.csr_matrix((np.ones(n_b), (np.arange(n_b), self.b_dofs)),
                                           shape=(n_b, self.n_liquid))  # E_B
@@ -243,7 +249,7 @@ class CoupledNipProblem:
         self._constraint_cover = (-(self._roll_b_rows.T @ self._tangent_xy
                                     @ self.surface_map)).tocsr()
         self._dbottom_dh0 = np.tile([0.0, -2.0], n_columns)  # a change of H0 shifts roll B
-        self.perm = band_permutation(self._station_keys())
+        self.perm = self.dofmap.band_order()
         self.timings: dict[str, float] = {}
         self._scatter: Any = None
         self._solvers: dict[float, LinearSolver] = {}
@@ -279,7 +285,7 @@ class CoupledNipProblem:
 
     def surface_displacement(self, x_cover: np.ndarray) -> np.ndarray:
         """Displacements ``(n_columns, 2)`` of the cover's surface nodes."""
-        return self.cover.full(x_cover)[self.cover.surface_u_dofs]
+        return np.asarray(x_cover)[self.cover.surface_u_dofs]
 
     def bottom(self, y: np.ndarray, h0: float) -> np.ndarray:
         """Roll B boundary nodes of the liquid mesh (deformed cover surface, liquid frame)."""
@@ -301,17 +307,6 @@ class CoupledNipProblem:
         mass = sp.csr_matrix((mass_e.reshape(-1), (rows, cols)), shape=shape)
         tangent = sp.csr_matrix((np.asarray(tangent_e).reshape(-1), (rows, cols)), shape=shape)
         return mass, tangent
-
-    def _station_keys(self) -> np.ndarray:
-        """Station (column) of every unknown, for the band ordering of the linear solver."""
-        liquid, gap = self.liquid, self.liquid.mesh
-        key_liquid = np.empty(self.n_liquid)
-        key_liquid[liquid.velocity_dofs.reshape(-1)] = np.repeat(
-            np.arange(gap.n_nodes) // gap.n_rows, 2)
-        key_liquid[liquid.pressure_dofs.reshape(-1)] = np.repeat(
-            2 * (np.arange(gap.n_elements) // gap.n_y) + 1, 3)
-        # small offsets keep liquid before cover within a column (any fixed tie-break works)
-        return np.concatenate([key_liquid, self.cover.station_keys() + 0.5])
 
     # ------------------------------------------------------------------ state
     def initial_state(self) -> np.ndarray:
@@ -354,7 +349,7 @@ class CoupledNipProblem:
         roll_a_shape_values = liquid.shape_dirichlet(bottom)[2]
         r_cover_e, k_cover = cover.element_arrays(x_cover)
         t1 = time.perf_counter()
-        r_cover = assemble_vector(r_cover_e, cover.rows, cover.n_free)
+        r_cover = cover._assembled(x_cover, r_cover_e)
         r_liquid, r_cover = self._couple_residuals(r_liquid, r_cover, u_liquid, u_surface)
         scatter, on_roll_b, constant_values = self._coupled_scatter()
         weight = np.where(on_roll_b, self.es, 1.0)[:, :, None]
@@ -377,8 +372,8 @@ class CoupledNipProblem:
                           u_liquid: np.ndarray, u_surface: np.ndarray
                           ) -> tuple[np.ndarray, np.ndarray]:
         """Cover rows ``+= Es r_B``; roll B's liquid rows ``:= M v_B - D x_s`` (in place)."""
-        keep = self.s_free >= 0
-        np.add.at(r_cover, self.s_free[keep], self.es * r_liquid[self.b_dofs][keep])
+        keep = self.surface_rows >= 0
+        np.add.at(r_cover, self.surface_rows[keep], self.es * r_liquid[self.b_dofs][keep])
         x_surface = (self.X_surface + u_surface).reshape(-1)
         r_liquid[self.b_dofs] = (self._mass_xy @ u_liquid[self.b_dofs]
                                  - self._tangent_xy @ x_surface)
@@ -396,15 +391,16 @@ class CoupledNipProblem:
             return np.where(idx >= 0, n_liquid + idx, -1)
 
         row_map = np.arange(n_liquid)
-        row_map[self.b_dofs] = shifted(self.s_free)  # roll B's rows load the cover
+        row_map[self.b_dofs] = shifted(self.surface_rows)  # roll B's rows load the cover
         liquid_rows = np.concatenate([liquid.rows, liquid.rows[liquid.edge_elements]])
         is_b = np.zeros(n_liquid, dtype=bool)
         is_b[self.b_dofs] = True
         on_roll_b = (liquid_rows >= 0) & is_b[np.maximum(liquid_rows, 0)]
         liquid_rows = np.where(liquid_rows >= 0, row_map[np.maximum(liquid_rows, 0)], -1)
         liquid_cols = np.concatenate([liquid.dofs, liquid.dofs[liquid.edge_elements]])
-        shape_cols = shifted(self.s_free[liquid.shape_columns])
-        cover_rows, cover_cols = shifted(cover.rows), shifted(cover.cols)
+        surface_dofs = cover.surface_u_dofs.reshape(-1)
+        shape_cols = shifted(surface_dofs[liquid.shape_columns])
+        cover_rows, cover_cols = shifted(cover.rows), shifted(cover.dofs)
 
         def coo(r: np.ndarray, c: np.ndarray, keep: np.ndarray | None = None
                 ) -> tuple[np.ndarray, np.ndarray]:
@@ -424,14 +420,17 @@ class CoupledNipProblem:
                   coo(cover_rows, cover_cols, cover.element_pattern())]
         a_rows, a_cols, _ = liquid.shape_dirichlet()
         constraint = sp.hstack([self._constraint_liquid, self._constraint_cover]).tocoo()
-        extra_rows = np.concatenate([liquid.dirichlet, a_rows, constraint.row])
-        extra_cols = np.concatenate([liquid.dirichlet, shifted(self.s_free[a_cols]),
-                                     constraint.col])
+        cover_fixed = shifted(cover.dofmap.prescribed)
+        extra_rows = np.concatenate([liquid.dirichlet, a_rows, constraint.row, cover_fixed])
+        extra_cols = np.concatenate([liquid.dirichlet, shifted(surface_dofs[a_cols]),
+                                     constraint.col, cover_fixed])
         rows = np.concatenate([b[0] for b in blocks])
         cols = np.concatenate([b[1] for b in blocks])
         scatter = build_scatter(rows[:, None], cols[:, None], (self.n, self.n), extra_rows,
                                 extra_cols)
-        self._scatter = (scatter, on_roll_b, (np.ones(liquid.dirichlet.size), constraint.data))
+        self._scatter = (scatter, on_roll_b, (np.ones(liquid.dirichlet.size),
+                                              np.concatenate([constraint.data,
+                                                              np.ones(cover_fixed.size)])))
         return self._scatter
 
     def residual_and_jacobian_blocks(self, y: np.ndarray, h0: float
@@ -445,12 +444,12 @@ class CoupledNipProblem:
         shape_liquid = self.liquid.shape_jacobian(u_liquid, bottom)  # (n_liquid, 2 ncol)
         r_cover, jac_cover = self.cover.residual_and_jacobian(x_cover)
         r_liquid, r_cover = self._couple_residuals(r_liquid, r_cover, u_liquid, u_surface)
-        P, E_B = self.surface_map, self._roll_b_rows
-        shape_cover = shape_liquid @ P  # liquid rows w.r.t. the cover's free dofs
+        P, P_load, E_B = self.surface_map, self._surface_load, self._roll_b_rows
+        shape_cover = shape_liquid @ P  # liquid rows w.r.t. the cover's state
         blocks = [[self._off_roll_b @ jac_liquid + self._constraint_liquid,
                    self._off_roll_b @ shape_cover + self._constraint_cover],
-                  [self.es * (P.T @ (E_B @ jac_liquid)),
-                   jac_cover + self.es * (P.T @ (E_B @ shape_cover))]]
+                  [self.es * (P_load.T @ (E_B @ jac_liquid)),
+                   jac_cover + self.es * (P_load.T @ (E_B @ shape_cover))]]
         return np.concatenate([r_liquid, r_cover]), sp.bmat(blocks, format="csr")
 
     def jacobian(self, y: np.ndarray, h0: float) -> Any:
@@ -466,19 +465,19 @@ class CoupledNipProblem:
             u_liquid, self._dbottom_dh0, bottom,
             mats if key == self._state_key(u_liquid, bottom) else None)
         d_cover = np.zeros(self.n_cover)
-        keep = self.s_free >= 0
-        np.add.at(d_cover, self.s_free[keep], self.es * d[self.b_dofs][keep])
+        keep = self.surface_rows >= 0
+        np.add.at(d_cover, self.surface_rows[keep], self.es * d[self.b_dofs][keep])
         d[self.b_dofs] = 0.0
         return np.concatenate([d, d_cover])
 
     def dF_des(self, y: np.ndarray, h0: float) -> np.ndarray:
-        """``dF/dEs`` at fixed y: ``[0; P^T r_B]``, the liquid's reaction on the cover rows."""
+        """``dF/dEs`` at fixed y: ``[0; P_load^T r_B]``, the liquid's reaction on the cover rows."""
         u_liquid, x_cover = self.split(y)
         r_liquid = self.liquid.residual(u_liquid, self._bottom(
             self.surface_displacement(x_cover), h0))
         out = np.zeros(self.n)
-        keep = self.s_free >= 0
-        np.add.at(out, self.n_liquid + self.s_free[keep], r_liquid[self.b_dofs][keep])
+        keep = self.surface_rows >= 0
+        np.add.at(out, self.n_liquid + self.surface_rows[keep], r_liquid[self.b_dofs][keep])
         return out
 
     def admissible(self, y: np.ndarray, h0: float) -> bool:

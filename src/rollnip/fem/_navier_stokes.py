@@ -56,6 +56,7 @@ import scipy.sparse as sp
 from .._errors import InputError
 from . import _jax  # noqa: F401
 from ._assembly import ElementKernel, assemble_vector, build_scatter
+from ._dofs import DofMap
 from ._element import (
     EDGE_NODES,
     Q2,
@@ -211,18 +212,25 @@ class NavierStokesProblem:
         order = np.argsort(key, kind="stable")
         new = np.empty(self.n_dofs, dtype=np.int64)
         new[order] = np.arange(self.n_dofs)
-        self.velocity_dofs = new[: 2 * nn].reshape(nn, 2)
-        self.pressure_dofs = new[2 * nn:].reshape(ne, 3)
-        self.dofs = np.concatenate([self.velocity_dofs[mesh.elements].reshape(ne, 18),
-                                    self.pressure_dofs], axis=1)
-        # Dirichlet dofs: roll A then roll B nodes, (x, y) per node
+        velocity_dofs = new[: 2 * nn].reshape(nn, 2)
+        pressure_dofs = new[2 * nn:].reshape(ne, 3)
+        # Dirichlet dofs: roll A then roll B nodes, (x, y) per node (the order of g)
         self.dirichlet_nodes = (np.concatenate([mesh.roll_a_nodes, mesh.roll_b_nodes])
                                 if self.impose_roll_b else mesh.roll_a_nodes.copy())
-        self.dirichlet = self.velocity_dofs[self.dirichlet_nodes].reshape(-1)
-        is_dir = np.zeros(self.n_dofs, dtype=bool)
-        is_dir[self.dirichlet] = True
-        self.rows = np.where(is_dir[self.dofs], -1, self.dofs)
-        self.free = ~is_dir
+        stations = np.empty(self.n_dofs)
+        stations[velocity_dofs] = col[:, None]
+        stations[pressure_dofs] = (2 * (np.arange(ne) // mesh.n_y) + 1.25)[:, None]
+        #: the unknowns (``velocity (nodes, 2)``, ``pressure (elements, 3)``), their
+        #: stations (already the numbering's order) and the no-slip dofs
+        self.dofmap = DofMap.build({"velocity": velocity_dofs, "pressure": pressure_dofs},
+                                   stations, velocity_dofs[self.dirichlet_nodes].reshape(-1))
+        self.velocity_dofs = velocity_dofs
+        self.pressure_dofs = pressure_dofs
+        self.dofs = np.concatenate([velocity_dofs[mesh.elements].reshape(ne, 18),
+                                    pressure_dofs], axis=1)
+        self.dirichlet = self.dofmap.prescribed
+        self.rows = self.dofmap.element_rows(self.dofs)
+        self.free = ~self.dofmap.is_prescribed
         self.set_wall_velocity(velocity_a, velocity_b)
         # inlet/outlet edge elements
         e_in, e_out = mesh.inlet_elements, mesh.outlet_elements
@@ -323,7 +331,7 @@ class NavierStokesProblem:
         r = assemble_vector(np.concatenate([rv, rb]),
                             np.concatenate([self.rows, self.rows[self.edge_elements]]),
                             self.n_dofs)
-        r[self.dirichlet] = np.asarray(u)[self.dirichlet] - self.g
+        r[self.dirichlet] = self.dofmap.prescribed_residual(u, self.g)
         return r
 
     def residual_and_element_jacobians(self, u: np.ndarray, bottom: np.ndarray | None = None
@@ -338,7 +346,7 @@ class NavierStokesProblem:
         r = assemble_vector(np.concatenate([rv, rb]),
                             np.concatenate([self.rows, self.rows[self.edge_elements]]),
                             self.n_dofs)
-        r[self.dirichlet] = np.asarray(u)[self.dirichlet] - self.g
+        r[self.dirichlet] = self.dofmap.prescribed_residual(u, self.g)
         return r, kv, kb
 
     def residual_and_jacobian(self, u: np.ndarray, bottom: np.ndarray | None = None,
