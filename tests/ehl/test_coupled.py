@@ -352,3 +352,26 @@ def test_q_star_converges_as_the_synthetic_inlet_and_outlet_move_away():
     d1, d2 = q[1] - q[0], q[2] - q[1]
     assert abs(d2) < 0.5 * abs(d1), q
     assert abs(q[2] / q[0] - 1) < 1e-2, q  # truncation at extent 0.3 costs < 1%
+
+
+def test_the_groups_are_an_argument_of_the_equations_not_state_of_the_problem():
+    # one problem evaluated at other groups equals a problem built with them, and is
+    # not changed by it (a continuation in Es or De never mutates the problem)
+    from rollnip.cover import Christensen
+    from rollnip.ehl import NipGroups
+    from rollnip.materials import PronySeries
+
+    law_a = Christensen(PronySeries.from_ratio(0.3, 1e-2))
+    law_b = Christensen(PronySeries.from_ratio(0.4, 3e-2))
+    spec = nip_mesh_spec((8, 1, 1))
+    one = CoupledNipProblem(spec, 0.05, law_a, 1e-4)
+    other = CoupledNipProblem(spec, 0.05, law_b, 3e-4)
+    y = one.initial_state() + 1e-5 * np.random.default_rng(5).standard_normal(one.n)
+    at = NipGroups(-1e-3, 3e-4, law_b)
+    r1, J1 = one.residual_and_jacobian(y, at)
+    r2, J2 = other.residual_and_jacobian(y, -1e-3)
+    np.testing.assert_allclose(r1, r2, rtol=0, atol=1e-14 * np.abs(r2).max())
+    assert abs(J1 - J2).max() <= 1e-14 * abs(J2).max()
+    assert one.es == 1e-4 and one.law == law_a
+    assert one.groups(-1e-3) == NipGroups(-1e-3, 1e-4, law_a)
+    np.testing.assert_array_equal(one.residual(y, one.groups(-1e-3)), one.residual(y, -1e-3))

@@ -57,6 +57,7 @@ from ._laws import (
     law_from_name,
 )
 from ._rolling import (
+    CoverLoading,
     CoverMesh,
     RollingCoverProblem,
     RollingCoverResult,
@@ -78,6 +79,7 @@ __all__ = [
     "as_law",
     "law_kernel",
     "CoverMesh",
+    "CoverLoading",
     "RollingCoverProblem",
     "RollingCoverResult",
     "cover_mesh",

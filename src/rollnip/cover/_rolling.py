@@ -58,6 +58,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import partial
 from typing import Any
 
 import jax
@@ -88,6 +89,7 @@ LoadFunction = Callable[[np.ndarray], np.ndarray]
 __all__ = [
     "element_surface_kinematics",
     "rigid_velocity",
+    "CoverLoading",
     "CoverMesh",
     "RollingCoverProblem",
     "RollingCoverResult",
@@ -615,6 +617,17 @@ class RollingCoverResult:
         return self.newton.converged
 
 
+@dataclass(frozen=True)
+class CoverLoading:
+    """The parameters of the cover's equations: the factor on the surface loads and the
+    law's constants (None: the problem's :attr:`RollingCoverProblem.law`; another law
+    must be of the same class and mode count). Every residual and Jacobian method of
+    :class:`RollingCoverProblem` takes one (default ``CoverLoading()``)."""
+
+    load: float = 1.0
+    law: CoverLaw | None = None
+
+
 #: element Jacobians of :class:`RollingCoverProblem`: the law's own (hand-written if it
 #: has one, else ``jacfwd``) or always ``jacfwd`` of the element residual
 ELEMENT_JACOBIANS = ("auto", "ad")
@@ -648,8 +661,10 @@ class RollingCoverProblem:
         z = [u (2 per node, node-major) | pi (3 per element) | H_out (ne, 3, K, 3)]
 
     (``H_out``: local history components at each element's outflow Gauss
-    column). Loads are evaluated once at the surface Gauss points; :attr:`load`
-    scales them (continuation).
+    column). Loads are evaluated once at the surface Gauss points; the equations'
+    parameters (:class:`CoverLoading`: the load factor, the law's constants) are the
+    second argument of every residual and Jacobian method, so a continuation never
+    changes the problem.
 
     Example (a neo-Hookean cover: the unloaded state solves the unloaded problem):
 
@@ -749,7 +764,6 @@ class RollingCoverProblem:
             ("X", X), ("X_up", X[up]), ("Q", Q), ("Q_up", Q[up]), ("dt", dt), ("entry", entry),
             ("pressure", p_edge), ("shear", t_edge))}
         self._jdofs = jnp.asarray(self.dofs)
-        self.load = 1.0
 
     # ----------------------------------------------------------------- the law
     @property
@@ -759,11 +773,7 @@ class RollingCoverProblem:
 
     @law.setter
     def law(self, law: CoverLaw | PronySeries) -> None:
-        new = self._checked_law(law)
-        if type(new) is not type(self._law):
-            raise InputError("law", f"this problem was built for {type(self._law).__name__}, "
-                                    f"got {type(new).__name__}")
-        self._law = new
+        self._law = self._checked_law(law)
 
     @property
     def material(self) -> PronySeries | None:
@@ -777,17 +787,21 @@ class RollingCoverProblem:
 
     def _checked_law(self, law: CoverLaw | PronySeries) -> CoverLaw:
         new = as_law(law)
+        if type(new) is not type(self._law):
+            raise InputError("law", f"this problem was built for {type(self._law).__name__}, "
+                                    f"got {type(new).__name__}")
         if new.n_modes != self.n_modes:
             raise InputError("material", f"need {self.n_modes} mode(s), got {new.n_modes}")
         return new
 
     # ----------------------------------------------------------------- vectors
 
-    def params(self, load: float | None = None, law: CoverLaw | None = None) -> dict[str, Any]:
-        """Kernel parameters: the law's constants and the load factor (JAX arrays)."""
-        m = self._law if law is None else law
-        out = {k: jnp.asarray(v, dtype=float) for k, v in m.params().items()}
-        out["load"] = jnp.asarray(self.load if load is None else load, dtype=float)
+    def params(self, at: CoverLoading | None = None) -> dict[str, Any]:
+        """Kernel parameters of ``at``: the law's constants and the load factor (JAX)."""
+        at = CoverLoading() if at is None else at
+        law = self._law if at.law is None else self._checked_law(at.law)
+        out = {k: jnp.asarray(v, dtype=float) for k, v in law.params().items()}
+        out["load"] = jnp.asarray(at.load, dtype=float)
         return out
 
     def _assembled(self, x: np.ndarray, r_e: np.ndarray) -> np.ndarray:
@@ -795,29 +809,31 @@ class RollingCoverProblem:
         r[self.dofmap.prescribed] = self.dofmap.prescribed_residual(x, self.prescribed_values)
         return r
 
-    def residual(self, x: np.ndarray) -> np.ndarray:
+    def residual(self, x: np.ndarray, at: CoverLoading | None = None) -> np.ndarray:
         """Residual ``(n,)``: the weak form, and ``z - g`` on the prescribed rows."""
         x = np.asarray(x, dtype=float)
         return self._assembled(x, self._kernel.residual(x, self._jdofs, self._data,
-                                                        self.params()))
+                                                        self.params(at)))
 
-    def jacobian(self, x: np.ndarray) -> Any:
+    def jacobian(self, x: np.ndarray, at: CoverLoading | None = None) -> Any:
         """Exact Jacobian (CSR; identity rows where prescribed)."""
-        return self.scatter.assemble(self.element_arrays(x)[1], self._ones)
+        return self.scatter.assemble(self.element_arrays(x, at)[1], self._ones)
 
-    def residual_and_jacobian(self, x: np.ndarray) -> tuple[np.ndarray, Any]:
+    def residual_and_jacobian(self, x: np.ndarray, at: CoverLoading | None = None
+                              ) -> tuple[np.ndarray, Any]:
         """Residual and exact Jacobian (CSR) in one kernel call."""
         x = np.asarray(x, dtype=float)
-        r_e, k_e = self.element_arrays(x)
+        r_e, k_e = self.element_arrays(x, at)
         return self._assembled(x, r_e), self.scatter.assemble(k_e, self._ones)
 
-    def element_arrays(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def element_arrays(self, x: np.ndarray, at: CoverLoading | None = None
+                       ) -> tuple[np.ndarray, np.ndarray]:
         """Element residuals ``(ne, nr)`` and Jacobians ``(ne, nr, nd)`` with :attr:`rows`
         (-1: prescribed) and :attr:`dofs`: for assembling the cover block into a
         coupled system at an offset. ``nr = 21 + 9K``, ``nd = 39 + 18K``."""
         f = (self._kernel.residual_and_jacobian if self.element_jacobian == "auto"
              else self._kernel.residual_and_jacobian_ad)
-        return f(np.asarray(x, dtype=float), self._jdofs, self._data, self.params())
+        return f(np.asarray(x, dtype=float), self._jdofs, self._data, self.params(at))
 
     def element_pattern(self) -> np.ndarray:
         """Structurally non-zero entries ``(ne, nr, nd)`` of the element Jacobians.
@@ -926,14 +942,17 @@ class RollingCoverProblem:
     # ----------------------------------------------------------------- results
 
     def result(self, x: np.ndarray, newton_result: NewtonResult,
-               steps: tuple[NewtonResult, ...] = ()) -> RollingCoverResult:
-        """:class:`RollingCoverResult` of the state ``x`` (fields from :attr:`law`)."""
+               steps: tuple[NewtonResult, ...] = (), law: CoverLaw | None = None
+               ) -> RollingCoverResult:
+        """:class:`RollingCoverResult` of the state ``x`` (fields from ``law``, default
+        :attr:`law`: the law the state was solved with)."""
         mesh = self.mesh
+        law = self._law if law is None else self._checked_law(law)
         z = np.asarray(x, dtype=float)
         u = z[: self.n_u].reshape(-1, 2)
         pc = z[self.n_u: self.n_u + self.n_p].reshape(-1, 3)
-        F, sigma, _, H = (np.asarray(v) for v in _fields_function(self._law)(
-            jnp.asarray(z), self._jdofs, self._data, self.params()))
+        F, sigma, _, H = (np.asarray(v) for v in _fields_function(law)(
+            jnp.asarray(z), self._jdofs, self._data, self.params(CoverLoading(law=law))))
         C = np.swapaxes(F, -1, -2) @ F
         stretch = np.sqrt(np.linalg.eigvalsh(C))
         max_strain = float(np.max(np.abs(stretch - 1.0)))
@@ -946,10 +965,11 @@ class RollingCoverProblem:
         ut = np.einsum("ni,ni->n", us, Qs[:, :, 0])
         vel = self._surface_velocity(x)
         sigma_local = np.swapaxes(self.Q, -1, -2) @ sigma @ self.Q
-        return RollingCoverResult(mesh, self.material, u, pc, H, sigma, sigma_local,
+        series = law.series if isinstance(law, Christensen) else None
+        return RollingCoverResult(mesh, series, u, pc, H, sigma, sigma_local,
                                   self.gauss_points,
                                   mesh.stations.copy(), Xs + us, un, ut, vel, max_strain,
-                                  newton_result, steps, self._law)
+                                  newton_result, steps, law)
 
     def quadrature_fields(self, x: np.ndarray, material: CoverLaw | PronySeries | None = None
                           ) -> dict[str, np.ndarray]:
@@ -967,7 +987,7 @@ class RollingCoverProblem:
         law = self._law if material is None else self._checked_law(material)
         z = np.asarray(x, dtype=float)
         F, sigma, szz, H = (np.asarray(v) for v in _fields_function(law)(
-            jnp.asarray(z), self._jdofs, self._data, self.params(law=law)))
+            jnp.asarray(z), self._jdofs, self._data, self.params(CoverLoading(law=law))))
         pc = z[self.n_u: self.n_u + self.n_p].reshape(-1, 3)
         psi = pressure_basis_physical(self.gauss_points, self.X, np)  # (ne, 9, 3)
         _, _, det, _ = map_to_physical(self.X, _SHAPE, _DSHAPE, np)
@@ -1017,9 +1037,10 @@ def solve_rolling_cover(mesh: CoverMesh, law: CoverLaw | PronySeries,
     steps: list[NewtonResult] = []
     res: NewtonResult | None = None
     for i in range(1, load_steps + 1):
-        prob.load = i / load_steps
-        res = newton(prob.residual, prob.jacobian, x, options, admissible=prob.admissible,
-                     linear_solver=prob.linear_solver(), norm=vector_norm)
+        at = CoverLoading(load=i / load_steps)
+        res = newton(partial(prob.residual, at=at), partial(prob.jacobian, at=at), x, options,
+                     admissible=prob.admissible, linear_solver=prob.linear_solver(),
+                     norm=vector_norm)
         steps.append(res)
         if not res.converged:
             break

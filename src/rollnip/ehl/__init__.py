@@ -1,7 +1,8 @@
 """rollnip.ehl: the coupled elastohydrodynamic nip, the paper's model end to end.
 
 * :mod:`._coupled`: :class:`CoupledNipProblem`, the monolithic liquid + cover
-  system (residual, exact Jacobian, dF/dH0), the shared x-stations
+  system (residual, exact Jacobian, dF/dH0 at the groups :class:`NipGroups`: H0/R,
+  Es, the cover's law), the shared x-stations
   (:class:`NipMesh`, :func:`nip_mesh_spec`).
 * :mod:`._liquid`: the liquid with roll-A nodes sliding above the cover's nodes.
 * :mod:`._solve`: :func:`solve_nip`, :func:`trace_nip` (continuation in H0),
@@ -18,13 +19,14 @@ See ``docs/ehl.md``.
 
 from __future__ import annotations
 
-from ._coupled import MESH_PRESETS, CoupledNipProblem, NipMesh, nip_mesh_spec
+from ._coupled import MESH_PRESETS, CoupledNipProblem, NipGroups, NipMesh, nip_mesh_spec
 from ._load import LoadedNip, load_and_gradient, solve_for_load
 from ._solve import (
     DEFAULT_NEWTON,
     PARAMETER_GROUPS,
     NipResult,
     NipTrace,
+    groups_of,
     make_law,
     make_material,
     newton_at,
@@ -34,7 +36,7 @@ from ._solve import (
     trace_parameter,
 )
 
-__all__ = ["DEFAULT_NEWTON", "MESH_PRESETS", "CoupledNipProblem", "LoadedNip", "NipMesh",
-           "NipResult", "NipTrace", "load_and_gradient", "make_law", "make_material", "newton_at",
-           "nip_mesh_spec", "resume_nip", "solve_for_load", "solve_nip", "trace_nip",
-           "trace_parameter", "PARAMETER_GROUPS"]
+__all__ = ["DEFAULT_NEWTON", "MESH_PRESETS", "CoupledNipProblem", "LoadedNip", "NipGroups",
+           "NipMesh", "NipResult", "NipTrace", "groups_of", "load_and_gradient", "make_law",
+           "make_material", "newton_at", "nip_mesh_spec", "resume_nip", "solve_for_load",
+           "solve_nip", "trace_nip", "trace_parameter", "PARAMETER_GROUPS"]

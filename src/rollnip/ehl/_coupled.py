@@ -62,6 +62,7 @@ B's nodes. Linear solves: :meth:`CoupledNipProblem.linear_solver`
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
 from typing import Any
@@ -71,14 +72,14 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .._errors import InputError
-from ..cover import CoverLaw, PronySeries, RollingCoverProblem, as_law, cover_mesh
+from ..cover import CoverLaw, CoverLoading, PronySeries, RollingCoverProblem, as_law, cover_mesh
 from ..fem import FlowOptions, GapMesh, gauss_legendre, lagrange_1d, nip_stations
 from ..fem._assembly import ScatterMap, build_scatter
 from ..fem._dofs import DofMap
 from ..numerics.linear import LinearSolver
 from ._liquid import SlidingGapProblem
 
-__all__ = ["CoupledNipProblem", "NipMesh", "MESH_PRESETS", "nip_mesh_spec",
+__all__ = ["CoupledNipProblem", "NipGroups", "NipMesh", "MESH_PRESETS", "nip_mesh_spec",
            "cover_element_pattern"]
 
 #: named meshes: (liquid/cover elements along x, liquid elements across, cover elements across)
@@ -147,6 +148,28 @@ def cover_element_pattern(cover: RollingCoverProblem) -> np.ndarray:
     return cover.element_pattern()
 
 
+@dataclass(frozen=True)
+class NipGroups:
+    """The parameters of the coupled nip's equations: the gap ``h0`` (H0/R), the
+    elasticity number ``es`` and the cover's ``law`` (its constants: Christensen's
+    ratio and De, a Prony series, a hyperelastic law; same class and mode count as the
+    problem's). Every residual and Jacobian method of :class:`CoupledNipProblem` takes
+    one, so a continuation in any group changes this record, never the problem."""
+
+    h0: float
+    es: float
+    law: CoverLaw
+
+    def replace(self, **changes: Any) -> NipGroups:
+        """A copy with some groups changed (``groups.replace(h0=-1e-3)``)."""
+        return dataclasses.replace(self, **changes)
+
+
+#: what the coupled problem's methods take: the groups, or H0/R alone (the problem's
+#: own Es and law)
+At = NipGroups | float
+
+
 class CoupledNipProblem:
     """Discrete coupled nip: residual, exact Jacobian, ``dF/dH0``, admissibility, outputs.
 
@@ -169,8 +192,10 @@ class CoupledNipProblem:
     re, speed_ratio:
         Reynolds number and S = V_A / V_B.
 
-    The unknowns are ``y = [u_liquid (n_liquid) | x_cover (n_cover)]`` (:meth:`split`);
-    ``h0`` (H0/R) is an argument of every method, so a trace in H0 reuses one problem.
+    The unknowns are ``y = [u_liquid (n_liquid) | x_cover (n_cover)]`` (:meth:`split`,
+    :attr:`dofmap`). Every method takes the state and the groups ``at``
+    (:class:`NipGroups`, or H0/R alone with the problem's own ``es`` and law:
+    :meth:`groups`), so a trace in any group reuses one problem.
 
     >>> from rollnip.cover import NeoHookean
     >>> problem = CoupledNipProblem(nip_mesh_spec((8, 1, 1)), 0.05, NeoHookean(1.0), 1e-4)
@@ -255,24 +280,26 @@ class CoupledNipProblem:
         self._solvers: dict[float, LinearSolver] = {}
         self._last_shape: tuple[bytes, Any] = (b"", None)
 
-    # ------------------------------------------------------------------ the cover's law
+    # ------------------------------------------------------------------ the groups
     @property
     def law(self) -> CoverLaw:
-        """The cover's :class:`~rollnip.cover.CoverLaw` (settable: same class, same modes)."""
+        """The cover's :class:`~rollnip.cover.CoverLaw` this problem was built with."""
         return self.cover.law
-
-    @law.setter
-    def law(self, law: CoverLaw | PronySeries) -> None:
-        self.cover.law = law
 
     @property
     def material(self) -> PronySeries | None:
-        """Christensen's :class:`PronySeries` of the cover (None for another law)."""
+        """Christensen's :class:`PronySeries` of :attr:`law` (None for another law)."""
         return self.cover.material
 
-    @material.setter
-    def material(self, material: CoverLaw | PronySeries) -> None:
-        self.cover.law = material
+    def groups(self, h0: float) -> NipGroups:
+        """The groups at H0/R = ``h0`` with the problem's own ``es`` and law."""
+        return NipGroups(float(h0), self.es, self.law)
+
+    def _at(self, at: At) -> NipGroups:
+        return at if isinstance(at, NipGroups) else self.groups(float(at))
+
+    def _cover_at(self, at: NipGroups) -> CoverLoading | None:
+        return None if at.law is self.law else CoverLoading(law=at.law)
 
     # ------------------------------------------------------------------ geometry
     def _bottom(self, u_surface: np.ndarray, h0: float) -> np.ndarray:
@@ -287,9 +314,9 @@ class CoupledNipProblem:
         """Displacements ``(n_columns, 2)`` of the cover's surface nodes."""
         return np.asarray(x_cover)[self.cover.surface_u_dofs]
 
-    def bottom(self, y: np.ndarray, h0: float) -> np.ndarray:
+    def bottom(self, y: np.ndarray, at: At) -> np.ndarray:
         """Roll B boundary nodes of the liquid mesh (deformed cover surface, liquid frame)."""
-        return self._bottom(self.surface_displacement(self.split(y)[1]), h0)
+        return self._bottom(self.surface_displacement(self.split(y)[1]), self._at(at).h0)
 
     def _interface_matrices(self) -> tuple[sp.csr_matrix, sp.csr_matrix]:
         """``M_ab = int N_a N_b dS`` (reference arc length), ``D_ab = int N_a dN_b/dxi dxi``."""
@@ -315,17 +342,20 @@ class CoupledNipProblem:
         return np.concatenate([self.liquid.initial_state(), self.cover.initial_guess()])
 
     # ------------------------------------------------------------------ equations
-    def residual(self, y: np.ndarray, h0: float) -> np.ndarray:
-        """Coupled residual ``(n,)`` at the state ``y`` and gap ``h0`` (docs/ehl.md rows)."""
+    def residual(self, y: np.ndarray, at: At) -> np.ndarray:
+        """Coupled residual ``(n,)`` at the state ``y`` and the groups ``at`` (docs/ehl.md
+        rows)."""
+        at = self._at(at)
         u_liquid, x_cover = self.split(y)
         u_surface = self.surface_displacement(x_cover)
-        bottom = self._bottom(u_surface, h0)
+        bottom = self._bottom(u_surface, at.h0)
         r_liquid = self.liquid.residual(u_liquid, bottom)
-        r_liquid, r_cover = self._couple_residuals(r_liquid, self.cover.residual(x_cover),
-                                                   u_liquid, u_surface)
+        r_liquid, r_cover = self._couple_residuals(
+            r_liquid, self.cover.residual(x_cover, self._cover_at(at)), u_liquid, u_surface,
+            at.es)
         return np.concatenate([r_liquid, r_cover])
 
-    def residual_and_jacobian(self, y: np.ndarray, h0: float) -> tuple[np.ndarray, Any]:
+    def residual_and_jacobian(self, y: np.ndarray, at: At) -> tuple[np.ndarray, Any]:
         """Residual and exact Jacobian (CSR), assembled in one pass from element arrays.
 
         The liquid's volume, edge and shape element matrices, the cover's element
@@ -338,21 +368,23 @@ class CoupledNipProblem:
         :attr:`timings`.
         """
         t0 = time.perf_counter()
+        at = self._at(at)
         u_liquid, x_cover = self.split(y)
         u_surface = self.surface_displacement(x_cover)
-        bottom = self._bottom(u_surface, h0)
+        bottom = self._bottom(u_surface, at.h0)
         liquid, cover = self.liquid, self.cover
         r_liquid, k_volume, k_edge = liquid.residual_and_element_jacobians(u_liquid, bottom)
         k_shape = liquid.shape_element_jacobians(u_liquid, bottom)
         # dF/dH0 at this point reuses the shape matrices
         self._last_shape = (self._state_key(u_liquid, bottom), k_shape)
         roll_a_shape_values = liquid.shape_dirichlet(bottom)[2]
-        r_cover_e, k_cover = cover.element_arrays(x_cover)
+        r_cover_e, k_cover = cover.element_arrays(x_cover, self._cover_at(at))
         t1 = time.perf_counter()
         r_cover = cover._assembled(x_cover, r_cover_e)
-        r_liquid, r_cover = self._couple_residuals(r_liquid, r_cover, u_liquid, u_surface)
+        r_liquid, r_cover = self._couple_residuals(r_liquid, r_cover, u_liquid, u_surface,
+                                                   at.es)
         scatter, on_roll_b, constant_values = self._coupled_scatter()
-        weight = np.where(on_roll_b, self.es, 1.0)[:, :, None]
+        weight = np.where(on_roll_b, at.es, 1.0)[:, :, None]
         n_volume = k_volume.shape[0]
         J = scatter.assemble([k_volume * weight[:n_volume], k_edge * weight[n_volume:],
                               k_shape * weight, k_cover],
@@ -369,11 +401,11 @@ class CoupledNipProblem:
                 + np.asarray(bottom, dtype=float).tobytes())
 
     def _couple_residuals(self, r_liquid: np.ndarray, r_cover: np.ndarray,
-                          u_liquid: np.ndarray, u_surface: np.ndarray
+                          u_liquid: np.ndarray, u_surface: np.ndarray, es: float
                           ) -> tuple[np.ndarray, np.ndarray]:
         """Cover rows ``+= Es r_B``; roll B's liquid rows ``:= M v_B - D x_s`` (in place)."""
         keep = self.surface_rows >= 0
-        np.add.at(r_cover, self.surface_rows[keep], self.es * r_liquid[self.b_dofs][keep])
+        np.add.at(r_cover, self.surface_rows[keep], es * r_liquid[self.b_dofs][keep])
         x_surface = (self.X_surface + u_surface).reshape(-1)
         r_liquid[self.b_dofs] = (self._mass_xy @ u_liquid[self.b_dofs]
                                  - self._tangent_xy @ x_surface)
@@ -433,58 +465,62 @@ class CoupledNipProblem:
                                                               np.ones(cover_fixed.size)])))
         return self._scatter
 
-    def residual_and_jacobian_blocks(self, y: np.ndarray, h0: float
+    def residual_and_jacobian_blocks(self, y: np.ndarray, at: At
                                      ) -> tuple[np.ndarray, Any]:
         """Reference: the coupled Jacobian from the liquid, shape and cover matrices by
         the block formula of docs/ehl.md (sparse products and ``bmat``)."""
+        at = self._at(at)
         u_liquid, x_cover = self.split(y)
         u_surface = self.surface_displacement(x_cover)
-        bottom = self._bottom(u_surface, h0)
+        bottom = self._bottom(u_surface, at.h0)
         r_liquid, jac_liquid = self.liquid.residual_and_jacobian(u_liquid, bottom)
         shape_liquid = self.liquid.shape_jacobian(u_liquid, bottom)  # (n_liquid, 2 ncol)
-        r_cover, jac_cover = self.cover.residual_and_jacobian(x_cover)
-        r_liquid, r_cover = self._couple_residuals(r_liquid, r_cover, u_liquid, u_surface)
+        r_cover, jac_cover = self.cover.residual_and_jacobian(x_cover, self._cover_at(at))
+        r_liquid, r_cover = self._couple_residuals(r_liquid, r_cover, u_liquid, u_surface,
+                                                   at.es)
         P, P_load, E_B = self.surface_map, self._surface_load, self._roll_b_rows
         shape_cover = shape_liquid @ P  # liquid rows w.r.t. the cover's state
         blocks = [[self._off_roll_b @ jac_liquid + self._constraint_liquid,
                    self._off_roll_b @ shape_cover + self._constraint_cover],
-                  [self.es * (P_load.T @ (E_B @ jac_liquid)),
-                   jac_cover + self.es * (P_load.T @ (E_B @ shape_cover))]]
+                  [at.es * (P_load.T @ (E_B @ jac_liquid)),
+                   jac_cover + at.es * (P_load.T @ (E_B @ shape_cover))]]
         return np.concatenate([r_liquid, r_cover]), sp.bmat(blocks, format="csr")
 
-    def jacobian(self, y: np.ndarray, h0: float) -> Any:
+    def jacobian(self, y: np.ndarray, at: At) -> Any:
         """Exact Jacobian (CSR) of :meth:`residual`."""
-        return self.residual_and_jacobian(y, h0)[1]
+        return self.residual_and_jacobian(y, at)[1]
 
-    def dF_dh0(self, y: np.ndarray, h0: float) -> np.ndarray:
+    def dF_dh0(self, y: np.ndarray, at: At) -> np.ndarray:
         """``dF/dH0`` at fixed y: the shape sensitivity to the rigid shift (0, -2) of roll B."""
+        at = self._at(at)
         u_liquid, x_cover = self.split(y)
-        bottom = self._bottom(self.surface_displacement(x_cover), h0)
+        bottom = self._bottom(self.surface_displacement(x_cover), at.h0)
         key, mats = self._last_shape
         d = self.liquid.shape_derivative(
             u_liquid, self._dbottom_dh0, bottom,
             mats if key == self._state_key(u_liquid, bottom) else None)
         d_cover = np.zeros(self.n_cover)
         keep = self.surface_rows >= 0
-        np.add.at(d_cover, self.surface_rows[keep], self.es * d[self.b_dofs][keep])
+        np.add.at(d_cover, self.surface_rows[keep], at.es * d[self.b_dofs][keep])
         d[self.b_dofs] = 0.0
         return np.concatenate([d, d_cover])
 
-    def dF_des(self, y: np.ndarray, h0: float) -> np.ndarray:
+    def dF_des(self, y: np.ndarray, at: At) -> np.ndarray:
         """``dF/dEs`` at fixed y: ``[0; P_load^T r_B]``, the liquid's reaction on the cover rows."""
         u_liquid, x_cover = self.split(y)
         r_liquid = self.liquid.residual(u_liquid, self._bottom(
-            self.surface_displacement(x_cover), h0))
+            self.surface_displacement(x_cover), self._at(at).h0))
         out = np.zeros(self.n)
         keep = self.surface_rows >= 0
         np.add.at(out, self.n_liquid + self.surface_rows[keep], r_liquid[self.b_dofs][keep])
         return out
 
-    def admissible(self, y: np.ndarray, h0: float) -> bool:
+    def admissible(self, y: np.ndarray, at: At) -> bool:
         """No inverted element in the liquid mesh (film open) nor in the deformed cover."""
         u_liquid, x_cover = self.split(y)
         if not (np.all(np.isfinite(u_liquid)) and np.all(np.isfinite(x_cover))):
             return False
+        h0 = self._at(at).h0
         return (self.liquid.admissible(self._bottom(self.surface_displacement(x_cover), h0))
                 and self.cover.admissible(x_cover))
 
@@ -507,24 +543,24 @@ class CoupledNipProblem:
         return solver
 
     # ------------------------------------------------------------------ outputs
-    def interface_force(self, y: np.ndarray, h0: float) -> np.ndarray:
+    def interface_force(self, y: np.ndarray, at: At) -> np.ndarray:
         """Consistent nodal force ``(ncol, 2)`` of the liquid on the cover (liquid units)."""
         u_liquid, x_cover = self.split(y)
         r_liquid = self.liquid.residual(u_liquid, self._bottom(
-            self.surface_displacement(x_cover), h0))
+            self.surface_displacement(x_cover), self._at(at).h0))
         return -r_liquid[self.b_dofs].reshape(-1, 2)
 
-    def interface_traction(self, y: np.ndarray, h0: float) -> np.ndarray:
+    def interface_traction(self, y: np.ndarray, at: At) -> np.ndarray:
         """The multiplier ``lambda (ncol, 2)``: traction on the cover per reference length
         (liquid units, ``mu V / R``; the cover carries ``Es`` times it)."""
-        f = self.interface_force(y, h0)
+        f = self.interface_force(y, at)
         mass = self.interface_mass.tocsc()
         return np.column_stack([spla.spsolve(mass, f[:, c]) for c in range(2)])
 
-    def surface_flux(self, y: np.ndarray, h0: float) -> float:
+    def surface_flux(self, y: np.ndarray, at: At) -> float:
         """``int_B v . m ds`` of the liquid through the deformed cover surface (3-pt Gauss)."""
         u_liquid, x_cover = self.split(y)
-        b = self._bottom(self.surface_displacement(x_cover), h0)
+        b = self._bottom(self.surface_displacement(x_cover), self._at(at).h0)
         v = u_liquid[self.b_dofs].reshape(-1, 2)
         g, w = gauss_legendre(3)
         N, dN = lagrange_1d(g)

@@ -36,7 +36,7 @@ from ..numerics.continuation import ContinuationOptions, continuation
 from ..numerics.linear import vector_norm
 from ..numerics.newton import NewtonOptions, NewtonResult, newton
 from ..numerics.profiles import film_minimum, wall_pressure_peak
-from ._coupled import CoupledNipProblem, NipMesh, nip_mesh_spec
+from ._coupled import At, CoupledNipProblem, NipGroups, NipMesh, nip_mesh_spec
 
 CoverKind = Literal["rigid", "elastic", "viscoelastic"]
 
@@ -285,10 +285,21 @@ def _nip_width(x: np.ndarray, p: np.ndarray, level: float = 0.1,
     return cross(i1, i1 + 1) - cross(i0, i0 - 1)
 
 
-def _result(problem: CoupledNipProblem, y: np.ndarray, h0: float, res: NewtonResult,
+def groups_of(result: NipResult) -> NipGroups:
+    """The groups a result was solved at (H0/R, Es, the cover's law)."""
+    if result.law is not None:
+        return NipGroups(result.h0, result.es, result.law)
+    if result.material is None:
+        raise InputError("start", "the result carries neither a law nor a material")
+    return NipGroups(result.h0, result.es, Christensen(result.material))
+
+
+def _result(problem: CoupledNipProblem, y: np.ndarray, at: At, res: NewtonResult,
             cover: str, timings: dict[str, float]) -> NipResult:
+    at = problem._at(at)
+    h0 = at.h0
     u_liquid, x_cover = problem.split(y)
-    b = problem.bottom(y, h0)
+    b = problem.bottom(y, at)
     liquid = problem.liquid
     q = 0.5 * liquid.section_fluxes(u_liquid, b)
     nip_section = int(np.argmin(np.abs(problem.stations[0::2])))  # element end nearest x = 0
@@ -298,21 +309,22 @@ def _result(problem: CoupledNipProblem, y: np.ndarray, h0: float, res: NewtonRes
     # vertices), the film per element (rollnip.numerics.profiles)
     x_pk, p_pk = wall_pressure_peak(x_w, p_w)
     x_hk, h_mn = film_minimum(x_w, film)
-    cover_result = problem.cover.result(x_cover, res)
+    cover_result = problem.cover.result(x_cover, res, law=at.law)
     spec = problem.spec
+    material = at.law.series if isinstance(at.law, Christensen) else None
     return NipResult(
-        h0=float(h0), cover=cover, es=problem.es, material=problem.material,
+        h0=float(h0), cover=cover, es=at.es, material=material,
         thickness=problem.thickness, extent=spec.extent, re=problem.re,
         speed_ratio=problem.speed_ratio, mesh=(spec.n_x, spec.n_y, spec.n_r),
         q_star=float(q[nip_section]), q_star_sections=q,
         load=liquid.load_a(u_liquid, b), force_a=liquid.wall_force(u_liquid, "a", b),
         p_max=p_pk, x_p_max=x_pk, h_min=h_mn, x_h_min=x_hk,
-        nip_width=_nip_width(x_w, p_w, p_max=p_pk), surface_flux=problem.surface_flux(y, h0),
+        nip_width=_nip_width(x_w, p_w, p_max=p_pk), surface_flux=problem.surface_flux(y, at),
         max_strain=cover_result.max_strain, converged=res.converged,
         newton_iterations=res.iterations, newton=res, x=x_w, pressure=p_w, film=film,
         surface=b, surface_normal_displacement=cover_result.surface_normal_displacement,
-        traction=problem.interface_traction(y, h0), n_unknowns=problem.n,
-        timings=dict(timings), state=y.copy(), problem=problem, law=problem.law)
+        traction=problem.interface_traction(y, at), n_unknowns=problem.n,
+        timings=dict(timings), state=y.copy(), problem=problem, law=at.law)
 
 
 def _problem(cover: CoverKind, es: float, ratio: float, de: float | None, thickness: float,
@@ -330,14 +342,16 @@ def _problem(cover: CoverKind, es: float, ratio: float, de: float | None, thickn
     return CoupledNipProblem(spec, thickness, cover_law, es, re=re, speed_ratio=speed_ratio)
 
 
-def newton_at(problem: CoupledNipProblem, h0: float, y0: np.ndarray,
+def newton_at(problem: CoupledNipProblem, at: At, y0: np.ndarray,
               options: NewtonOptions | None = None) -> NewtonResult:
-    """Newton on the coupled system at fixed H0 from ``y0`` (never raises; check
-    ``.converged``), with the problem's checked linear solver and admissibility."""
-    return newton(lambda y: problem.residual(y, h0), lambda y: problem.jacobian(y, h0), y0,
+    """Newton on the coupled system at fixed groups ``at`` (:class:`NipGroups`, or H0/R
+    with the problem's Es and law) from ``y0`` (never raises; check ``.converged``), with
+    the problem's checked linear solver and admissibility."""
+    at = problem._at(at)
+    return newton(lambda y: problem.residual(y, at), lambda y: problem.jacobian(y, at), y0,
                   options or DEFAULT_NEWTON, linear_solver=problem.linear_solver(),
-                  admissible=lambda y: problem.admissible(y, h0), norm=vector_norm,
-                  residual_and_jacobian=lambda y: problem.residual_and_jacobian(y, h0))
+                  admissible=lambda y: problem.admissible(y, at), norm=vector_norm,
+                  residual_and_jacobian=lambda y: problem.residual_and_jacobian(y, at))
 
 
 def trace_nip(h0_values: Any, es: float, ratio: float = 0.0, de: float | None = None,
@@ -370,13 +384,15 @@ def trace_nip(h0_values: Any, es: float, ratio: float = 0.0, de: float | None = 
     kind = _cover_kind(cover, de, modes, law)
     if guess is not None and guess.problem is not None and guess.state is not None:
         problem, y, lam = guess.problem, guess.state, guess.h0
+        base = groups_of(guess)
     else:
         problem = _problem(kind, es, ratio, de, thickness, extent, re, speed_ratio, mesh,
                            nip_length, modes, law)
         lam = float(start_h0 if start_h0 is not None else max(values[0], 4e-3))
         if not lam > 0:
             raise InputError("start_h0", f"the start of a trace must be a positive gap, got {lam}")
-        res0 = newton_at(problem, lam, problem.initial_state())
+        base = problem.groups(lam)
+        res0 = newton_at(problem, base, problem.initial_state())
         if not res0.converged:
             raise ConvergenceError(f"coupled Newton failed at the start gap H0/R = {lam:g}: "
                                    f"{res0.message}", None)
@@ -389,14 +405,19 @@ def trace_nip(h0_values: Any, es: float, ratio: float = 0.0, de: float | None = 
     results: list[NipResult] = []
     timings: dict[str, float] = {}
 
+    def at(h0: float) -> NipGroups:
+        return base.replace(h0=float(h0))
+
     def on_point(pt: Any) -> None:
-        results.append(_result(problem, pt.y, pt.lam, pt.newton, kind, timings))
+        results.append(_result(problem, pt.y, at(pt.lam), pt.newton, kind, timings))
         if on_result is not None:
             on_result(results[-1])
 
     with progress.stage("H0/R"):
-        branch = continuation(problem.residual, problem.jacobian, problem.dF_dh0, y, lam,
-                              values, opts, admissible=problem.admissible,
+        branch = continuation(lambda y, h: problem.residual(y, at(h)),
+                              lambda y, h: problem.jacobian(y, at(h)),
+                              lambda y, h: problem.dF_dh0(y, at(h)), y, lam, values, opts,
+                              admissible=lambda y, h: problem.admissible(y, at(h)),
                               linear_solver=problem.linear_solver(), on_point=on_point,
                               y_scale=y_scale * float(np.linalg.norm(y)))
     timings["total"] = time.perf_counter() - t0
@@ -472,14 +493,16 @@ def solve_nip(h0: float, es: float, ratio: float = 0.0, de: float | None = None,
     y0: np.ndarray | None
     if guess is not None and guess.problem is not None and guess.state is not None:
         problem, y0 = guess.problem, guess.state
+        at = groups_of(guess).replace(h0=float(h0))
     else:
         problem = _problem(kind, es, ratio, de, thickness, extent, re, speed_ratio, mesh,
                            nip_length, modes, law)
         y0 = problem.initial_state() if h0 > 0 else None
+        at = problem.groups(h0)
     if y0 is not None:
-        res = newton_at(problem, h0, y0)
+        res = newton_at(problem, at, y0)
         if res.converged:
-            out = _result(problem, res.x, h0, res, kind, timings)
+            out = _result(problem, res.x, at, res, kind, timings)
     if out is None:
         start = None if guess is not None else max(start_h0, h0)
         if guess is not None:
@@ -527,10 +550,10 @@ def trace_parameter(start: NipResult, group: str, values: Any, *,
     ``es`` and ``de`` are continued in their logarithm (uniform steps per decade).
     ``dF/dEs = [0; P^T r_B]`` is exact; for ``ratio`` and ``de`` (single-mode
     Christensen covers) ``dF/dlam`` is a central difference (it only steers the
-    predictor and the bordered corrector). The start's problem object is reused and
-    its parameter is restored afterwards, so the same start can seed several traces;
-    every result keeps its own parameters. Raises :class:`ConvergenceError` naming
-    the last value reached.
+    predictor and the bordered corrector). The start's problem object is reused (the
+    groups are an argument of its equations, :class:`NipGroups`, so it never changes)
+    and the same start can seed several traces; every result keeps its own groups.
+    Raises :class:`ConvergenceError` naming the last value reached.
     """
     if group not in PARAMETER_GROUPS:
         raise InputError("group", f"one of {PARAMETER_GROUPS}, got {group!r}")
@@ -542,8 +565,8 @@ def trace_parameter(start: NipResult, group: str, values: Any, *,
     log = group in ("es", "de")
     if log and not all(v > 0 for v in vals):
         raise InputError(group, f"{group} must be > 0 for a continuation, got {values}")
-    law0 = problem.law
-    series0 = problem.material
+    start_groups = groups_of(start)
+    series0 = start.material if isinstance(start_groups.law, Christensen) else None
     if group in ("ratio", "de") and (series0 is None or series0.n_modes != 1):
         raise InputError(group, f"continuation in {group} needs a single-mode Christensen "
                                 "cover")
@@ -551,35 +574,31 @@ def trace_parameter(start: NipResult, group: str, values: Any, *,
         raise InputError("ratio", f"must be in [0, 1), got {values}")
     kind = start.cover
 
-    def set_value(lam: float) -> None:
-        """Put the continued group's value ``lam`` (its log for Es, De) into the problem."""
+    def at(lam: float) -> NipGroups:
+        """The groups with the continued one at ``lam`` (its log for Es, De)."""
         v = math.exp(lam) if log else lam
         if group == "es":
-            problem.es = v
-            return
-        series = problem.material
-        assert series is not None
-        ratio = series.ratio if group == "de" else v
-        de = series.times[0] if group == "ratio" else v
-        problem.law = Christensen(PronySeries.from_ratio(ratio, de))
+            return start_groups.replace(es=v)
+        assert series0 is not None
+        ratio = series0.ratio if group == "de" else v
+        de = series0.times[0] if group == "ratio" else v
+        return start_groups.replace(law=Christensen(PronySeries.from_ratio(ratio, de)))
 
     def F(y: np.ndarray, lam: float) -> np.ndarray:
-        set_value(lam)
-        return problem.residual(y, h0)
+        return problem.residual(y, at(lam))
 
     def J(y: np.ndarray, lam: float) -> Any:
-        set_value(lam)
-        return problem.jacobian(y, h0)
+        return problem.jacobian(y, at(lam))
 
     def F_lam(y: np.ndarray, lam: float) -> np.ndarray:
         if group == "es":  # d/d(log Es) = Es d/dEs
-            set_value(lam)
-            return problem.es * problem.dF_des(y, h0)
+            groups = at(lam)
+            return groups.es * problem.dF_des(y, groups)
         d = 1e-6 * max(1.0, abs(lam))
         return (F(y, lam + d) - F(y, lam - d)) / (2 * d)
 
     if group == "es":
-        lam0 = math.log(problem.es)
+        lam0 = math.log(start_groups.es)
     elif group == "de":
         assert series0 is not None
         lam0 = math.log(series0.times[0])
@@ -594,19 +613,14 @@ def trace_parameter(start: NipResult, group: str, values: Any, *,
     results: list[NipResult] = []
 
     def on_point(pt: Any) -> None:
-        set_value(pt.lam)
-        results.append(_result(problem, pt.y, h0, pt.newton, kind, {}))
+        results.append(_result(problem, pt.y, at(pt.lam), pt.newton, kind, {}))
         if on_result is not None:
             on_result(results[-1])
 
-    es0 = problem.es
-    try:
-        with progress.stage(group, math.exp if log else float):
-            branch = continuation(F, J, F_lam, start.state, lam0, targets, opts,
-                                  admissible=lambda y, lam: problem.admissible(y, h0),
-                                  linear_solver=problem.linear_solver(), on_point=on_point)
-    finally:  # the start's problem is the start's again
-        problem.es, problem.law = es0, law0
+    with progress.stage(group, math.exp if log else float):
+        branch = continuation(F, J, F_lam, start.state, lam0, targets, opts,
+                              admissible=lambda y, lam: problem.admissible(y, h0),
+                              linear_solver=problem.linear_solver(), on_point=on_point)
     last = math.exp(branch.last_converged) if log else branch.last_converged
     trace = NipTrace(tuple(results), branch.completed, branch.message, last, branch.folds,
                      branch.steps, branch.rejected_steps)
