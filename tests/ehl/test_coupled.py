@@ -185,7 +185,7 @@ def test_softer_cover_gives_larger_q_star_and_merges_with_rigid_at_large_gaps(el
 
 
 def _base_point():
-    """A fresh converged base case (trace_parameter mutates its problem's parameters)."""
+    """A fresh converged base case."""
     return trace_nip([4e-3, -2e-3], ES, **BASE).results[-1]
 
 
@@ -223,6 +223,12 @@ def test_q_star_falls_with_a_stiffer_cover_by_continuation_in_es():
     assert tr.results[-1].es == pytest.approx(1e-5)
     with pytest.raises(InputError):
         trace_parameter(b, "speed", [1.0])
+    # a result of the Es trace carries its own groups: Newton from it at the same gap
+    # confirms it (one problem, evaluated at the result's Es, not the problem's 1e-4)
+    again = solve_nip(b.h0, ES, guess=tr.results[-1])
+    assert again.es == pytest.approx(1e-5) and again.newton_iterations <= 1
+    assert again.q_star == pytest.approx(tr.results[-1].q_star, rel=1e-10)
+    assert b.problem.es == ES  # the start's problem was not changed
 
 
 def test_ratio_zero_viscoelastic_equals_the_neo_hookean_elastic_run():

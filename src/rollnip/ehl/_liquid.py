@@ -123,9 +123,3 @@ class SlidingGapProblem(NavierStokesProblem):
         vals = np.concatenate([self.speed_ratio * roll_a_slope(b[:, 0]),
                                -self.speed_ratio * np.ones(ncol)])
         return rows, cols, vals
-
-    def wall_pressure_a(self, u: np.ndarray, bottom: np.ndarray | None = None
-                        ) -> tuple[np.ndarray, np.ndarray]:
-        x, p = super().wall_pressure_a(u, bottom)
-        b = self.mesh.bottom if bottom is None else np.asarray(bottom)
-        return self.top_for(b)[:, 0].copy(), p

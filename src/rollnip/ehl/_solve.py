@@ -31,6 +31,7 @@ import numpy as np
 from .._errors import ConvergenceError, InputError
 from .._summary import core_summary
 from ..cover import Christensen, CoverLaw, PronySeries, as_law
+from ..fem import _outputs as outputs
 from ..numerics import progress
 from ..numerics.continuation import ContinuationOptions, continuation
 from ..numerics.linear import vector_norm
@@ -301,9 +302,9 @@ def _result(problem: CoupledNipProblem, y: np.ndarray, at: At, res: NewtonResult
     u_liquid, x_cover = problem.split(y)
     b = problem.bottom(y, at)
     liquid = problem.liquid
-    q = 0.5 * liquid.section_fluxes(u_liquid, b)
+    q = 0.5 * outputs.section_fluxes(liquid, u_liquid, b)
     nip_section = int(np.argmin(np.abs(problem.stations[0::2])))  # element end nearest x = 0
-    x_w, p_w = liquid.wall_pressure_a(u_liquid, b)
+    x_w, p_w = outputs.wall_pressure_a(liquid, u_liquid, b)
     film = liquid.gap(b)
     # extremes between the nodes: the pressure through the element ends (its P1
     # vertices), the film per element (rollnip.numerics.profiles)
@@ -317,7 +318,8 @@ def _result(problem: CoupledNipProblem, y: np.ndarray, at: At, res: NewtonResult
         thickness=problem.thickness, extent=spec.extent, re=problem.re,
         speed_ratio=problem.speed_ratio, mesh=(spec.n_x, spec.n_y, spec.n_r),
         q_star=float(q[nip_section]), q_star_sections=q,
-        load=liquid.load_a(u_liquid, b), force_a=liquid.wall_force(u_liquid, "a", b),
+        load=outputs.load_a(liquid, u_liquid, b),
+        force_a=outputs.wall_force(liquid, u_liquid, "a", b),
         p_max=p_pk, x_p_max=x_pk, h_min=h_mn, x_h_min=x_hk,
         nip_width=_nip_width(x_w, p_w, p_max=p_pk), surface_flux=problem.surface_flux(y, at),
         max_strain=cover_result.max_strain, converged=res.converged,

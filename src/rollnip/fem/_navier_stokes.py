@@ -54,15 +54,16 @@ import numpy as np
 import scipy.sparse as sp
 
 from .._errors import InputError
-from . import _jax  # noqa: F401
+from . import (
+    _jax,  # noqa: F401
+    _outputs,
+)
 from ._assembly import ElementKernel, assemble_vector, build_scatter
 from ._dofs import DofMap
 from ._element import (
-    EDGE_NODES,
     Q2,
     gauss_legendre,
     map_to_physical,
-    pressure_basis_physical,
     shape_q2,
     shape_q2_grad,
 )
@@ -453,106 +454,33 @@ class NavierStokesProblem:
         return self._shape_scatter.assemble(mats, d_vals)
 
     # ---------------------------------------------------------------- outputs
+    # functions of a state (rollnip.fem._outputs); the methods are kept as shorthands
     def section_fluxes(self, u: np.ndarray, bottom: np.ndarray | None = None) -> np.ndarray:
-        """Volume flux ``int v . n ds`` (n towards +x) through every element-end spine.
-
-        Shape ``(n_x + 1,)``: the inlet, the n_x - 1 interior element ends, the
-        outlet. P1-disc holds ``int_K div v = 0`` in every element and the walls
-        carry no flux, so they agree to round-off.
-        """
-        xe = self.element_nodes(bottom)
-        v = self.velocity(u)[self.mesh.elements]  # (ne, 9, 2)
-        s, w = gauss_legendre(3)
-        out = np.empty(self.mesh.n_x + 1)
-        for k, side in enumerate((-1.0, 1.0)):
-            pts = np.column_stack([np.full(3, side), s])
-            n_sh, d_sh = shape_q2(pts), shape_q2_grad(pts)
-            vq = np.einsum("qa,eai->eqi", n_sh, v)
-            t = np.einsum("qa,eai->eqi", d_sh[..., 1], xe)
-            flux_e = np.einsum("q,eq->e", w, vq[..., 0] * t[..., 1] - vq[..., 1] * t[..., 0])
-            col = flux_e.reshape(self.mesh.n_x, self.mesh.n_y).sum(axis=1)
-            if k == 0:
-                out[:-1] = col
-            else:
-                out[-1] = col[-1]
-        return out
+        """:func:`rollnip.fem._outputs.section_fluxes`."""
+        return _outputs.section_fluxes(self, u, bottom)
 
     def wall_pressure_a(self, u: np.ndarray, bottom: np.ndarray | None = None
                         ) -> tuple[np.ndarray, np.ndarray]:
-        """Pressure on roll A at its nodes: ``x, p (2 n_x + 1,)`` (element ends averaged)."""
-        e = self.mesh.roll_a_elements
-        xe = self.element_nodes(bottom)[e]
-        top = xe[:, EDGE_NODES["top"], :]  # (nx, 3, 2)
-        pc = self.pressure_coefficients(u)[e]
-        psi = np.asarray(pressure_basis_physical(top, xe))
-        pe = np.einsum("eqk,ek->eq", psi, pc)  # (nx, 3)
-        ncol = self.mesh.n_columns
-        p = np.zeros(ncol)
-        cnt = np.zeros(ncol)
-        idx = 2 * np.arange(self.mesh.n_x)[:, None] + np.arange(3)[None, :]
-        np.add.at(p, idx, pe)
-        np.add.at(cnt, idx, 1.0)
-        return self.mesh.top[:, 0].copy(), p / cnt
+        """:func:`rollnip.fem._outputs.wall_pressure_a`."""
+        return _outputs.wall_pressure_a(self, u, bottom)
 
     def load_a(self, u: np.ndarray, bottom: np.ndarray | None = None) -> float:
-        """``int p dx`` along roll A (3-point Gauss on each wall element edge)."""
-        e = self.mesh.roll_a_elements
-        xe = self.element_nodes(bottom)[e]
-        s, w = gauss_legendre(3)
-        pts = np.column_stack([s, np.ones(3)])
-        xq = np.einsum("qa,eai->eqi", shape_q2(pts), xe)
-        dxdxi = np.einsum("qa,ea->eq", shape_q2_grad(pts)[..., 0], xe[..., 0])
-        pq = np.einsum("eqk,ek->eq", np.asarray(pressure_basis_physical(xq, xe)),
-                       self.pressure_coefficients(u)[e])
-        return float(np.sum(w * pq * dxdxi))
+        """:func:`rollnip.fem._outputs.load_a`."""
+        return _outputs.load_a(self, u, bottom)
 
     def wall_force(self, u: np.ndarray, wall: Literal["a", "b"] = "a",
                    bottom: np.ndarray | None = None) -> np.ndarray:
-        """Net force ``(F_x, F_y)`` of the liquid on a roll from the consistent reactions."""
-        rv, rb = self.element_residuals(u, bottom)
-        full = assemble_vector(np.concatenate([rv, rb]),
-                               np.concatenate([self.dofs, self.dofs[self.edge_elements]]),
-                               self.n_dofs)
-        nodes = self.mesh.roll_a_nodes if wall == "a" else self.mesh.roll_b_nodes
-        return -full[self.velocity_dofs[nodes]].sum(axis=0)
+        """:func:`rollnip.fem._outputs.wall_force`."""
+        return _outputs.wall_force(self, u, wall, bottom)
 
     def roll_b_traction(self, u: np.ndarray, bottom: np.ndarray | None = None
                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Liquid traction on roll B's surface at 3 Gauss points per wall element edge.
-
-        Returns points ``x (n_x, 3, 2)``, traction ``t = T m (n_x, 3, 2)`` with ``m``
-        roll B's outward unit normal (into the liquid; ``t = -p m + ...``, so the
-        pressure pushes the cover in) and quadrature weights ``ds (n_x, 3)``
-        (``sum(t * ds)`` approximates the force on roll B). This pointwise trace
-        converges slowly near the traction-free corners (measured: its x-force is
-        1-2% of ``int |t_x| ds`` off the consistent reaction); for forces, and
-        for the coupling, use the consistent nodal reactions (:meth:`wall_force`,
-        or the rows left free by ``impose_roll_b=False``).
-        """
-        e = self.mesh.roll_b_elements
-        xe = self.element_nodes(bottom)[e]
-        s, w = gauss_legendre(3)
-        pts = np.column_stack([s, -np.ones(3)])
-        n_sh, d_sh = shape_q2(pts), shape_q2_grad(pts)
-        xq, jac, _, grad = map_to_physical(xe, n_sh, d_sh)
-        v = self.velocity(u)[self.mesh.elements[e]]
-        g = np.einsum("eai,eqaj->eqij", v, grad)
-        p = np.einsum("eqk,ek->eq", np.asarray(pressure_basis_physical(xq, xe)),
-                      self.pressure_coefficients(u)[e])
-        tan = jac[..., :, 0]  # dx/dxi along the wall
-        ds = np.linalg.norm(tan, axis=-1)
-        m = np.stack([-tan[..., 1], tan[..., 0]], axis=-1) / ds[..., None]
-        stress = g + np.swapaxes(g, -1, -2) - p[..., None, None] * np.eye(2)
-        return xq, np.einsum("eqij,eqj->eqi", stress, m), w * ds
+        """:func:`rollnip.fem._outputs.roll_b_traction`."""
+        return _outputs.roll_b_traction(self, u, bottom)
 
     def nodal_pressure(self, u: np.ndarray, bottom: np.ndarray | None = None) -> np.ndarray:
-        """P1-disc pressure evaluated at the nodes and averaged over elements (for plots/VTU)."""
-        xe = self.element_nodes(bottom)
-        pe = np.einsum("eak,ek->ea", np.asarray(pressure_basis_physical(xe, xe)),
-                       self.pressure_coefficients(u))
-        p = np.bincount(self.mesh.elements.ravel(), pe.ravel(), minlength=self.mesh.n_nodes)
-        c = np.bincount(self.mesh.elements.ravel(), minlength=self.mesh.n_nodes)
-        return p / c
+        """:func:`rollnip.fem._outputs.nodal_pressure`."""
+        return _outputs.nodal_pressure(self, u, bottom)
 
     def admissible(self, bottom: np.ndarray | None = None) -> bool:
         from ._mesh import mesh_is_valid

@@ -20,6 +20,7 @@ from .._summary import core_summary
 from ..numerics.linear import make_linear_solver, vector_norm
 from ..numerics.newton import NewtonOptions, NewtonResult, newton
 from ..numerics.profiles import film_minimum, wall_pressure_peak
+from . import _outputs as outputs
 from ._mesh import GapMesh, nip_mesh
 from ._navier_stokes import FlowOptions, NavierStokesProblem, rigid_roll_velocities
 
@@ -156,14 +157,14 @@ def solve_rigid_fem(h0: float, extent: float | tuple[float, float] = 0.25, *, re
         raise ConvergenceError(f"FEM Newton did not converge at H0/R = {h0:g}, Re = {re:g}: "
                                f"{res.message}")
     u = res.x
-    q = 0.5 * prob.section_fluxes(u)
-    x_w, p_w = prob.wall_pressure_a(u)
+    q = 0.5 * outputs.section_fluxes(prob, u)
+    x_w, p_w = outputs.wall_pressure_a(prob, u)
     x_pk, p_pk = wall_pressure_peak(x_w, p_w)
     x_hk, h_mn = film_minimum(gm.top[:, 0], gm.gap())
     out = FemResult(
         h0=float(h0), extent=extent, re=float(re), speed_ratio=float(speed_ratio),
-        q_star=float(np.mean(q)), q_star_sections=q, load=prob.load_a(u),
-        force_a=prob.wall_force(u, "a"), p_max=p_pk, x_p_max=x_pk, h_min=h_mn,
+        q_star=float(np.mean(q)), q_star_sections=q, load=outputs.load_a(prob, u),
+        force_a=outputs.wall_force(prob, u, "a"), p_max=p_pk, x_p_max=x_pk, h_min=h_mn,
         x_h_min=x_hk, converged=res.converged,
         newton_iterations=res.iterations, newton=res, x_wall=x_w, p_wall=p_w,
         n_unknowns=prob.n_dofs, timings=timings, state=u, problem=prob)
