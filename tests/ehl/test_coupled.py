@@ -381,3 +381,19 @@ def test_the_groups_are_an_argument_of_the_equations_not_state_of_the_problem():
     assert one.es == 1e-4 and one.law == law_a
     assert one.groups(-1e-3) == NipGroups(-1e-3, 1e-4, law_a)
     np.testing.assert_array_equal(one.residual(y, one.groups(-1e-3)), one.residual(y, -1e-3))
+
+
+def test_free_cover_ends_leave_only_the_core_bonded():
+    from rollnip.cover import NeoHookean
+
+    spec = nip_mesh_spec((8, 1, 1))
+    clamped = CoupledNipProblem(spec, 0.05, NeoHookean(1.0), 1e-4)
+    free = CoupledNipProblem(spec, 0.05, NeoHookean(1.0), 1e-4, cover_ends="free")
+    sector = free.cover.mesh
+    assert free.cover.dofmap.prescribed.size == 2 * sector.core_nodes.size
+    assert clamped.cover.dofmap.prescribed.size > free.cover.dofmap.prescribed.size
+    assert np.all(free.surface_rows >= 0)  # every surface node is loaded by the liquid
+    assert np.count_nonzero(clamped.surface_rows < 0) == 4  # the two end nodes, x and y
+    with pytest.raises(InputError) as info:
+        CoupledNipProblem(spec, 0.05, NeoHookean(1.0), 1e-4, cover_ends="sliding")
+    assert info.value.parameter == "cover_ends"

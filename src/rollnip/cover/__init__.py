@@ -57,6 +57,7 @@ from ._laws import (
     law_from_name,
 )
 from ._rolling import (
+    COVER_ENDS,
     CoverLoading,
     CoverMesh,
     RollingCoverProblem,
@@ -79,6 +80,7 @@ __all__ = [
     "as_law",
     "law_kernel",
     "CoverMesh",
+    "COVER_ENDS",
     "CoverLoading",
     "RollingCoverProblem",
     "RollingCoverResult",

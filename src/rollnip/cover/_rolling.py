@@ -89,6 +89,7 @@ LoadFunction = Callable[[np.ndarray], np.ndarray]
 __all__ = [
     "element_surface_kinematics",
     "rigid_velocity",
+    "COVER_ENDS",
     "CoverLoading",
     "CoverMesh",
     "RollingCoverProblem",
@@ -628,6 +629,10 @@ class CoverLoading:
     law: CoverLaw | None = None
 
 
+#: supports of the sector's entry and exit faces: ``"clamped"`` (u = 0, the default)
+#: or ``"free"`` (traction-free; the core stays bonded)
+COVER_ENDS = ("clamped", "free")
+
 #: element Jacobians of :class:`RollingCoverProblem`: the law's own (hand-written if it
 #: has one, else ``jacfwd``) or always ``jacfwd`` of the element residual
 ELEMENT_JACOBIANS = ("auto", "ad")
@@ -649,8 +654,11 @@ class RollingCoverProblem:
         Optional surface loads ``f(s) -> array`` of the reference arc length ``s``
         (follower pressure, dead shear per reference length), in the law's unit.
     fixed:
-        Full-vector dof -> prescribed value; replaces the default supports (core and
-        sector ends) when given (patch tests).
+        State index -> prescribed value; replaces the default supports (the bonded
+        core and the sector ends, :data:`COVER_ENDS`) when given (patch tests).
+    ends:
+        The sector's entry and exit faces: ``"clamped"`` (u = 0) or ``"free"``
+        (traction-free).
     element_jacobian:
         ``"auto"`` (the law's hand-written element Jacobian if it has one, Christensen's:
         the fast path) or ``"ad"`` (``jacfwd`` of the element residual: the general path).
@@ -680,7 +688,10 @@ class RollingCoverProblem:
     def __init__(self, mesh: CoverMesh, law: CoverLaw | PronySeries,
                  pressure: LoadFunction | None = None, shear: LoadFunction | None = None,
                  *, fixed: dict[int, float] | None = None,
-                 element_jacobian: str = "auto") -> None:
+                 element_jacobian: str = "auto", ends: str = "clamped") -> None:
+        if ends not in COVER_ENDS:
+            raise InputError("cover_ends", f"one of {COVER_ENDS}, got {ends!r}")
+        self.ends = ends
         if element_jacobian not in ELEMENT_JACOBIANS:
             raise InputError("element_jacobian", f"one of {ELEMENT_JACOBIANS}, "
                                                  f"got {element_jacobian!r}")
@@ -732,7 +743,8 @@ class RollingCoverProblem:
         row_dofs = np.concatenate([node_dofs, p_dofs, h_dofs], axis=1)
 
         if fixed is None:
-            sup = np.unique(np.concatenate([mesh.core_nodes, mesh.end_nodes]))
+            sup = np.unique(np.concatenate([mesh.core_nodes] + (
+                [mesh.end_nodes] if ends == "clamped" else [])))
             fixed = {int(d): 0.0 for n in sup for d in (2 * n, 2 * n + 1)}
         prescribed = np.array(sorted(fixed), dtype=np.int64)
         if prescribed.size and (prescribed[0] < 0 or prescribed[-1] >= self.n):

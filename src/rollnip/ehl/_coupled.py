@@ -191,6 +191,9 @@ class CoupledNipProblem:
         velocity).
     re, speed_ratio:
         Reynolds number and S = V_A / V_B.
+    cover_ends:
+        The cover sector's entry and exit faces: ``"clamped"`` (u = 0, the default) or
+        ``"free"`` (traction-free), :data:`rollnip.cover.COVER_ENDS`.
 
     The unknowns are ``y = [u_liquid (n_liquid) | x_cover (n_cover)]`` (:meth:`split`,
     :attr:`dofmap`). Every method takes the state and the groups ``at``
@@ -206,7 +209,8 @@ class CoupledNipProblem:
     """
 
     def __init__(self, mesh: NipMesh, thickness: float, material: CoverLaw | PronySeries,
-                 es: float, *, re: float = 0.0, speed_ratio: float = 1.0) -> None:
+                 es: float, *, re: float = 0.0, speed_ratio: float = 1.0,
+                 cover_ends: str = "clamped") -> None:
         if not (np.isfinite(es) and es >= 0.0):
             raise InputError("es", f"the elasticity number must be >= 0 and finite, got {es}")
         if not (np.isfinite(speed_ratio) and speed_ratio >= 0.0):
@@ -225,7 +229,7 @@ class CoupledNipProblem:
 
         # cover: reference sector with the liquid's stations (surface node k = column k)
         sector = cover_mesh(thickness, n_r=mesh.n_r, x_stations=x)
-        self.cover = RollingCoverProblem(sector, as_law(material))
+        self.cover = RollingCoverProblem(sector, as_law(material), ends=cover_ends)
         self.X_surface = sector.nodes[sector.surface_nodes]  # (n_columns, 2), cover frame
         # liquid: roll A fixed (centre (0, 1)); built on a valid (open) B boundary,
         # evaluated later on any deformed boundary through nodes_for

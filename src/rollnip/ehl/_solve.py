@@ -332,8 +332,8 @@ def _result(problem: CoupledNipProblem, y: np.ndarray, at: At, res: NewtonResult
 def _problem(cover: CoverKind, es: float, ratio: float, de: float | None, thickness: float,
              extent: float, re: float, speed_ratio: float,
              mesh: str | tuple[int, int, int] | NipMesh, nip_length: float | None,
-             modes: PronySeries | None, law: CoverLaw | PronySeries | None = None
-             ) -> CoupledNipProblem:
+             modes: PronySeries | None, law: CoverLaw | PronySeries | None = None,
+             cover_ends: str = "clamped") -> CoupledNipProblem:
     cover_law = make_law(cover, ratio, de, modes, law)
     if cover == "rigid":
         es = 0.0
@@ -341,7 +341,8 @@ def _problem(cover: CoverKind, es: float, ratio: float, de: float | None, thickn
         spec = mesh
     else:
         spec = nip_mesh_spec(mesh, extent, 0.05 if nip_length is None else nip_length)
-    return CoupledNipProblem(spec, thickness, cover_law, es, re=re, speed_ratio=speed_ratio)
+    return CoupledNipProblem(spec, thickness, cover_law, es, re=re, speed_ratio=speed_ratio,
+                             cover_ends=cover_ends)
 
 
 def newton_at(problem: CoupledNipProblem, at: At, y0: np.ndarray,
@@ -361,7 +362,7 @@ def trace_nip(h0_values: Any, es: float, ratio: float = 0.0, de: float | None = 
               extent: float = 0.3, re: float = 0.0, speed_ratio: float = 1.0,
               mesh: str | tuple[int, int, int] | NipMesh = "default",
               nip_length: float | None = None, modes: PronySeries | None = None,
-              law: CoverLaw | PronySeries | None = None,
+              law: CoverLaw | PronySeries | None = None, cover_ends: str = "clamped",
               start_h0: float | None = None, guess: NipResult | None = None,
               options: ContinuationOptions | None = None, y_scale: float = 1.0,
               raise_on_failure: bool = True,
@@ -389,7 +390,7 @@ def trace_nip(h0_values: Any, es: float, ratio: float = 0.0, de: float | None = 
         base = groups_of(guess)
     else:
         problem = _problem(kind, es, ratio, de, thickness, extent, re, speed_ratio, mesh,
-                           nip_length, modes, law)
+                           nip_length, modes, law, cover_ends)
         lam = float(start_h0 if start_h0 is not None else max(values[0], 4e-3))
         if not lam > 0:
             raise InputError("start_h0", f"the start of a trace must be a positive gap, got {lam}")
@@ -450,7 +451,7 @@ def solve_nip(h0: float, es: float, ratio: float = 0.0, de: float | None = None,
               extent: float = 0.3, re: float = 0.0, speed_ratio: float = 1.0,
               mesh: str | tuple[int, int, int] | NipMesh = "default",
               nip_length: float | None = None, modes: PronySeries | None = None,
-              law: CoverLaw | PronySeries | None = None,
+              law: CoverLaw | PronySeries | None = None, cover_ends: str = "clamped",
               guess: NipResult | None = None, start_h0: float = 4e-3,
               vtu: str | None = None) -> NipResult:
     """The coupled elastohydrodynamic nip at H0/R = ``h0`` (docs/physics.md, section 3).
@@ -477,6 +478,9 @@ def solve_nip(h0: float, es: float, ratio: float = 0.0, de: float | None = None,
         Any other cover law (:class:`~rollnip.cover.CoverLaw`: ``NeoHookean(mu)``,
         ``MooneyRivlin(c10, c01)``, ...), taken in its own stress scale
         (:func:`make_law`); ``ratio`` must then be 0 and ``de``, ``modes`` None.
+    cover_ends:
+        The cover sector's entry and exit faces, ``"clamped"`` or ``"free"``
+        (:class:`CoupledNipProblem`).
     guess, start_h0, vtu:
         A converged result of the same problem to start from; the positive gap a
         continuation starts from; write ``{vtu}_liquid.vtu`` and ``{vtu}_cover.vtu``.
@@ -498,7 +502,7 @@ def solve_nip(h0: float, es: float, ratio: float = 0.0, de: float | None = None,
         at = groups_of(guess).replace(h0=float(h0))
     else:
         problem = _problem(kind, es, ratio, de, thickness, extent, re, speed_ratio, mesh,
-                           nip_length, modes, law)
+                           nip_length, modes, law, cover_ends)
         y0 = problem.initial_state() if h0 > 0 else None
         at = problem.groups(h0)
     if y0 is not None:
@@ -512,7 +516,8 @@ def solve_nip(h0: float, es: float, ratio: float = 0.0, de: float | None = None,
         else:
             tr = trace_nip([h0], es, cover=kind, start_h0=start,
                            mesh=problem.spec, thickness=thickness, ratio=ratio, de=de,
-                           modes=modes, law=law, re=re, speed_ratio=speed_ratio)
+                           modes=modes, law=law, re=re, speed_ratio=speed_ratio,
+                           cover_ends=cover_ends)
         out = tr.results[-1]
     out.timings.update(timings)
     out.timings["total"] = time.perf_counter() - t0
