@@ -120,7 +120,10 @@ def test_newton_converges_quadratically_at_a_positive_gap():
     orders = convergence_orders(res.residual_norms)
     assert orders.size >= 2
     assert np.max(orders[-2:]) > 1.7, (res.residual_norms, orders)
-    assert all(t == 1.0 for t in res.damping)
+    # from the liquid at rest the no-penetration rows do not yet see the surface's slope
+    # (their derivative in the cover's position is proportional to the velocity, zero at
+    # rest), so the first steps may be halved; the last three are full Newton steps
+    assert all(t == 1.0 for t in res.damping[-3:]) and res.iterations <= 7
 
 
 def test_base_case_reached_and_the_landing_newton_converges_quadratically(base_trace):
@@ -148,6 +151,28 @@ def test_no_flux_through_the_deformed_cover_surface(base_trace):
         assert abs(r.surface_flux) < 1e-12 * abs(r.q_star), (r.h0, r.surface_flux)
         # local leak through single element edges: discretisation error, below 5% on coarse
         assert np.ptp(r.q_star_sections) < 5e-2 * r.q_star
+
+
+@pytest.mark.parametrize("mesh", ["coarse", "default",
+                                  pytest.param("fine", marks=pytest.mark.slow)])
+def test_the_same_flux_through_every_section_to_solver_precision(mesh):
+    # no liquid through any cover edge (the zero-flux interface), so every section of
+    # the nip carries the same flux, at the base case and at a deep interference
+    tr = trace_nip([-2e-3, -5e-3], ES, **{**BASE, "mesh": mesh})
+    for r in tr.results:
+        assert np.ptp(r.q_star_sections) <= 1e-8 * r.q_star, (mesh, r.h0)
+    # the plain projection (no_penetration=False) leaks: percent on the coarse mesh
+    if mesh == "coarse":
+        r = tr.results[0]
+        from rollnip.ehl._solve import _result
+
+        leaky = CoupledNipProblem(r.problem.spec, 0.05, r.law, ES, no_penetration=False)
+        res = newton_at(leaky, 4e-3, leaky.initial_state())
+        lt = trace_nip([-2e-3], ES, guess=_result(leaky, res.x, 4e-3, res, "viscoelastic", {}))
+        assert np.ptp(lt.results[-1].q_star_sections) > 1e-2 * lt.results[-1].q_star
+        # q* moves by less than the leak: the constraint changes q* within its mesh error
+        assert abs(lt.results[-1].q_star / r.q_star - 1) < 1e-3
+
 
 
 def test_es_to_zero_reproduces_the_rigid_fem_run():
@@ -397,3 +422,16 @@ def test_free_cover_ends_leave_only_the_core_bonded():
     with pytest.raises(InputError) as info:
         CoupledNipProblem(spec, 0.05, NeoHookean(1.0), 1e-4, cover_ends="sliding")
     assert info.value.parameter == "cover_ends"
+
+
+def test_the_cover_mesh_can_be_graded_towards_the_surface():
+    from rollnip.cover import NeoHookean
+
+    P = CoupledNipProblem(nip_mesh_spec((8, 1, 3), radial_ratio=2.0), 0.3, NeoHookean(1.0),
+                          1e-4)
+    h = np.diff(P.cover.mesh.radii)[::2]  # element thicknesses from the core out
+    np.testing.assert_allclose(h[:-1] / h[1:], 2.0, rtol=1e-12)
+    assert abs(h.sum() - 0.3) < 1e-14
+    with pytest.raises(InputError) as info:
+        nip_mesh_spec("coarse", radial_ratio=0.0)
+    assert info.value.parameter == "radial_ratio"

@@ -41,8 +41,10 @@ def test_the_coupled_nip_numbers_every_unknown_once_with_identity_rows_where_pre
 
     problem = CoupledNipProblem(nip_mesh_spec(mesh), 0.05, NeoHookean(1.0), 1e-4)
     m = problem.dofmap
-    assert m.n == problem.n == problem.n_liquid + problem.n_cover
-    assert {"liquid.velocity", "liquid.pressure", "cover.u", "cover.pi"} <= set(m.fields)
+    assert m.n == problem.n == problem.n_liquid + problem.n_cover + problem.n_edges
+    assert {"liquid.velocity", "liquid.pressure", "cover.u", "cover.pi",
+            "interface.flux"} <= set(m.fields)
+    assert problem.n_edges == problem.n_columns // 2  # one flux multiplier per cover edge
     n_fixed = problem.liquid.dirichlet.size + problem.cover.dofmap.prescribed.size
     assert m.prescribed.size == n_fixed
     y = problem.initial_state() + 1e-4 * np.random.default_rng(3).standard_normal(m.n)

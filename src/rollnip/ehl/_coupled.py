@@ -77,6 +77,7 @@ from ..fem import FlowOptions, GapMesh, gauss_legendre, lagrange_1d, nip_station
 from ..fem._assembly import ScatterMap, build_scatter
 from ..fem._dofs import DofMap
 from ..numerics.linear import LinearSolver
+from ._interface import EdgeFluxConstraint
 from ._liquid import SlidingGapProblem
 
 __all__ = ["CoupledNipProblem", "NipGroups", "NipMesh", "MESH_PRESETS", "nip_mesh_spec",
@@ -89,13 +90,19 @@ MESH_PRESETS: dict[str, tuple[int, int, int]] = {
 
 @dataclass(frozen=True)
 class NipMesh:
-    """Discretisation of the coupled nip: shared x-stations and the element counts."""
+    """Discretisation of the coupled nip: shared x-stations and the element counts.
+
+    ``radial_ratio``: the cover's element thickness grows by this factor per element
+    from the surface towards the core (1: uniform; > 1 grades the elements towards the
+    loaded surface, for thick covers).
+    """
 
     n_x: int
     n_y: int
     n_r: int
     extent: float
     nip_length: float
+    radial_ratio: float = 1.0
 
     def __post_init__(self) -> None:
         if self.n_x < 4 or self.n_y < 1 or self.n_r < 1:
@@ -105,6 +112,8 @@ class NipMesh:
             raise InputError("extent", f"must be in (0, 0.9) (lengths in R), got {self.extent}")
         if not 0.0 < self.nip_length <= self.extent:
             raise InputError("nip_length", f"must be in (0, extent], got {self.nip_length}")
+        if not (np.isfinite(self.radial_ratio) and 0.1 <= self.radial_ratio <= 10.0):
+            raise InputError("radial_ratio", f"must be in [0.1, 10], got {self.radial_ratio}")
 
     @property
     def stations(self) -> np.ndarray:
@@ -112,7 +121,7 @@ class NipMesh:
 
 
 def nip_mesh_spec(mesh: str | tuple[int, int, int] = "default", extent: float = 0.3,
-                  nip_length: float = 0.05) -> NipMesh:
+                  nip_length: float = 0.05, radial_ratio: float = 1.0) -> NipMesh:
     """:class:`NipMesh` from a preset name (:data:`MESH_PRESETS`) or ``(n_x, n_y, n_r)``.
 
     The presets' ``n_x`` are for extent 0.3 and scale with ``asinh(extent / l)``
@@ -139,7 +148,8 @@ def nip_mesh_spec(mesh: str | tuple[int, int, int] = "default", extent: float = 
         if len(mesh) != 3:
             raise InputError("mesh", f"give a preset name or (n_x, n_y, n_r), got {mesh}")
         n_x, n_y, n_r = (int(v) for v in mesh)
-    return NipMesh(n_x, n_y, n_r, float(extent), float(min(nip_length, extent)))
+    return NipMesh(n_x, n_y, n_r, float(extent), float(min(nip_length, extent)),
+                   float(radial_ratio))
 
 
 def cover_element_pattern(cover: RollingCoverProblem) -> np.ndarray:
@@ -194,6 +204,12 @@ class CoupledNipProblem:
     cover_ends:
         The cover sector's entry and exit faces: ``"clamped"`` (u = 0, the default) or
         ``"free"`` (traction-free), :data:`rollnip.cover.COVER_ENDS`.
+    no_penetration:
+        True (default): the liquid's velocity on the cover is projected with zero net
+        flux through every surface edge (:mod:`._interface`; one multiplier per edge is
+        an unknown), so the flux is the same through every section to solver
+        precision. False: the plain projection ``M v_B = D x_s`` (liquid crossed the
+        kinked surface: section fluxes 1-1.7% apart on the default mesh).
 
     The unknowns are ``y = [u_liquid (n_liquid) | x_cover (n_cover)]`` (:meth:`split`,
     :attr:`dofmap`). Every method takes the state and the groups ``at``
@@ -202,7 +218,7 @@ class CoupledNipProblem:
 
     >>> from rollnip.cover import NeoHookean
     >>> problem = CoupledNipProblem(nip_mesh_spec((8, 1, 1)), 0.05, NeoHookean(1.0), 1e-4)
-    >>> problem.n == problem.n_liquid + problem.n_cover
+    >>> problem.n == problem.n_liquid + problem.n_cover + problem.n_edges
     True
     >>> bool(abs(problem.residual(problem.initial_state(), 3e-3)).max() > 0)  # roll A moves
     True
@@ -210,7 +226,7 @@ class CoupledNipProblem:
 
     def __init__(self, mesh: NipMesh, thickness: float, material: CoverLaw | PronySeries,
                  es: float, *, re: float = 0.0, speed_ratio: float = 1.0,
-                 cover_ends: str = "clamped") -> None:
+                 cover_ends: str = "clamped", no_penetration: bool = True) -> None:
         if not (np.isfinite(es) and es >= 0.0):
             raise InputError("es", f"the elasticity number must be >= 0 and finite, got {es}")
         if not (np.isfinite(speed_ratio) and speed_ratio >= 0.0):
@@ -228,7 +244,8 @@ class CoupledNipProblem:
         self.n_columns = n_columns
 
         # cover: reference sector with the liquid's stations (surface node k = column k)
-        sector = cover_mesh(thickness, n_r=mesh.n_r, x_stations=x)
+        sector = cover_mesh(thickness, n_r=mesh.n_r, x_stations=x,
+                            radial_ratio=mesh.radial_ratio)
         self.cover = RollingCoverProblem(sector, as_law(material), ends=cover_ends)
         self.X_surface = sector.nodes[sector.surface_nodes]  # (n_columns, 2), cover frame
         # liquid: roll A fixed (centre (0, 1)); built on a valid (open) B boundary,
@@ -240,11 +257,19 @@ class CoupledNipProblem:
         liquid = self.liquid
         self.n_liquid = liquid.n_dofs
         self.n_cover = self.cover.n
-        self.n = self.n_liquid + self.n_cover
+        #: zero net flux through every cover edge (None: the plain projection)
+        self.flux = EdgeFluxConstraint(n_columns) if no_penetration else None
+        self.n_edges = 0 if self.flux is None else self.flux.n_edges
+        self.n = self.n_liquid + self.n_cover + self.n_edges
         #: the unknowns: ``liquid.velocity``, ``liquid.pressure``, ``cover.u``, ``cover.pi``,
-        #: ``cover.history`` (:class:`rollnip.fem._dofs.DofMap`: every unknown in the state,
-        #: prescribed ones with identity rows; the cover after the liquid within a station)
-        self.dofmap = DofMap.stack({"liquid": liquid.dofmap, "cover": self.cover.dofmap})
+        #: ``cover.history``, ``interface.flux`` (the edges' flux multipliers)
+        #: (:class:`rollnip.fem._dofs.DofMap`: every unknown in the state, prescribed ones
+        #: with identity rows; within a station the liquid, the cover, the multipliers)
+        parts = {"liquid": liquid.dofmap, "cover": self.cover.dofmap}
+        if self.flux is not None:
+            parts["interface"] = DofMap.build({"flux": np.arange(self.n_edges)},
+                                              2.0 * np.arange(self.n_edges) + 1.0)
+        self.dofmap = DofMap.stack(parts, tie_break=0.25)
 
         # interface index maps
         n_b = 2 * n_columns
@@ -312,7 +337,12 @@ class CoupledNipProblem:
     def split(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(u_liquid, x_cover)`` views of the coupled state ``y``."""
         y = np.asarray(y, dtype=float)
-        return y[: self.n_liquid], y[self.n_liquid:]
+        return y[: self.n_liquid], y[self.n_liquid: self.n_liquid + self.n_cover]
+
+    def multipliers(self, y: np.ndarray) -> np.ndarray:
+        """The edges' flux multipliers ``mu (n_edges,)`` of the state (empty without the
+        no-penetration constraint)."""
+        return np.asarray(y, dtype=float)[self.n_liquid + self.n_cover:]
 
     def surface_displacement(self, x_cover: np.ndarray) -> np.ndarray:
         """Displacements ``(n_columns, 2)`` of the cover's surface nodes."""
@@ -343,7 +373,8 @@ class CoupledNipProblem:
     def initial_state(self) -> np.ndarray:
         """Liquid at rest except roll A, cover unloaded (u = 0, H = 0, pi = the law's
         unloaded pressure, ``beta0`` for Christensen's law)."""
-        return np.concatenate([self.liquid.initial_state(), self.cover.initial_guess()])
+        return np.concatenate([self.liquid.initial_state(), self.cover.initial_guess(),
+                               np.zeros(self.n_edges)])
 
     # ------------------------------------------------------------------ equations
     def residual(self, y: np.ndarray, at: At) -> np.ndarray:
@@ -356,8 +387,8 @@ class CoupledNipProblem:
         r_liquid = self.liquid.residual(u_liquid, bottom)
         r_liquid, r_cover = self._couple_residuals(
             r_liquid, self.cover.residual(x_cover, self._cover_at(at)), u_liquid, u_surface,
-            at.es)
-        return np.concatenate([r_liquid, r_cover])
+            at.es, self.multipliers(y))
+        return np.concatenate([r_liquid, r_cover, self._flux_rows(u_liquid, u_surface)])
 
     def residual_and_jacobian(self, y: np.ndarray, at: At) -> tuple[np.ndarray, Any]:
         """Residual and exact Jacobian (CSR), assembled in one pass from element arrays.
@@ -385,19 +416,57 @@ class CoupledNipProblem:
         r_cover_e, k_cover = cover.element_arrays(x_cover, self._cover_at(at))
         t1 = time.perf_counter()
         r_cover = cover._assembled(x_cover, r_cover_e)
+        mu = self.multipliers(y)
         r_liquid, r_cover = self._couple_residuals(r_liquid, r_cover, u_liquid, u_surface,
-                                                   at.es)
+                                                   at.es, mu)
         scatter, on_roll_b, constant_values = self._coupled_scatter()
         weight = np.where(on_roll_b, at.es, 1.0)[:, :, None]
         n_volume = k_volume.shape[0]
         J = scatter.assemble([k_volume * weight[:n_volume], k_edge * weight[n_volume:],
                               k_shape * weight, k_cover],
                              np.concatenate([constant_values[0], roll_a_shape_values,
-                                             constant_values[1]]))
+                                             constant_values[1],
+                                             self._flux_values(u_liquid, u_surface, mu)]))
         t2 = time.perf_counter()
         self.timings["element_arrays"] = self.timings.get("element_arrays", 0.0) + t1 - t0
         self.timings["assembly"] = self.timings.get("assembly", 0.0) + t2 - t1
-        return np.concatenate([r_liquid, r_cover]), J
+        return np.concatenate([r_liquid, r_cover, self._flux_rows(u_liquid, u_surface)]), J
+
+    # ------------------------------------------------------------------ no penetration
+    def _surface_positions(self, u_surface: np.ndarray) -> np.ndarray:
+        return self.X_surface + u_surface
+
+    def _flux_rows(self, u_liquid: np.ndarray, u_surface: np.ndarray) -> np.ndarray:
+        """The edges' net fluxes (the multipliers' rows)."""
+        if self.flux is None:
+            return np.zeros(0)
+        v = u_liquid[self.b_dofs].reshape(-1, 2)
+        return self.flux.fluxes(v, self._surface_positions(u_surface))
+
+    def _flux_values(self, u_liquid: np.ndarray, u_surface: np.ndarray, mu: np.ndarray
+                     ) -> np.ndarray:
+        """Jacobian values of the constraint, in the order of :meth:`_flux_pattern`."""
+        if self.flux is None:
+            return np.zeros(0)
+        v = u_liquid[self.b_dofs].reshape(-1, 2)
+        vals = self.flux.values(v, self._surface_positions(u_surface), mu)
+        return np.concatenate([vals[k] for k in ("v_x", "v_mu", "flux_v", "flux_x")])
+
+    def _flux_pattern(self) -> tuple[np.ndarray, np.ndarray]:
+        """Global (rows, cols) of the constraint's Jacobian entries: roll B's velocity
+        rows x the cover surface and the multipliers, the flux rows x roll B's
+        velocities and the cover surface."""
+        if self.flux is None:
+            empty = np.zeros(0, dtype=np.int64)
+            return empty, empty
+        pat = self.flux.pattern()
+        surface = self.n_liquid + self.cover.surface_u_dofs.reshape(-1)
+        mu0 = self.n_liquid + self.n_cover
+        rows = [self.b_dofs[pat["v_x"][0]], self.b_dofs[pat["v_mu"][0]],
+                mu0 + pat["flux_v"][0], mu0 + pat["flux_x"][0]]
+        cols = [surface[pat["v_x"][1]], mu0 + pat["v_mu"][1],
+                self.b_dofs[pat["flux_v"][1]], surface[pat["flux_x"][1]]]
+        return np.concatenate(rows), np.concatenate(cols)
 
     @staticmethod
     def _state_key(u_liquid: np.ndarray, bottom: np.ndarray) -> bytes:
@@ -405,14 +474,17 @@ class CoupledNipProblem:
                 + np.asarray(bottom, dtype=float).tobytes())
 
     def _couple_residuals(self, r_liquid: np.ndarray, r_cover: np.ndarray,
-                          u_liquid: np.ndarray, u_surface: np.ndarray, es: float
-                          ) -> tuple[np.ndarray, np.ndarray]:
-        """Cover rows ``+= Es r_B``; roll B's liquid rows ``:= M v_B - D x_s`` (in place)."""
+                          u_liquid: np.ndarray, u_surface: np.ndarray, es: float,
+                          mu: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Cover rows ``+= Es r_B``; roll B's liquid rows ``:= M v_B - D x_s (+ sum_e mu_e
+        c_e)`` (in place)."""
         keep = self.surface_rows >= 0
         np.add.at(r_cover, self.surface_rows[keep], es * r_liquid[self.b_dofs][keep])
-        x_surface = (self.X_surface + u_surface).reshape(-1)
+        x_surface = self._surface_positions(u_surface)
         r_liquid[self.b_dofs] = (self._mass_xy @ u_liquid[self.b_dofs]
-                                 - self._tangent_xy @ x_surface)
+                                 - self._tangent_xy @ x_surface.reshape(-1))
+        if self.flux is not None:
+            r_liquid[self.b_dofs] += self.flux.velocity_rows(x_surface, mu).reshape(-1)
         return r_liquid, r_cover
 
     def _coupled_scatter(self) -> tuple[ScatterMap, np.ndarray, tuple[np.ndarray, np.ndarray]]:
@@ -457,9 +529,11 @@ class CoupledNipProblem:
         a_rows, a_cols, _ = liquid.shape_dirichlet()
         constraint = sp.hstack([self._constraint_liquid, self._constraint_cover]).tocoo()
         cover_fixed = shifted(cover.dofmap.prescribed)
-        extra_rows = np.concatenate([liquid.dirichlet, a_rows, constraint.row, cover_fixed])
+        flux_rows, flux_cols = self._flux_pattern()
+        extra_rows = np.concatenate([liquid.dirichlet, a_rows, constraint.row, cover_fixed,
+                                     flux_rows])
         extra_cols = np.concatenate([liquid.dirichlet, shifted(surface_dofs[a_cols]),
-                                     constraint.col, cover_fixed])
+                                     constraint.col, cover_fixed, flux_cols])
         rows = np.concatenate([b[0] for b in blocks])
         cols = np.concatenate([b[1] for b in blocks])
         scatter = build_scatter(rows[:, None], cols[:, None], (self.n, self.n), extra_rows,
@@ -480,15 +554,23 @@ class CoupledNipProblem:
         r_liquid, jac_liquid = self.liquid.residual_and_jacobian(u_liquid, bottom)
         shape_liquid = self.liquid.shape_jacobian(u_liquid, bottom)  # (n_liquid, 2 ncol)
         r_cover, jac_cover = self.cover.residual_and_jacobian(x_cover, self._cover_at(at))
+        mu = self.multipliers(y)
         r_liquid, r_cover = self._couple_residuals(r_liquid, r_cover, u_liquid, u_surface,
-                                                   at.es)
+                                                   at.es, mu)
         P, P_load, E_B = self.surface_map, self._surface_load, self._roll_b_rows
         shape_cover = shape_liquid @ P  # liquid rows w.r.t. the cover's state
         blocks = [[self._off_roll_b @ jac_liquid + self._constraint_liquid,
-                   self._off_roll_b @ shape_cover + self._constraint_cover],
+                   self._off_roll_b @ shape_cover + self._constraint_cover, None],
                   [at.es * (P_load.T @ (E_B @ jac_liquid)),
-                   jac_cover + at.es * (P_load.T @ (E_B @ shape_cover))]]
-        return np.concatenate([r_liquid, r_cover]), sp.bmat(blocks, format="csr")
+                   jac_cover + at.es * (P_load.T @ (E_B @ shape_cover)), None],
+                  [None, None, sp.csr_matrix((self.n_edges, self.n_edges))]]
+        if not self.n_edges:
+            blocks = [row[:2] for row in blocks[:2]]
+        rows, cols = self._flux_pattern()
+        flux = sp.csr_matrix((self._flux_values(u_liquid, u_surface, mu), (rows, cols)),
+                             shape=(self.n, self.n))
+        return (np.concatenate([r_liquid, r_cover, self._flux_rows(u_liquid, u_surface)]),
+                (sp.bmat(blocks, format="csr") + flux).tocsr())
 
     def jacobian(self, y: np.ndarray, at: At) -> Any:
         """Exact Jacobian (CSR) of :meth:`residual`."""
@@ -506,8 +588,8 @@ class CoupledNipProblem:
         d_cover = np.zeros(self.n_cover)
         keep = self.surface_rows >= 0
         np.add.at(d_cover, self.surface_rows[keep], at.es * d[self.b_dofs][keep])
-        d[self.b_dofs] = 0.0
-        return np.concatenate([d, d_cover])
+        d[self.b_dofs] = 0.0  # the interface rows do not move with a rigid shift
+        return np.concatenate([d, d_cover, np.zeros(self.n_edges)])
 
     def dF_des(self, y: np.ndarray, at: At) -> np.ndarray:
         """``dF/dEs`` at fixed y: ``[0; P_load^T r_B]``, the liquid's reaction on the cover rows."""

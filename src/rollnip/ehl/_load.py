@@ -78,7 +78,8 @@ def load_and_gradient(problem: CoupledNipProblem, y: np.ndarray, h0: float
     np.add.at(d_bottom[:, 0], column.reshape(-1),
               (d_nodes[..., 0] + d_nodes[..., 1] * s_node * slope_a).reshape(-1))
     np.add.at(d_bottom[:, 1], column.reshape(-1), (d_nodes[..., 1] * (1.0 - s_node)).reshape(-1))
-    grad[problem.n_liquid:] += problem.surface_map.T @ d_bottom.reshape(-1)
+    grad[problem.n_liquid: problem.n_liquid + problem.n_cover] += (
+        problem.surface_map.T @ d_bottom.reshape(-1))
     return float(val), grad, float(-2.0 * d_bottom[:, 1].sum())  # bottom moves by (0, -2) dH0
 
 
