@@ -429,7 +429,8 @@ def test_the_cover_mesh_can_be_graded_towards_the_surface():
 
     P = CoupledNipProblem(nip_mesh_spec((8, 1, 3), radial_ratio=2.0), 0.3, NeoHookean(1.0),
                           1e-4)
-    h = np.diff(P.cover.mesh.radii)[::2]  # element thicknesses from the core out
+    r = P.cover.mesh.radii
+    h = r[2::2] - r[:-2:2]  # element thicknesses from the core out
     np.testing.assert_allclose(h[:-1] / h[1:], 2.0, rtol=1e-12)
     assert abs(h.sum() - 0.3) < 1e-14
     with pytest.raises(InputError) as info:
