@@ -308,6 +308,134 @@ def test_jacobian_matches_finite_differences(options: LubricationOptions):
     assert res.converged and np.nanmax(orders[-2:]) > 1.7  # quadratic at the end
 
 
+# ------------------------------------------------------------------ Newton's linear solves
+_OPERATOR_OPTIONS = [
+    LubricationOptions(),
+    LubricationOptions(geometry="flat", memory="periodic", circumference=1.5),
+    LubricationOptions(shear_traction=False, surface_stretch=False),
+    LubricationOptions(shear_traction=False),
+    LubricationOptions(surface_stretch=False),
+    LubricationOptions(modes=rollnip.PronySeries(0.6, (0.25, 0.15), (3e-3, 0.1))),
+]
+_OPERATOR_IDS = ["ring", "flat-periodic", "plain", "stretch-only", "shear-only", "spectrum"]
+
+
+def _perturbed_layer_state(options: LubricationOptions, h0: float = 2e-3):
+    params = NipParameters(h0=h0, es=1e-4, ratio=0.3, de=1e-2, thickness=0.05)
+    res = solve_lubrication(params, "layer", options)
+    problem = LubricationProblem.for_nip(params, "layer", options)
+    rng = np.random.default_rng(2)
+    return problem, params, res.state * (1 + 0.01 * rng.standard_normal(res.state.size)), rng
+
+
+@pytest.mark.parametrize("options", _OPERATOR_OPTIONS, ids=_OPERATOR_IDS)
+def test_jacobian_operator_is_the_exact_jacobian(options: LubricationOptions):
+    from rollnip.lubrication._layer import LayerJacobian
+
+    problem, params, y, rng = _perturbed_layer_state(options)
+    op = problem.newton_jacobian(y, params)
+    assert isinstance(op, LayerJacobian)
+    dense = problem.jacobian(y, params)
+    assert np.array_equal(np.asarray(op), dense)  # what the bordered systems get
+    v = rng.standard_normal(y.size) * np.abs(y)
+    e = 1e-6
+    fd = (problem.residual(y + e * v, params) - problem.residual(y - e * v, params)) / (2 * e)
+    assert np.linalg.norm(op.matvec(v) - fd) < 1e-8 * np.linalg.norm(fd)
+    # the dense matrix forms the shear traction's product in single precision
+    assert np.linalg.norm(op.matvec(v) - dense @ v) < 1e-6 * np.linalg.norm(dense @ v)
+    # the surface stretch from the products with dt and dp is ds's
+    ops = problem.layer_operators(params)
+    if ops.inv_arc is not None:
+        p = problem.split(y)[0]
+        assert np.allclose(ops.stretch_from(ops.dt @ p, ops.dp @ p), ops.ds @ p,
+                           rtol=0.0, atol=1e-12 * np.abs(ops.ds @ p).max())
+
+
+def test_fgmres_reaches_its_tolerance_with_a_single_precision_preconditioner():
+    from scipy.linalg import lapack
+
+    from rollnip.lubrication._layer import fgmres
+
+    rng = np.random.default_rng(3)
+    n = 120
+    a = np.diag(np.geomspace(1.0, 1e4, n)) + rng.standard_normal((n, n))
+    lu, piv, _ = lapack.sgetrf(a.astype(np.float32))
+
+    def precondition(b: np.ndarray) -> np.ndarray:
+        return lapack.sgetrs(lu, piv, b.astype(np.float32))[0].astype(float)
+
+    b = rng.standard_normal(n)
+    x, its = fgmres(lambda v: a @ v, precondition, b, 1e-12, 30)
+    assert x is not None and its <= 6
+    assert np.linalg.norm(a @ x - b) <= 2e-12 * np.linalg.norm(b)
+    assert np.allclose(x, np.linalg.solve(a, b), rtol=1e-10, atol=0.0)
+    # without a preconditioner it needs many more iterations, and says so when it stops
+    x, its = fgmres(lambda v: a @ v, lambda v: v, b, 1e-12, 10)
+    assert x is None and its == 10
+    assert fgmres(lambda v: a @ v, precondition, np.zeros(n), 1e-12, 30)[0] is not None
+
+
+def test_layer_linear_solver_falls_back_to_the_dense_lu():
+    from rollnip.lubrication._layer import LayerLinearSolver
+
+    problem, params, y, rng = _perturbed_layer_state(LubricationOptions())
+    op = problem.newton_jacobian(y, params)
+    b = rng.standard_normal(y.size)
+    exact = np.linalg.solve(op.dense(), b)
+    solver = LayerLinearSolver()
+    x = solver(op, b)  # a fresh preconditioner at this Jacobian: a few iterations
+    assert np.linalg.norm(x - exact) < 1e-8 * np.linalg.norm(exact)
+    assert solver.stats["preconditioners"] == 1 and solver.stats["dense"] == 0
+    assert 0 < solver.stats["krylov_iterations"] <= solver.refresh_after
+    starved = LayerLinearSolver()
+    starved.max_iterations = 1
+    x = starved(op, b)  # FGMRES gives up: the dense Jacobian and the double LU
+    assert starved.stats["dense"] == 1
+    assert np.linalg.norm(x - exact) < 1e-12 * np.linalg.norm(exact)
+    x = solver(op.dense(), b)  # a matrix (a bordered system): the dense LU
+    assert solver.stats["dense"] == 1
+    assert np.linalg.norm(x - exact) < 1e-12 * np.linalg.norm(exact)
+
+
+def test_krylov_newton_gives_the_reference_answer_at_the_same_quadratic_rate():
+    """Newton with the fast solves (FGMRES, exact products, a reused single-precision
+    preconditioner) and with the reference (dense Jacobian, dense LU every iteration):
+    the same iterates to the linear solves' tolerance, so the same residual histories,
+    the same quadratic rate and the same q*; the preconditioner is not rebuilt at every
+    iteration."""
+    from rollnip.lubrication._reynolds import reference_paths
+
+    params = NipParameters(h0=2e-3, es=1e-4, ratio=0.3, de=1e-2, thickness=0.05)
+    values = [1e-3, 0.0, -1e-3, -2e-3]
+    fast = rollnip.lubrication.trace_lubrication(params, "layer", "h0", values)
+    with reference_paths():
+        ref = rollnip.lubrication.trace_lubrication(params, "layer", "h0", values)
+    assert fast.completed and ref.completed
+    for a, b in zip(fast.results, ref.results, strict=True):
+        assert a.q_star == pytest.approx(b.q_star, rel=1e-12)
+        ra, rb = np.array(a.newton.residual_norms), np.array(b.newton.residual_norms)
+        assert ra.size == rb.size
+        big = rb > 1e-11
+        assert np.allclose(ra[big], rb[big], rtol=1e-5)
+        orders = rollnip.convergence_orders(ra[ra > 1e-13])
+        assert orders.size and orders[-1] > 1.7, (orders, ra)
+    # from a neighbour's state, the same Newton solve on one problem, fast and reference
+    problem = LubricationProblem.for_nip(params.replace(h0=-2e-3), "layer")
+    with reference_paths():
+        reference = LubricationProblem.for_nip(params.replace(h0=-2e-3), "layer")
+    start = solve_lubrication(params.replace(h0=-1.6e-3), "layer").state
+    target = params.replace(h0=-2e-3)
+    a = rollnip.lubrication.solve_state(problem, target, start)
+    b = rollnip.lubrication.solve_state(reference, target, start)
+    assert a.converged and b.converged and a.iterations == b.iterations >= 4
+    assert a.x[problem.n - 1] == pytest.approx(b.x[problem.n - 1], rel=1e-12)
+    orders = rollnip.convergence_orders(np.array(a.residual_norms)[:-1])
+    assert orders.max() > 1.8, (orders, a.residual_norms)
+    stats = problem.linear_solver.stats
+    assert stats["dense"] == 0 and stats["krylov_iterations"] > 0
+    assert stats["preconditioners"] < stats["solves"]
+
+
 def test_interference_case_solves_through_rollnip_solve():
     case = rollnip.Case(model="lubrication", cover="layer", h0=-2e-3, es=1e-4, ratio=0.3,
                         de=1e-2, thickness=0.05)

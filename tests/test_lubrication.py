@@ -143,6 +143,53 @@ def test_jacobian_matches_finite_differences(cover: str):
     assert np.abs(exact - fd_h0).max() < 1e-6 * np.abs(fd_h0).max()
 
 
+@pytest.mark.parametrize("cover", ["rigid", "spring", "sls", "thin-layer"])
+def test_fast_jacobian_and_banded_solve_equal_the_reference_paths(cover: str):
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+
+    from rollnip.lubrication._banded import BandedSolver
+    from rollnip.lubrication._reynolds import reference_paths
+
+    params = NipParameters(h0=2e-3, es=1e-6, ratio=0.3, de=1e-2)
+    options = LubricationOptions(n_cells=60)
+    prob = LubricationProblem(cover, params.extent, options)
+    with reference_paths():
+        ref = LubricationProblem(cover, params.extent, options)
+    rng = np.random.default_rng(4)
+    y = prob.rigid_state(params) * (1 + 0.05 * rng.standard_normal(prob.size))
+    jac, jac_ref = prob.jacobian(y, params), ref.jacobian(y, params)
+    assert abs(jac - jac_ref).max() <= 1e-15 * abs(jac_ref).max()
+    assert np.array_equal(prob.residual(y, params), ref.residual(y, params))
+    assert isinstance(prob.linear_solver, BandedSolver) and prob.linear_solver.band(jac)
+    b = rng.standard_normal(prob.size)
+    x, x_ref = prob.linear_solver(jac, b), ref.linear_solver(jac_ref, b)
+    assert np.linalg.norm(x - x_ref) < 1e-12 * np.linalg.norm(x_ref)
+    # a bordered system (pseudo-arclength) is not the Jacobian's band: SuperLU
+    border = sp.bmat([[jac, sp.csc_matrix(rng.standard_normal((prob.size, 1)))],
+                      [sp.csc_matrix(rng.standard_normal((1, prob.size))), None]], format="csc")
+    b1 = rng.standard_normal(prob.size + 1)
+    assert prob.linear_solver.band(border) is None
+    assert np.allclose(prob.linear_solver(border, b1), spla.spsolve(border, b1), rtol=1e-12,
+                       atol=0.0)
+
+
+@pytest.mark.parametrize("cover", ["spring", "sls"])
+def test_fast_paths_trace_the_reference_branch_through_an_interference(cover: str):
+    from rollnip.lubrication import trace_lubrication
+    from rollnip.lubrication._reynolds import reference_paths
+
+    params = NipParameters(h0=2e-3, es=1e-4, ratio=0.3, de=1e-2)
+    values = [1e-3, 0.0, -1e-3, -2e-3]
+    fast = trace_lubrication(params, cover, "h0", values)
+    with reference_paths():
+        ref = trace_lubrication(params, cover, "h0", values)
+    assert fast.completed and ref.completed
+    for a, b in zip(fast.results, ref.results, strict=True):
+        assert a.q_star == pytest.approx(b.q_star, rel=1e-12)
+        assert a.newton.iterations == b.newton.iterations
+
+
 @pytest.mark.parametrize("cover", ["spring", "sls"])
 def test_newton_converges_quadratically(cover: str):
     params = NipParameters(h0=-2e-3, es=1e-4, ratio=0.3, de=1e-2)

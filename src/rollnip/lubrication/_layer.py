@@ -39,6 +39,13 @@ marched cell by cell with the exact update for d linear over a cell (as the sls 
 the rubber entering relaxed (``memory = "relaxed"``) or with the memory of its last pass
 round the ring (``"periodic"``). :class:`LayerFlux` holds the Reynolds equation's rows with
 this cover, the shear traction and the surface stretch (first-order corrections).
+
+Newton's linear solves (:class:`LayerLinearSolver`): FGMRES with the exact product of the
+Jacobian (:class:`LayerJacobian`, O(n^2)), preconditioned by a single-precision LU of a
+Jacobian met earlier and refreshed when the solves slow down, so the O(n^3) work (the shear
+traction's product and the LU) is done about once per point of a branch instead of every
+iteration; Newton's iterates are those of the dense LU to 1e-10 (the reference path, kept:
+:func:`rollnip.lubrication._reynolds.reference_paths`).
 """
 
 from __future__ import annotations
@@ -541,10 +548,27 @@ class LayerOperators:
     dp: np.ndarray
     dt: np.ndarray | None
     ds: np.ndarray | None
-    #: dp's interior-pressure columns and dt in single precision (the shear traction's
-    #: part of the Jacobian)
+    #: single-precision copies of dp and ds (their interior-pressure columns) and of dt:
+    #: the shear traction's part of the dense Jacobian, and Newton's preconditioner
     dp32: np.ndarray | None = None
     dt32: np.ndarray | None = None
+    ds32: np.ndarray | None = None
+    #: with dt and ds both on, ds p is taken from the products with dt and dp (one dense
+    #: matrix fewer to read): 1 / (arc length of each cell), and sqrt(1 - x^2) at the
+    #: nodes on the ring (None on the flat layer) (:meth:`stretch_from`)
+    inv_arc: np.ndarray | None = None
+    hoop: np.ndarray | None = None
+
+    def stretch_from(self, dt_p: np.ndarray, dp_p: np.ndarray) -> np.ndarray:
+        """``ds @ p`` from ``dt @ p`` and ``dp @ p`` (needs ``inv_arc``): the surface
+        stretch - 1 is the tangential displacement's gradient, -diff(dt p) / (arc length),
+        minus on the ring the hoop strain, the cell mean of the radial inward displacement
+        sqrt(1 - x^2) dp p (as :func:`_unit_operators` builds ds)."""
+        out = -np.diff(dt_p) * self.inv_arc
+        if self.hoop is not None:
+            radial = self.hoop * dp_p
+            out -= 0.5 * (radial[:-1] + radial[1:])
+        return out
 
 
 @functools.lru_cache(maxsize=8)
@@ -586,9 +610,15 @@ def layer_operators(x: np.ndarray, es: float, thickness: float, material: LayerM
                                                   bool(curvature))
     dp = es * normal
     dt = -es * tangential if shear_traction else None
-    return LayerOperators(dp, dt, es * stretch if surface_stretch else None,
-                          None if dt is None else np.ascontiguousarray(dp[:, 1:-1], np.float32),
-                          None if dt is None else dt.astype(np.float32))
+    ds = es * stretch if surface_stretch else None
+    inv_arc = hoop = None
+    if dt is not None and ds is not None:
+        inv_arc = 1.0 / np.diff(np.arcsin(x) if curvature else x)
+        hoop = np.sqrt(1.0 - x * x) if curvature else None
+    return LayerOperators(dp, dt, ds, np.ascontiguousarray(dp[:, 1:-1], np.float32),
+                          None if dt is None else dt.astype(np.float32),
+                          None if ds is None else np.ascontiguousarray(ds[:, 1:-1], np.float32),
+                          inv_arc, hoop)
 
 
 class LayerFlux:
@@ -602,7 +632,9 @@ class LayerFlux:
     (rows scaled by the problem's h_s^2 / (12 dx)). tau is the liquid's shear traction on
     the cover, (S - 1)/h - (h/2) dp/dx with dp/dx from the flux, evaluated on the film of
     the pressure deflection (its own deflection changes it at second order). The unknowns
-    are the problem's: interior pressures and q; the Jacobian is exact and dense.
+    are the problem's: interior pressures and q; the Jacobian is exact and dense
+    (:meth:`jacobian`), or the same Jacobian as an operator (:meth:`jacobian_operator`,
+    :class:`LayerJacobian`) for the Krylov solves of :class:`LayerLinearSolver`.
     """
 
     def __init__(self, n: int, dx: np.ndarray, hs2: np.ndarray, gauss_xi: np.ndarray,
@@ -613,11 +645,13 @@ class LayerFlux:
         self.xi = gauss_xi
         self.w = gauss_w
         self.dd = dd.toarray() if hasattr(dd, "toarray") else np.asarray(dd)
+        #: the row scaling h_s^2/(12 dx): row i of dd is (p_{i+1} - p_i) times it
+        self.dd_scale = self.dd[np.arange(n), np.arange(1, n + 1)].copy()
         # its nonzeros in the interior-pressure columns (p_{i+1} - p_i, scaled)
         rows, cols = np.nonzero(self.dd[:, 1:n])
         self._dd_rows, self._dd_cols = rows, cols
         self._dd_vals = self.dd[:, 1:n][rows, cols]
-        self._last: tuple[Any, dict[str, Any]] | None = None
+        self._last: tuple[Any, dict[str, Any], LayerOperators] | None = None
 
     def full_pressure(self, y: np.ndarray) -> np.ndarray:
         p = np.zeros(self.n + 1)
@@ -649,15 +683,25 @@ class LayerFlux:
             return True
         return bool(np.all(g_nodes + ops.dp @ self.full_pressure(y) > 0.0))
 
+    def admissible(self, y: np.ndarray, g_nodes: np.ndarray, g_gauss: np.ndarray,
+                   ops: LayerOperators, speed_ratio: float) -> bool:
+        """The film of the pressure deflection (with the shear traction), and the film at
+        every node and Gauss point, are positive (:meth:`pressure_film_positive` and the
+        film of :meth:`deflection`, from the film the residual then reuses)."""
+        f = self._film(y, g_nodes, g_gauss, ops, speed_ratio)
+        if ops.dt is not None and not np.all(g_nodes + f["dpp"] > 0.0):
+            return False
+        return bool(np.all(g_nodes + f["d"] > 0.0) and np.all(f["hg"] > 0.0))
+
     def _film(self, y: np.ndarray, g_nodes: np.ndarray, g_gauss: np.ndarray,
               ops: LayerOperators, speed_ratio: float) -> dict[str, Any]:
         """The film and what the rows need, for the last state asked (Newton asks for
-        the Jacobian at the point whose residual it has just evaluated)."""
+        the admissibility, the residual and the Jacobian at the same point)."""
         key = (y.tobytes(), id(ops), g_nodes.tobytes(), speed_ratio)
         if self._last is not None and self._last[0] == key:
             return self._last[1]
         out = self._film_of(y, g_nodes, g_gauss, ops, speed_ratio)
-        self._last = (key, out)
+        self._last = (key, out, ops)  # (holding ops: its id is not reused while kept)
         return out
 
     def _film_of(self, y: np.ndarray, g_nodes: np.ndarray, g_gauss: np.ndarray,
@@ -666,16 +710,24 @@ class LayerFlux:
         p = self.full_pressure(y)
         q = float(y[n - 1])
         dpp = ops.dp @ p
-        out: dict[str, Any] = {"p": p, "q": q}
+        out: dict[str, Any] = {"p": p, "q": q, "dpp": dpp}
         d = dpp
+        stretch = None
         if ops.dt is not None:
-            tau, tau_h, tau_q = self.shear(g_nodes + dpp, q, speed_ratio)
-            d = dpp + ops.dt @ tau
-            out.update(tau_h=tau_h, tau_q=tau_q)
+            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+                tau, tau_h, tau_q = self.shear(g_nodes + dpp, q, speed_ratio)
+            # dt tau, dt dtau/dq (the Jacobian's q column) and, for the stretch, dt p: one
+            # pass over dt
+            with_p = ops.inv_arc is not None
+            products = (ops.dt @ np.column_stack([tau, tau_q, p] if with_p else [tau, tau_q])).T
+            if with_p:
+                stretch = ops.stretch_from(products[2], dpp)
+            d = dpp + products[0]
+            out.update(tau_h=tau_h, tau_q=tau_q, dt_tau_q=products[1])
         hg = g_gauss + d[:-1, None] * (1.0 - self.xi) + d[1:, None] * self.xi
         u = np.full(n, 0.5 * (1.0 + speed_ratio))
         if ops.ds is not None:
-            u = u + 0.5 * (ops.ds @ p)
+            u = u + 0.5 * (ops.ds @ p if stretch is None else stretch)
         out.update(d=d, hg=hg, u=u)
         return out
 
@@ -686,7 +738,7 @@ class LayerFlux:
             inv = 1.0 / f["hg"]
             integral = (self.hs2[:, None] * self.w
                         * (f["u"][:, None] * inv**2 - f["q"] * inv**3)).sum(axis=1)
-        return np.asarray(self.dd @ f["p"] - integral)
+        return np.asarray(self.dd_scale * np.diff(f["p"]) - integral)
 
     def _sensitivities(self, f: dict[str, Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray,
                                                          np.ndarray]:
@@ -705,8 +757,10 @@ class LayerFlux:
         traction's part, d(rows)/d(tau) d(tau)/dh Dp, is the one O(n^3) product; it is
         formed in single precision (a first-order term, so 1e-7 of it: Newton stays
         quadratic to 1e-14, measured)."""
+        return self._dense_jacobian(self._film(y, g_nodes, g_gauss, ops, speed_ratio), ops)
+
+    def _dense_jacobian(self, f: dict[str, Any], ops: LayerOperators) -> np.ndarray:
         n = self.n
-        f = self._film(y, g_nodes, g_gauss, ops, speed_ratio)
         wl, wr, dq, du = self._sensitivities(f)
         col_q = dq
         dd = ops.dp[:, 1:n]  # d(deflection at the nodes)/d(interior pressures)
@@ -714,7 +768,7 @@ class LayerFlux:
             # + Dt diag(dtau/dh) Dp: the shear traction follows the film of the pressure
             g32 = ops.dt32 * f["tau_h"].astype(np.float32)[None, :]
             dd = dd + g32 @ ops.dp32
-            v = ops.dt @ f["tau_q"]
+            v = f["dt_tau_q"]  # = ops.dt @ f["tau_q"]
             col_q = col_q + wl * v[:-1] + wr * v[1:]
         jac = np.empty((n, n))
         jp = jac[:, : n - 1]
@@ -726,6 +780,12 @@ class LayerFlux:
         jac[:, n - 1] = col_q
         return jac
 
+    def jacobian_operator(self, y: np.ndarray, g_nodes: np.ndarray, g_gauss: np.ndarray,
+                          ops: LayerOperators, speed_ratio: float) -> LayerJacobian:
+        """The exact Jacobian at ``y`` as an operator (:class:`LayerJacobian`): its product
+        with a vector costs O(n^2), the dense matrix is formed only if asked for."""
+        return LayerJacobian(self, self._film(y, g_nodes, g_gauss, ops, speed_ratio), ops)
+
     def d_residual_d_h0(self, y: np.ndarray, g_nodes: np.ndarray, g_gauss: np.ndarray,
                         ops: LayerOperators, speed_ratio: float) -> np.ndarray:
         f = self._film(y, g_nodes, g_gauss, ops, speed_ratio)
@@ -734,3 +794,223 @@ class LayerFlux:
         if ops.dt is not None:
             dd = ops.dt @ (2.0 * f["tau_h"])
         return 2.0 * (wl + wr) + wl * dd[:-1] + wr * dd[1:]
+
+
+# ---------------------------------------------------------------------------- Newton's solves
+class LayerJacobian:
+    """The exact Jacobian of :class:`LayerFlux` at one state, as an operator.
+
+    ``J v = Dd v + wl (Dv)_i + wr (Dv)_{i+1} + (dU/2) Ds v + col_q v_q`` with
+    ``D v = Dp v + Dt (dtau/dh Dp v)`` (every term in double precision, O(n^2): one pass
+    over Dp, one over Dt for two vectors, Ds v from them; :meth:`LayerOperators.stretch_from`);
+    :meth:`dense` is the matrix of
+    :meth:`LayerFlux.jacobian` (also what ``numpy.asarray`` gives, so the bordered
+    systems of the continuation take it as a matrix); :meth:`preconditioner` an
+    approximate solve with it (single precision LU).
+    """
+
+    def __init__(self, flux: LayerFlux, f: dict[str, Any], ops: LayerOperators) -> None:
+        self.flux, self.f, self.ops = flux, f, ops
+        n = flux.n
+        self.shape = (n, n)
+        wl, wr, dq, du = flux._sensitivities(f)
+        self.wl, self.wr, self.half_du = wl, wr, 0.5 * du
+        #: d(shear)/d(film) at the nodes (None without the shear traction)
+        self.tau_h: np.ndarray | None = f.get("tau_h")
+        self.col_q = dq
+        if ops.dt is not None:
+            v = f["dt_tau_q"]  # = ops.dt @ f["tau_q"]
+            self.col_q = dq + wl * v[:-1] + wr * v[1:]
+        self._dense: np.ndarray | None = None
+
+    def dense(self) -> np.ndarray:
+        """The dense Jacobian (:meth:`LayerFlux.jacobian`), formed once."""
+        if self._dense is None:
+            self._dense = self.flux._dense_jacobian(self.f, self.ops)
+        return self._dense
+
+    def __array__(self, dtype: Any = None, copy: Any = None) -> np.ndarray:
+        a = self.dense()
+        return a if dtype is None else a.astype(dtype)
+
+    def matvec(self, v: np.ndarray) -> np.ndarray:
+        """J v, exact in double precision."""
+        flux, ops, n = self.flux, self.ops, self.flux.n
+        full = np.zeros(n + 1)
+        full[1:n] = v[: n - 1]
+        dp_v = ops.dp @ full
+        dv, ds_v = dp_v, None
+        if ops.dt is not None:
+            assert self.tau_h is not None  # the shear operator comes with its derivative
+            if ops.inv_arc is not None:  # dt v and dt (dtau/dh dp v) in one pass over dt
+                dt_v, dt_shear = (ops.dt @ np.column_stack([full, self.tau_h * dp_v])).T
+                ds_v = ops.stretch_from(dt_v, dp_v)
+            else:
+                dt_shear = ops.dt @ (self.tau_h * dp_v)
+            dv = dp_v + dt_shear
+        out = flux.dd_scale * np.diff(full) + self.wl * dv[:-1] + self.wr * dv[1:] \
+            + self.col_q * v[n - 1]
+        if ops.ds is not None:
+            out += self.half_du * (ops.ds @ full if ds_v is None else ds_v)
+        return out
+
+    def preconditioner(self) -> Any:
+        """``b -> J^-1 b`` approximately: this Jacobian formed and LU-factorised in single
+        precision (half the time of the double LU; the products of the Krylov solve are
+        exact, so only its iteration count depends on the rounding). None if that LU is
+        singular."""
+        from scipy.linalg import lapack
+
+        flux, ops, n = self.flux, self.ops, self.flux.n
+        f32 = np.float32
+        a = ops.dp32
+        assert a is not None  # the single-precision copies are made with the operators
+        if ops.dt32 is not None:
+            assert self.tau_h is not None
+            a = a + (ops.dt32 * self.tau_h.astype(f32)) @ ops.dp32
+        m = np.empty((n, n), dtype=f32)
+        mp = m[:, : n - 1]
+        np.multiply(a[:-1], self.wl.astype(f32)[:, None], out=mp)
+        mp += a[1:] * self.wr.astype(f32)[:, None]
+        if ops.ds32 is not None:
+            mp += ops.ds32 * self.half_du.astype(f32)[:, None]
+        mp[flux._dd_rows, flux._dd_cols] += flux._dd_vals.astype(f32)
+        m[:, n - 1] = self.col_q
+        # LAPACK sees the C-ordered m as its transpose (no copy): factorise m^T, solve with
+        # the transpose of its factors
+        lu, piv, info = lapack.sgetrf(m.T, overwrite_a=True)
+        if info != 0:
+            return None
+
+        def solve(b: np.ndarray) -> np.ndarray:
+            return np.asarray(lapack.sgetrs(lu, piv, b.astype(f32), trans=1)[0], dtype=float)
+
+        return solve
+
+
+def fgmres(matvec: Any, precondition: Any, b: np.ndarray, rtol: float,
+           max_iterations: int) -> tuple[np.ndarray | None, int]:
+    """Flexible GMRES (Saad 1993) for ``A x = b`` from x = 0: right preconditioning with
+    the preconditioned vectors kept, so the preconditioner need not be an exact linear
+    map (a single-precision LU is not). Classical Gram-Schmidt, repeated where it
+    cancelled (the new vector lost more than half its norm: "twice is enough"), Givens
+    rotations. Returns (x, iterations) once the residual is at most ``rtol ||b||``, or
+    (None, iterations) if it is not within ``max_iterations``."""
+    beta = float(np.linalg.norm(b))
+    if not math.isfinite(beta):
+        return None, 0
+    if beta == 0.0:
+        return np.zeros_like(b), 0
+    m = max_iterations
+    V = np.empty((m + 1, b.size))
+    Z = np.empty((m, b.size))
+    R = np.zeros((m, m))          # the rotated Hessenberg matrix: upper triangular
+    cs: list[float] = []
+    sn: list[float] = []
+    g = [beta]                    # the rotated right-hand side beta e_1
+    V[0] = b / beta
+    for j in range(m):
+        Z[j] = precondition(V[j])
+        w = matvec(Z[j])
+        basis = V[: j + 1]
+        before = float(np.linalg.norm(w))
+        h = basis @ w
+        w -= h @ basis
+        hn = float(np.linalg.norm(w))
+        if hn < 0.5 * before:     # cancellation: orthogonalise once more
+            h2 = basis @ w
+            w -= h2 @ basis
+            h += h2
+            hn = float(np.linalg.norm(w))
+        col = h.tolist()
+        for i in range(j):        # the rotations so far
+            col[i], col[i + 1] = (cs[i] * col[i] + sn[i] * col[i + 1],
+                                  cs[i] * col[i + 1] - sn[i] * col[i])
+        r = math.hypot(col[j], hn)
+        if not (math.isfinite(r) and r > 0.0):
+            return None, j + 1
+        cs.append(col[j] / r)
+        sn.append(hn / r)
+        col[j] = r
+        R[: j + 1, j] = col
+        g.append(-sn[j] * g[j])
+        g[j] *= cs[j]
+        if abs(g[j + 1]) <= rtol * beta or hn == 0.0:
+            from scipy.linalg import solve_triangular
+
+            y = solve_triangular(R[: j + 1, : j + 1], np.array(g[: j + 1]),
+                                 check_finite=False)
+            x = y @ Z[: j + 1]
+            return (x, j + 1) if np.all(np.isfinite(x)) else (None, j + 1)
+        V[j + 1] = w / hn
+    return None, m
+
+
+def dense_lu_solve(jac: Any, rhs: np.ndarray) -> np.ndarray:
+    """LAPACK LU (double precision) for a dense or densely filled sparse matrix."""
+    import scipy.linalg as sla
+    import scipy.sparse as sp
+
+    a = jac.toarray() if sp.issparse(jac) else np.asarray(jac)
+    return np.asarray(sla.lu_solve(sla.lu_factor(a, check_finite=False), rhs,
+                                   check_finite=False))
+
+
+class LayerLinearSolver:
+    """Newton's linear solves for the layer cover (one per problem: it keeps a
+    preconditioner from one solve to the next).
+
+    Given a :class:`LayerJacobian`, solves ``J x = b`` by :func:`fgmres` with the exact
+    product ``J v`` to ``rtol`` (1e-10: every Newton step is the exact one to that, so
+    Newton's iterates, its quadratic rate and its answer are those of the direct solve),
+    preconditioned by the single-precision LU of a Jacobian met earlier (this Newton
+    iteration's or an earlier one's, of this point or the one before on a branch). The
+    LU is refreshed at the current Jacobian when the last solve needed more than
+    ``refresh_after`` iterations, or when a solve does not converge within
+    ``max_iterations`` (then retried once); if it still does not, the dense Jacobian and
+    a double-precision LU (the reference path). Any other matrix (the bordered systems
+    of pseudo-arclength steps, prescribed load) goes to the dense LU.
+
+    ``stats`` counts the solves, the Krylov iterations, the preconditioners built and
+    the dense solves.
+    """
+
+    rtol = 1e-10
+    max_iterations = 30
+    refresh_after = 6
+
+    def __init__(self) -> None:
+        self._precondition: Any = None
+        self._stale = True
+        self.stats = {"solves": 0, "krylov_iterations": 0, "preconditioners": 0, "dense": 0}
+
+    def _refresh(self, jac: LayerJacobian) -> None:
+        self._precondition = jac.preconditioner()
+        self._stale = self._precondition is None
+        self.stats["preconditioners"] += 1
+
+    def _krylov(self, jac: LayerJacobian, rhs: np.ndarray) -> np.ndarray | None:
+        if self._precondition is None:
+            return None
+        x, its = fgmres(jac.matvec, self._precondition, rhs, self.rtol, self.max_iterations)
+        self.stats["krylov_iterations"] += its
+        self._stale = x is None or its > self.refresh_after
+        return x
+
+    def __call__(self, jac: Any, rhs: np.ndarray) -> np.ndarray:
+        self.stats["solves"] += 1
+        if not isinstance(jac, LayerJacobian):
+            self.stats["dense"] += 1
+            return dense_lu_solve(jac, rhs)
+        fresh = self._stale
+        if fresh:
+            self._refresh(jac)
+        x = self._krylov(jac, rhs)
+        if x is None and not fresh:  # an old preconditioner: once more with this Jacobian's
+            self._refresh(jac)
+            x = self._krylov(jac, rhs)
+        if x is None:
+            self._stale = True
+            self.stats["dense"] += 1
+            x = dense_lu_solve(jac.dense(), rhs)
+        return x

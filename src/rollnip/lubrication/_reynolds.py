@@ -28,7 +28,11 @@ every cell), exact up to quadrature for rigid rolls and second order with a
 deformable cover. The dashpot ODE uses the exact exponential update for d linear
 over a cell, so the limits De -> 0 and De -> inf hold at the discrete level.
 The Jacobian is exact and sparse. Newton's step is halved while the film would not
-stay positive at every node and Gauss point.
+stay positive at every node and Gauss point. Newton's linear solves: the local covers'
+Jacobian as a band (:mod:`._banded`), the layer's by FGMRES with its exact product
+(:class:`._layer.LayerLinearSolver`); :func:`reference_paths` builds problems on the
+straightforward ones (SuperLU; the layer's dense Jacobian and LU every iteration), which
+the tests compare with the fast ones.
 
 Range (refused before any work, one-line :class:`InputError`; :func:`check_model_range`):
 
@@ -49,7 +53,10 @@ Range (refused before any work, one-line :class:`InputError`; :func:`check_model
 
 from __future__ import annotations
 
+import functools
 import math
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
@@ -69,6 +76,26 @@ GapShape = Literal["circle", "parabola"]
 
 _GAUSS_XI = np.array([0.5 - math.sqrt(15.0) / 10.0, 0.5, 0.5 + math.sqrt(15.0) / 10.0])
 _GAUSS_W = np.array([5.0, 8.0, 5.0]) / 18.0
+
+#: build problems on the reference paths (:func:`reference_paths`)
+_REFERENCE = False
+
+
+@contextmanager
+def reference_paths(on: bool = True) -> Iterator[None]:
+    """Within the block, new :class:`LubricationProblem` objects take the readable
+    reference paths instead of the fast ones: the sparse Jacobian assembled from its
+    triplets and a sparse LU every Newton iteration (SuperLU through
+    :func:`rollnip.numerics.default_linear_solver`); for the ``layer`` cover the dense
+    Jacobian and a dense LU every iteration (instead of Krylov solves with the exact
+    product, :class:`rollnip.lubrication._layer.LayerLinearSolver`). The tests compare
+    the two, the benchmarks time them."""
+    global _REFERENCE
+    before, _REFERENCE = _REFERENCE, on
+    try:
+        yield
+    finally:
+        _REFERENCE = before
 
 
 #: grading c of the grid (x = c sinh(beta s)) unless the nip is narrower than it can resolve
@@ -141,19 +168,28 @@ class LubricationOptions:
         to H0/R = 1e-12."""
         if self.grading is not None:
             return self.grading
-        if half_width is None or not half_width > 0.0:
-            return DEFAULT_GRADING
-        h0 = 0.5 * 0.5 * (1.0 + 1.0 / radius_ratio) * half_width**2  # film 2 H0 = c w^2
+        return _automatic_grading(float(extent), half_width, float(radius_ratio),
+                                  self.n_cells, self.gap_shape)
 
-        def error(c: float) -> float:
-            x = graded_nodes(extent, self.n_cells, c)
-            return abs(_quadrature_ratio(x, h0, radius_ratio, self.gap_shape, 1)
-                       / _quadrature_ratio(x, h0, radius_ratio, self.gap_shape, 2) - 1.0)
 
-        if half_width >= DEFAULT_GRADING or error(DEFAULT_GRADING) <= _KEEP_DEFAULT_TOL:
-            return DEFAULT_GRADING
-        candidates = np.geomspace(half_width / 30.0, DEFAULT_GRADING, 25)
-        return float(min(candidates, key=error))
+@functools.lru_cache(maxsize=256)
+def _automatic_grading(extent: float, half_width: float | None, radius_ratio: float,
+                       n_cells: int, gap_shape: GapShape) -> float:
+    """:meth:`LubricationOptions.grading_for` without a user's grading (kept: a branch
+    checks every one of its points on the grid graded for its narrowest nip)."""
+    if half_width is None or not half_width > 0.0:
+        return DEFAULT_GRADING
+    h0 = 0.5 * 0.5 * (1.0 + 1.0 / radius_ratio) * half_width**2  # film 2 H0 = c w^2
+
+    def error(c: float) -> float:
+        x = graded_nodes(extent, n_cells, c)
+        return abs(_quadrature_ratio(x, h0, radius_ratio, gap_shape, 1)
+                   / _quadrature_ratio(x, h0, radius_ratio, gap_shape, 2) - 1.0)
+
+    if half_width >= DEFAULT_GRADING or error(DEFAULT_GRADING) <= _KEEP_DEFAULT_TOL:
+        return DEFAULT_GRADING
+    candidates = np.geomspace(half_width / 30.0, DEFAULT_GRADING, 25)
+    return float(min(candidates, key=error))
 
 
 def graded_nodes(extent: float, n_cells: int, grading: float) -> np.ndarray:
@@ -533,8 +569,25 @@ class LubricationProblem:
                 raise InputError("circumference", f"the ring ({self.options.circumference:g} R) "
                                                   f"must be longer than the domain "
                                                   f"({2 * extent:g} R)")
-        #: linear solver of Newton and continuation: the layer's Jacobian is dense
-        self.linear_solver = default_linear_solver if cover != "layer" else dense_linear_solver
+        #: the readable reference paths instead of the fast ones (:func:`reference_paths`)
+        self.reference = _REFERENCE
+        #: linear solver of Newton and continuation: for the local covers their Jacobian
+        #: as a band (:class:`rollnip.lubrication._banded.BandedSolver`), for the layer
+        #: Krylov solves with the exact product
+        #: (:class:`rollnip.lubrication._layer.LayerLinearSolver`); on the reference paths
+        #: SuperLU, and the layer's dense LU
+        self.linear_solver: Any = default_linear_solver
+        if cover == "layer":
+            from ._layer import LayerLinearSolver
+
+            self.linear_solver = dense_linear_solver if self.reference else LayerLinearSolver()
+        elif not self.reference:
+            from ._banded import BandedSolver
+
+            self.linear_solver = BandedSolver(n, self.nz)
+        self._gap_memo: tuple[tuple[float, float], tuple[np.ndarray, np.ndarray]] | None = None
+        self._film_memo: tuple[Any, tuple[np.ndarray, np.ndarray, np.ndarray], Any] | None = None
+        self._patterns: dict[tuple[float, ...], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self.L2 = sp.csr_matrix(
             (np.concatenate([2 / (hm * (hm + hp)), -2 / (hm * hp), 2 / (hp * (hm + hp))]),
              (np.tile(i, 3), np.concatenate([i - 1, i, i + 1]))), shape=(n + 1, n + 1))
@@ -583,9 +636,17 @@ class LubricationProblem:
         return hit[0]
 
     def _gaps(self, params: NipParameters) -> tuple[np.ndarray, np.ndarray]:
-        shape = self.options.gap_shape
-        return (rigid_gap(self.x, params.h0, params.radius_ratio, shape),
-                rigid_gap(self.xg, params.h0, params.radius_ratio, shape))
+        """The undeformed gap at the nodes and at the Gauss points (the last one asked
+        for is kept: read-only arrays)."""
+        key = (params.h0, params.radius_ratio)
+        if self._gap_memo is None or self._gap_memo[0] != key:
+            shape = self.options.gap_shape
+            gaps = (rigid_gap(self.x, params.h0, params.radius_ratio, shape),
+                    rigid_gap(self.xg, params.h0, params.radius_ratio, shape))
+            for g in gaps:
+                g.setflags(write=False)
+            self._gap_memo = (key, gaps)
+        return self._gap_memo[1]
 
     def _cached(self, params: NipParameters) -> tuple[Any, ...]:
         """The cover operators and the constant parts of the Jacobian, per cover groups."""
@@ -621,7 +682,7 @@ class LubricationProblem:
         dd_dy = sp.csr_matrix(dp @ self.P + (dz @ self.Z if self.nz else 0))
         left, right = dd_dy[:-1].tocoo(), dd_dy[1:].tocoo()
         const = (self.Dd @ self.P).tocoo()
-        bottom = sp.csr_matrix(gz @ self.Z + gd @ dd_dy) if self.nz else None
+        bottom = sp.csr_matrix(gz @ self.Z + gd @ dd_dy).tocoo() if self.nz else None
         hit = (dp, dz, gz, gd, dd_dy, left, right, const, bottom)
         self._cache[key] = hit
         return hit
@@ -635,31 +696,52 @@ class LubricationProblem:
 
     def deflection(self, y: np.ndarray, params: NipParameters,
                    ops: tuple[Any, Any, Any, Any] | None = None) -> np.ndarray:
+        """d = Dp p + Dz z at the nodes (rigid: 0; spring, sls: Es p + ratio z from the
+        groups)."""
+        if self.cover == "rigid":
+            return np.zeros(self.n + 1)
         dp, dz, _, _ = ops or self.cover_operators(params)
         if self._layer is not None:
             return np.asarray(self._layer.deflection(y, self._gaps(params)[0], dp,
                                                      params.speed_ratio))
         p, _, z = self.split(y)
+        if self.cover == "spring":  # Dp = Es I (and Dz = ratio I for sls)
+            return params.es * p
+        if self.cover == "sls":
+            return params.es * p + params.ratio * z
         return np.asarray(dp @ p + (dz @ z if self.nz else 0.0))
 
     def film(self, y: np.ndarray, params: NipParameters,
              ops: tuple[Any, Any, Any, Any] | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Film thickness at the nodes and at the Gauss points (cell, point)."""
-        d = self.deflection(y, params, ops)
-        shape = self.options.gap_shape
-        h_nodes = rigid_gap(self.x, params.h0, params.radius_ratio, shape) + d
-        dg = d[:-1, None] * (1.0 - _GAUSS_XI) + d[1:, None] * _GAUSS_XI
-        h_gauss = rigid_gap(self.xg, params.h0, params.radius_ratio, shape) + dg
+        _, h_nodes, h_gauss = self._deflected_film(y, params, ops)
         return h_nodes, h_gauss
+
+    def _deflected_film(self, y: np.ndarray, params: NipParameters,
+                        ops: tuple[Any, Any, Any, Any] | None = None
+                        ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(deflection, film at the nodes, film at the Gauss points), kept for the last
+        state asked (Newton asks for the admissibility, the residual and the Jacobian at
+        the same point)."""
+        ops = ops or self.cover_operators(params)
+        key = (y.tobytes(), params, id(ops[0]))
+        if self._film_memo is not None and self._film_memo[0] == key:
+            return self._film_memo[1]
+        d = self.deflection(y, params, ops)
+        g_nodes, g_gauss = self._gaps(params)
+        dg = d[:-1, None] * (1.0 - _GAUSS_XI) + d[1:, None] * _GAUSS_XI
+        out = (d, g_nodes + d, g_gauss + dg)
+        self._film_memo = (key, out, ops)  # (holding ops: its id is not reused while kept)
+        return out
 
     def admissible(self, params: NipParameters) -> Any:
         ops = self.cover_operators(params)
+        if self._layer is not None:
+            layer, gaps = self._layer, self._gaps(params)
+            return lambda y: layer.admissible(y, *gaps, ops[0], params.speed_ratio)
 
         def ok(y: np.ndarray) -> bool:
             h_nodes, h_gauss = self.film(y, params, ops)
-            if self._layer is not None and not self._layer.pressure_film_positive(
-                    y, self._gaps(params)[0], ops[0]):
-                return False
             return bool(np.all(h_nodes > 0.0) and np.all(h_gauss > 0.0))
 
         return ok
@@ -671,7 +753,7 @@ class LubricationProblem:
                                         params.speed_ratio)
         ops = self.cover_operators(params)
         p, q, z = self.split(y)
-        _, hg = self.film(y, params, ops)
+        d, _, hg = self._deflected_film(y, params, ops)
         u = 0.5 * (1.0 + params.speed_ratio)
         with np.errstate(divide="ignore", invalid="ignore"):
             inv = 1.0 / hg
@@ -680,7 +762,6 @@ class LubricationProblem:
         if not self.nz:
             return np.asarray(flux)
         _, dz, gz, gd = ops
-        d = self.deflection(y, params, ops)
         return np.concatenate([flux, gz @ z + gd @ d])
 
     def _film_sensitivities(self, y: np.ndarray, params: NipParameters,
@@ -699,21 +780,71 @@ class LubricationProblem:
         if self._layer is not None:
             return self._layer.jacobian(y, *self._gaps(params), self.layer_operators(params),
                                         params.speed_ratio)
-        *ops, _, left, right, const, bottom = self._cached(params)
-        dq, dfdh = self._film_sensitivities(y, params, tuple(ops))
+        cached = self._cached(params)
+        dq, dfdh = self._film_sensitivities(y, params, cached[:4])
         wl = (dfdh * (1.0 - _GAUSS_XI)).sum(axis=1)
         wr = (dfdh * _GAUSS_XI).sum(axis=1)
+        shape = (self.size, self.size)
+        if self.reference:
+            return sp.csc_matrix(self._jacobian_triplets(cached, dq, wl, wr), shape=shape)
+        # fast path: the same triplets summed into the CSC structure found once
+        data, *_ = self._jacobian_triplets(cached, dq, wl, wr, values_only=True)
+        inverse, indices, indptr = self._jacobian_pattern(params, cached)
+        return sp.csc_matrix((np.bincount(inverse, weights=data, minlength=indices.size),
+                              indices, indptr), shape=shape)
+
+    def _jacobian_triplets(self, cached: tuple[Any, ...], dq: np.ndarray, wl: np.ndarray,
+                           wr: np.ndarray, values_only: bool = False
+                           ) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray] | None]:
+        """(values, (rows, columns)) of the Jacobian of a local cover: the constant pressure
+        differences, the film's dependence on the deflection at the two ends of each cell
+        (the cover operators' rows scaled by wl and wr), the q column and the cover's own
+        rows (duplicates are summed)."""
+        *_, left, right, const, bottom = cached
         n = self.n
-        rows = np.concatenate([const.row, left.row, right.row, np.arange(n)])
-        cols = np.concatenate([const.col, left.col, right.col, np.full(n, n - 1)])
-        data = np.concatenate([const.data, wl[left.row] * left.data, wr[right.row] * right.data,
-                               dq])
+        data = [const.data, wl[left.row] * left.data, wr[right.row] * right.data, dq]
         if bottom is not None:
-            b = bottom.tocoo()
-            rows = np.concatenate([rows, n + b.row])
-            cols = np.concatenate([cols, b.col])
-            data = np.concatenate([data, b.data])
-        return sp.csc_matrix((data, (rows, cols)), shape=(self.size, self.size))
+            data.append(bottom.data)
+        if values_only:
+            return np.concatenate(data), None
+        rows = [const.row, left.row, right.row, np.arange(n)]
+        cols = [const.col, left.col, right.col, np.full(n, n - 1)]
+        if bottom is not None:
+            rows.append(n + bottom.row)
+            cols.append(bottom.col)
+        return np.concatenate(data), (np.concatenate(rows), np.concatenate(cols))
+
+    def _jacobian_pattern(self, params: NipParameters, cached: tuple[Any, ...]
+                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The CSC structure of the local cover's Jacobian (indices, indptr) and, for each
+        triplet of :meth:`_jacobian_triplets`, its entry in it (built once per groups)."""
+        key = (params.es, params.ratio, params.de, params.thickness)
+        hit = self._patterns.get(key)
+        if hit is None:
+            if len(self._patterns) > 64:
+                self._patterns.clear()
+            n = self.n
+            _, where = self._jacobian_triplets(cached, np.zeros(n), np.zeros(n), np.zeros(n))
+            assert where is not None
+            rows, cols = where
+            entries, inverse = np.unique(cols.astype(np.int64) * self.size + rows,
+                                         return_inverse=True)
+            indices = (entries % self.size).astype(np.int32)
+            indptr = np.searchsorted(entries // self.size, np.arange(self.size + 1)
+                                     ).astype(np.int32)
+            hit = self._patterns[key] = (inverse.ravel(), indices, indptr)
+        return hit
+
+    def newton_jacobian(self, y: np.ndarray, params: NipParameters) -> Any:
+        """The Jacobian as Newton and the continuation take it with
+        :attr:`linear_solver`: the ``layer`` cover's as an operator
+        (:class:`rollnip.lubrication._layer.LayerJacobian`: exact products, the dense
+        matrix only where asked for), else :meth:`jacobian`."""
+        if self._layer is not None and not self.reference:
+            return self._layer.jacobian_operator(y, *self._gaps(params),
+                                                 self.layer_operators(params),
+                                                 params.speed_ratio)
+        return self.jacobian(y, params)
 
     def d_residual_d_h0(self, y: np.ndarray, params: NipParameters) -> np.ndarray:
         if self._layer is not None:
@@ -876,19 +1007,18 @@ def check_result_is_physical(res: LubricationResult) -> None:
 def solve_state(problem: LubricationProblem, params: NipParameters, y0: np.ndarray
                 ) -> NewtonResult:
     """Newton on the problem at fixed groups from ``y0``."""
-    return newton(lambda y: problem.residual(y, params), lambda y: problem.jacobian(y, params),
-                  y0, problem.options.newton, admissible=problem.admissible(params),
-                  linear_solver=problem.linear_solver)
+    return newton(lambda y: problem.residual(y, params),
+                  lambda y: problem.newton_jacobian(y, params), y0, problem.options.newton,
+                  admissible=problem.admissible(params), linear_solver=problem.linear_solver)
 
 
 def dense_linear_solver(jac: Any, rhs: np.ndarray) -> np.ndarray:
     """LAPACK LU for a dense (or densely filled sparse) matrix: the layer cover's
-    Jacobian, and the bordered systems continuation builds from it."""
-    import scipy.linalg as sla
+    Jacobian on the reference path, and the bordered systems continuation builds from
+    it."""
+    from ._layer import dense_lu_solve
 
-    a = jac.toarray() if sp.issparse(jac) else np.asarray(jac)
-    return np.asarray(sla.lu_solve(sla.lu_factor(a, check_finite=False), rhs,
-                                   check_finite=False))
+    return dense_lu_solve(jac, rhs)
 
 
 def solve_direct(params: NipParameters, cover: str, options: LubricationOptions | None = None,

@@ -158,8 +158,16 @@ def trace_lubrication(
     to_value = (lambda lam: float(np.exp(lam))) if use_log else float
     from_value = (lambda v: float(np.log(v))) if use_log else float
 
+    memo: dict[float, NipParameters] = {}
+
     def at(lam: float) -> NipParameters:
-        return params.replace(**{parameter: to_value(lam)})
+        """The groups at lam (kept: the continuation asks for the same lam many times)."""
+        hit = memo.get(lam)
+        if hit is None:
+            if len(memo) > 64:
+                memo.clear()
+            hit = memo[lam] = params.replace(**{parameter: to_value(lam)})
+        return hit
 
     def F_lam(y: np.ndarray, lam: float) -> np.ndarray:
         dF = problem.d_residual_d(parameter, y, at(lam))
@@ -183,7 +191,7 @@ def trace_lubrication(
     with progress.stage(parameter, to_value):
         cres = continuation(
             lambda y, lam: problem.residual(y, at(lam)),
-            lambda y, lam: problem.jacobian(y, at(lam)),
+            lambda y, lam: problem.newton_jacobian(y, at(lam)),
             F_lam, y0, from_value(v0), [from_value(v) for v in values],
             _continuation_options(fixed, continuation_options, rescale_state=parameter == "h0"),
             admissible=admissible, on_point=on_point, linear_solver=problem.linear_solver,
