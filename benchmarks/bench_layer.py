@@ -51,7 +51,7 @@ RIGID_VALUES = np.linspace(4e-3, 1e-4, 33)
 BASE = NipParameters(h0=4e-3, es=1e-4, ratio=0.3, de=1e-2, thickness=0.05, extent=0.25)
 PLAIN = LubricationOptions(geometry="flat", shear_traction=False, surface_stretch=False)
 REPEATS = 7
-#: targets of issue 11 (ms per point)
+#: speed targets (ms per point)
 TARGETS = {"layer": 20.0, "rigid": 3.0, "spring": 3.0, "sls": 3.0}
 
 

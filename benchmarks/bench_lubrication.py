@@ -1,6 +1,6 @@
 """Benchmark: a 33-point H0 sweep of the sls lubrication model, against a baseline.
 
-Case (issue 2): H0/R from +4e-3 to -4e-3 in 33 points, sls cover, Es = 1e-4, ratio 0.3,
+Case: H0/R from +4e-3 to -4e-3 in 33 points, sls cover, Es = 1e-4, ratio 0.3,
 De = 1e-2, extent 0.25, default grid (400 cells).
 
 * rollnip: continuation with the exact sparse Jacobian (filled into its structure found

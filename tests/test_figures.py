@@ -62,7 +62,7 @@ def test_fig9_pressure_peak_falls_as_de_falls_from_1_to_1e_2(figures: Path):
     # The paper's 2D model: the peak falls and moves upstream as De falls. The sls
     # lubrication stand-in holds the fall of the peak from De = 1 to 1e-2 only; at 1e-3
     # its peak is 0.7% higher than at 1e-2, and its position is not monotone in De
-    # (noted in the closing note of issue 2; the 2D model is what Fig. 9 is about).
+    # (the 2D model is what Fig. 9 is about).
     d = read(figures / "fig9.csv")
     heights = [d[f"p_de_{de:g}"].max() for de in (1e-2, 1e-1, 1.0)]
     assert np.all(np.diff(heights) > 0)

@@ -396,15 +396,18 @@ class FemModel(_Described):
     _modes_covers = ("viscoelastic",)
 
 
+    #: numerics options and their allowed values (docs/ehl.md: "Cover ends")
+    _numerics = {"mesh": FEM_MESHES, "cover_ends": ("clamped", "free")}
+
     def check_numerics(self, numerics: dict[str, Any]) -> dict[str, Any]:
         for key, value in numerics.items():
-            if key != "mesh":
+            if key not in self._numerics:
                 raise InputError(f"numerics.{key}", "not an option of the 2D model; known: "
-                                                    "mesh")
+                                                    f"{', '.join(self._numerics)}")
             _numeric_option(key, value, str)
-            if value not in FEM_MESHES:
-                raise InputError("numerics.mesh", f"one of {', '.join(FEM_MESHES)}, "
-                                                  f"got {value!r}")
+            if value not in self._numerics[key]:
+                raise InputError(f"numerics.{key}", f"one of {', '.join(self._numerics[key])}"
+                                                    f", got {value!r}")
         return numerics
 
     def check(self, case: Case) -> None:
@@ -441,7 +444,8 @@ class FemModel(_Described):
     def _kwargs(self, case: Case) -> dict[str, Any]:
         p = case.params
         out = {"cover": case.cover, "extent": p.extent, "re": p.re,
-               "speed_ratio": p.speed_ratio, "mesh": self._mesh(case), "modes": case.modes}
+               "speed_ratio": p.speed_ratio, "mesh": self._mesh(case), "modes": case.modes,
+               "cover_ends": str(case.numerics.get("cover_ends", "clamped"))}
         if case.law is not None:
             out["law"] = case.law
         return out
@@ -476,8 +480,8 @@ class FemModel(_Described):
             solved["ratio"] = nip.material.ratio
             if case.cover == "viscoelastic":
                 solved["de"] = nip.material.times[0]
-        extras = {k: s[k] for k in ("nip_width", "mesh", "n_unknowns", "q_star_spread",
-                                    "surface_flux", "max_strain", "law")}
+        extras = {k: s[k] for k in ("nip_width", "mesh", "cover_ends", "n_unknowns",
+                                    "q_star_spread", "surface_flux", "max_strain", "law")}
         return Result(case=_groups_of(case, **solved), q_star=nip.q_star, load=nip.load,
                       p_max=nip.p_max, x_p_max=nip.x_p_max, h_min=nip.h_min,
                       x_h_min=nip.x_h_min, converged=nip.converged,

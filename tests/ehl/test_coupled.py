@@ -436,3 +436,17 @@ def test_the_cover_mesh_can_be_graded_towards_the_surface():
     with pytest.raises(InputError) as info:
         nip_mesh_spec("coarse", radial_ratio=0.0)
     assert info.value.parameter == "radial_ratio"
+
+
+def test_a_case_chooses_free_cover_ends_and_its_result_says_so():
+    import rollnip
+
+    case = rollnip.Case(model="fem", cover="elastic", h0=2e-3, es=ES, ratio=0.3,
+                        numerics={"mesh": "coarse", "cover_ends": "free"})
+    free = rollnip.solve(case)
+    clamped = rollnip.solve(case.replace(numerics={"mesh": "coarse"}))
+    assert free.extras["cover_ends"] == "free" and clamped.extras["cover_ends"] == "clamped"
+    assert 1e-5 < free.q_star / clamped.q_star - 1 < 2e-3  # docs/ehl.md, "Cover ends"
+    with pytest.raises(InputError) as info:
+        rollnip.Case(model="fem", numerics={"cover_ends": "sliding"})
+    assert info.value.parameter == "numerics.cover_ends"

@@ -164,6 +164,8 @@ class NipResult:
     state: np.ndarray | None = field(default=None, repr=False)
     problem: CoupledNipProblem | None = field(default=None, repr=False)
     law: CoverLaw | None = field(default=None, repr=False)
+    #: the cover sector's end faces: "clamped" or "free"
+    cover_ends: str = "clamped"
 
     @property
     def film_min(self) -> float:
@@ -185,7 +187,7 @@ class NipResult:
             "law": {"name": "christensen"} if self.law is None else self.law.describe(),
             "thickness": self.thickness, "extent": self.extent, "re": self.re,
             "speed_ratio": self.speed_ratio, "mesh": list(self.mesh),
-            "n_unknowns": self.n_unknowns,
+            "cover_ends": self.cover_ends, "n_unknowns": self.n_unknowns,
             "q_star_spread": float(np.ptp(self.q_star_sections) / abs(self.q_star)),
             "surface_flux": self.surface_flux, "max_strain": self.max_strain,
         }
@@ -326,7 +328,8 @@ def _result(problem: CoupledNipProblem, y: np.ndarray, at: At, res: NewtonResult
         newton_iterations=res.iterations, newton=res, x=x_w, pressure=p_w, film=film,
         surface=b, surface_normal_displacement=cover_result.surface_normal_displacement,
         traction=problem.interface_traction(y, at), n_unknowns=problem.n,
-        timings=dict(timings), state=y.copy(), problem=problem, law=at.law)
+        timings=dict(timings), state=y.copy(), problem=problem, law=at.law,
+        cover_ends=problem.cover.ends)
 
 
 def _problem(cover: CoverKind, es: float, ratio: float, de: float | None, thickness: float,
@@ -531,13 +534,14 @@ def resume_nip(state: np.ndarray, h0: float, es: float, ratio: float = 0.0,
                cover: CoverKind | None = None, extent: float = 0.3, re: float = 0.0,
                speed_ratio: float = 1.0, mesh: str | tuple[int, int, int] | NipMesh = "default",
                nip_length: float | None = None, modes: PronySeries | None = None,
-               law: CoverLaw | PronySeries | None = None) -> NipResult | None:
+               law: CoverLaw | PronySeries | None = None,
+               cover_ends: str = "clamped") -> NipResult | None:
     """Newton at H0/R = ``h0`` from a stored state vector of the same problem (a study
     resuming a branch; parameters as :func:`solve_nip`); None if the state does not fit
     the problem or Newton fails."""
     kind = _cover_kind(cover, de, modes, law)
     problem = _problem(kind, es, ratio, de, thickness, extent, re, speed_ratio, mesh,
-                       nip_length, modes, law)
+                       nip_length, modes, law, cover_ends)
     if np.asarray(state).shape != (problem.n,):
         return None
     res = newton_at(problem, h0, np.asarray(state, dtype=float))

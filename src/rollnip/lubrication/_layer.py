@@ -481,8 +481,12 @@ def creep_operator(x: np.ndarray, material: LayerMaterial, memory: str = "relaxe
     the histories of that approach, h_k = e_0 (I/tail - A)^-1 c (A, c of the ODE
     h' = A h + c e), so the limits De -> 0 (modulus beta0) and De -> inf (modulus
     G_inst) hold on every grid; ``periodic``: a ring of ``circumference``, the histories
-    carried round the unloaded rest of the ring (its exact exponential, tails included)
-    back to x_0 (the ring's steady state; -> relaxed as the ring grows)."""
+    carried round the unloaded rest of the ring (its exact exponential) back to x_0 (the
+    ring's steady state; -> relaxed as the ring grows). On the free arc the field is the
+    two tails, the exit tail's amplitude shifted so that the field integrates to zero round
+    the whole ring, as the incompressible ring's does (without it the integral came back
+    as a history as De -> inf: 1.7e-3 in q* at L/R = 0.3 on the default domain); so
+    De -> inf gives periodic = relaxed = the elastic limit on every domain."""
     n = x.size
     g = material.instantaneous
     if material.elastic:
@@ -526,9 +530,22 @@ def creep_operator(x: np.ndarray, material: LayerMaterial, memory: str = "relaxe
     phi, w_exit = exit_map[:K, :K], exit_map[:K, K]
     block[:K, :K], block[K, K] = A - np.identity(K) / tail, 0.0
     w_entry = expm(free * block)[:K, K]
+    # the integral of the field in the domain (e linear per cell) and of the two tails;
+    # minus it, added to the exit tail (the rubber leaving the nip carries it round the
+    # ring; at short memory it is gone before x_0, so De -> 0 stays relaxed), makes the
+    # field integrate to zero round the ring
+    dx = np.diff(x)
+    total = np.zeros(n)
+    total[:-1] += 0.5 * dx
+    total[1:] += 0.5 * dx
+    tail_integral = tail * (1.0 - math.exp(-free / tail))
+    total[0] += tail_integral
+    total[-1] += tail_integral
+    w_balance = w_exit / tail_integral
     creep, h_end = march(eye, np.zeros((K, n)))
     S, T = march(np.zeros((n, K)), np.identity(K))   # the march is affine in h(x_0)
-    rhs = phi @ h_end + w_exit[:, None] * eye[-1][None, :] + w_entry[:, None] * eye[0][None, :]
+    rhs = (phi @ h_end + w_exit[:, None] * eye[-1][None, :] + w_entry[:, None] * eye[0][None, :]
+           - w_balance[:, None] * total[None, :])
     h0 = np.linalg.solve(np.identity(K) - phi @ T, rhs)
     return creep + S @ h0
 
