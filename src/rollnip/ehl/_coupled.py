@@ -267,8 +267,12 @@ class CoupledNipProblem:
         #: with identity rows; within a station the liquid, the cover, the multipliers)
         parts = {"liquid": liquid.dofmap, "cover": self.cover.dofmap}
         if self.flux is not None:
+            # an edge's multiplier just before the edge's first node column (the stack adds
+            # 0.5): the least fill of the placements measured (nnz of L + U at the base
+            # case, default mesh: 2,099,332 against 2,096,729 without the multipliers and
+            # 2,126,501 after the middle column)
             parts["interface"] = DofMap.build({"flux": np.arange(self.n_edges)},
-                                              2.0 * np.arange(self.n_edges) + 1.0)
+                                              2.0 * np.arange(self.n_edges) - 0.6)
         self.dofmap = DofMap.stack(parts, tie_break=0.25)
 
         # interface index maps
