@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 import scipy.sparse as sp
@@ -9,6 +11,7 @@ import scipy.sparse as sp
 from rollnip import (
     ContinuationOptions,
     ConvergenceError,
+    NewtonOptions,
     NipParameters,
     continuation,
     solve_for_load,
@@ -112,3 +115,74 @@ def test_a_load_the_cover_cannot_take_is_reported_with_the_last_converged_load()
     with pytest.raises(ConvergenceError, match="load: .*cannot take this load") as info:
         solve_for_load(base, "sls", 1e4)
     assert info.value.last_converged is not None and info.value.last_converged > 67
+
+
+# ---------------------------------------------------------------- factorisation reuse
+def _bratu(n: int = 120):
+    """-u'' = lam exp(u), u(0) = u(1) = 0 (fold at lam = 3.5138): sparse, counted J."""
+    h = 1.0 / (n + 1)
+    lap = sp.diags([-1.0, 2.0, -1.0], [-1, 0, 1], shape=(n, n), format="csr") / h**2
+    calls = {"J": 0}
+    F = lambda y, lam: lap @ y - lam * np.exp(y)  # noqa: E731
+    F_lam = lambda y, lam: -np.exp(y)  # noqa: E731
+
+    def J(y, lam):
+        calls["J"] += 1
+        return sp.csr_matrix(lap - sp.diags(lam * np.exp(y)))
+    return F, J, F_lam, np.zeros(n), calls
+
+
+def _chord(**kw):
+    return ContinuationOptions(newton=NewtonOptions(chord=True, **kw))
+
+
+def test_chord_correctors_land_on_the_same_points_with_fewer_jacobians():
+    from rollnip.numerics.linear import LinearSolver
+
+    targets = [0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.3, 3.5]
+    runs = {}
+    for chord in (False, True):
+        F, J, F_lam, y0, calls = _bratu()
+        opts = _chord() if chord else ContinuationOptions()
+        res = continuation(F, J, F_lam, y0, 0.0, targets, opts, y_scale=1.0,
+                           linear_solver=LinearSolver("superlu"))
+        assert res.completed, res.message
+        assert [p.lam for p in res.points] == targets
+        for p in res.points:
+            assert np.linalg.norm(F(p.y, p.lam)) < 1e-8
+        runs[chord] = (res, calls["J"])
+    (full, n_full), (chord, n_chord) = runs[False], runs[True]
+    assert n_chord < n_full
+    for a, b in zip(full.points, chord.points, strict=True):
+        np.testing.assert_allclose(b.y, a.y, rtol=1e-10, atol=1e-12)
+    assert sum(p.newton.chord_steps for p in chord.points) > 0
+    assert all(p.newton.chord_steps == 0 for p in full.points)
+
+
+def test_the_tangent_factorisation_serves_the_first_corrector():
+    F, J, F_lam, y0, calls = _bratu()
+    seen = []
+    opts = replace(_chord(), initial_step=0.1)
+    res = continuation(F, J, F_lam, y0, 0.0, [0.05, 1.0], opts, y_scale=1.0,
+                       on_point=lambda p: seen.append(calls["J"]))
+    assert res.completed
+    first = res.points[0].newton
+    # one natural step: J evaluated once, for the tangent, and the corrector converged
+    # on chord steps with its factorisation
+    assert first.factorizations == 0 and first.chord_steps > 0 and seen[0] == 1
+    F2, J2, F_lam2, _, _ = _bratu()
+    ref = continuation(F2, J2, F_lam2, y0, 0.0, [0.05, 1.0], replace(opts, newton=NewtonOptions()),
+                       y_scale=1.0)
+    for a, b in zip(ref.points, res.points, strict=True):
+        np.testing.assert_allclose(b.y, a.y, rtol=1e-10, atol=1e-12)
+
+
+def test_chord_continuation_passes_both_folds_of_an_s_curve():
+    F, J, F_lam = _cubic()
+    targets = [-3.0, 0.0, 0.3, 2.0, 6.0]
+    full = continuation(F, J, F_lam, np.array([-2.0]), -6.0, targets)
+    res = continuation(F, J, F_lam, np.array([-2.0]), -6.0, targets, _chord(chord_rate=0.1))
+    assert res.completed, res.message
+    assert len(res.folds) == 2
+    for a, b in zip(full.points, res.points, strict=True):
+        assert b.y[0] == pytest.approx(a.y[0], abs=1e-10)

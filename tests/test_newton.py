@@ -7,6 +7,7 @@ import pytest
 import scipy.sparse as sp
 
 from rollnip import InputError, NewtonOptions, convergence_orders, newton
+from rollnip.numerics import default_linear_solver
 
 
 def F(x):
@@ -74,3 +75,134 @@ def test_newton_options_are_validated():
         NewtonOptions(max_iterations=0)
     with pytest.raises(InputError, match="atol"):
         NewtonOptions(atol=-1.0)
+
+
+# ---------------------------------------------------------------- chord (modified Newton)
+def _bratu(n: int = 200, lam: float = 3.0):
+    """-u'' = lam exp(u) on (0, 1), u(0) = u(1) = 0, finite differences: a sparse system."""
+    h = 1.0 / (n + 1)
+    lap = sp.diags([-1.0, 2.0, -1.0], [-1, 0, 1], shape=(n, n), format="csr") / h**2
+
+    def F(u):
+        return lap @ u - lam * np.exp(u)
+
+    def J(u):
+        return sp.csr_matrix(lap - sp.diags(lam * np.exp(u)))
+    return F, J, np.zeros(n)
+
+
+def test_full_newton_is_unchanged_and_quadratic_with_one_factorisation_per_step():
+    F_, J_, u0 = _bratu()
+    res = newton(F_, J_, u0)
+    assert res.converged and res.chord_steps == 0
+    assert res.factorizations == res.iterations
+    assert convergence_orders(res.residual_norms).max() > 1.9
+    # chord steps never kept (rate too strict): the same iterates as full Newton
+    strict = newton(F_, J_, u0, NewtonOptions(chord=True, chord_rate=1e-300))
+    assert strict.chord_steps == 0 and strict.factorizations == strict.iterations
+    np.testing.assert_allclose(strict.residual_norms, res.residual_norms, rtol=1e-6, atol=1e-12)
+    np.testing.assert_allclose(strict.x, res.x, rtol=1e-12)
+
+
+@pytest.mark.parametrize("rate", [0.1, 0.25, 0.5])
+def test_chord_steps_reach_the_same_root_with_fewer_factorisations(rate):
+    from rollnip.numerics.linear import LinearSolver
+
+    F_, J_, u0 = _bratu()
+    full = newton(F_, J_, u0, linear_solver=LinearSolver("superlu"))
+    solver = LinearSolver("superlu")
+    res = newton(F_, J_, u0, NewtonOptions(chord=True, chord_rate=rate), linear_solver=solver)
+    assert res.converged, res.message
+    assert res.chord_steps > 0 and res.factorizations < full.factorizations
+    assert res.iterations == res.factorizations + res.chord_steps
+    assert np.linalg.norm(F_(res.x)) <= 1e-10 + 1e-12 * full.residual_norms[0]
+    np.testing.assert_allclose(res.x, full.x, rtol=1e-10, atol=1e-12)
+    # every chord step cut the residual (else it would have been discarded)
+    r = np.asarray(res.residual_norms)
+    assert np.all(r[1:] < r[:-1])
+
+
+def test_the_residual_check_runs_after_every_chord_solve(monkeypatch):
+    from rollnip.numerics import linear
+
+    calls = []
+    original = linear.Factor.__call__
+
+    def counted(self, b):
+        calls.append(self.matrix.shape)
+        return original(self, b)
+
+    monkeypatch.setattr(linear.Factor, "__call__", counted)
+    F_, J_, u0 = _bratu()
+    res = newton(F_, J_, u0, NewtonOptions(chord=True),
+                 linear_solver=linear.LinearSolver("superlu"))
+    assert res.converged and res.chord_steps > 0
+    assert len(calls) == res.iterations  # one checked solve per step, chord or not
+
+
+def test_a_chord_step_that_does_not_lower_the_residual_is_replaced_by_a_newton_step():
+    from rollnip.numerics.newton import FactorReuse, factorize
+
+    F_, J_, u0 = _bratu()
+    # a factorisation of -J: its step goes uphill, raising the residual
+    wrong = -J_(u0)
+    reuse = FactorReuse(factorize(default_linear_solver, wrong), u0.size)
+    res = newton(F_, J_, u0, NewtonOptions(chord=True), reuse=reuse)
+    assert res.converged
+    ref = newton(F_, J_, u0)
+    np.testing.assert_allclose(res.x, ref.x, rtol=1e-10, atol=1e-12)
+    assert res.factorizations >= 1
+    assert reuse.solve is not None and reuse.size == u0.size  # the fresh one is kept
+    # a factorisation of another size is never used
+    other = FactorReuse(factorize(default_linear_solver, sp.identity(3, format="csr")), 3)
+    res2 = newton(F_, J_, u0, NewtonOptions(chord=True), reuse=other)
+    assert res2.converged and res2.iterations == res2.factorizations + res2.chord_steps
+    assert other.size == u0.size
+
+
+def test_reuse_hands_the_factorisation_to_the_next_solve():
+    from rollnip.numerics.newton import FactorReuse
+
+    F_, J_, u0 = _bratu()
+    reuse = FactorReuse()
+    opts = NewtonOptions(chord=True, chord_rate=0.3, chord_max=20)
+    first = newton(F_, J_, u0, opts, reuse=reuse)
+    # a nearby problem (lam 3.0 -> 3.01) from the last root: chord steps all the way
+    F2, J2, _ = _bratu(lam=3.01)
+    second = newton(F2, J2, first.x, opts, reuse=reuse)
+    cold = newton(F2, J2, first.x, opts)
+    assert second.converged and cold.converged
+    assert second.factorizations == 0 < cold.factorizations
+    np.testing.assert_allclose(second.x, cold.x, rtol=1e-10, atol=1e-12)
+    # without chord the holder is ignored
+    off = newton(F2, J2, first.x, reuse=reuse)
+    assert off.chord_steps == 0
+
+
+@pytest.mark.parametrize("kind", ["dense", "sparse", "callable"])
+def test_chord_steps_with_any_linear_solver(kind):
+    F_, J_, u0 = _bratu(n=40)
+    jac = (lambda u: J_(u).toarray()) if kind == "dense" else J_
+    solver = (lambda a, b: default_linear_solver(a, b)) if kind == "callable" \
+        else default_linear_solver
+    res = newton(F_, jac, u0, NewtonOptions(chord=True), linear_solver=solver)
+    ref = newton(F_, J_, u0)
+    assert res.converged and res.chord_steps > 0
+    np.testing.assert_allclose(res.x, ref.x, rtol=1e-10, atol=1e-12)
+
+
+def test_chord_with_residual_and_jacobian_and_damped_starts():
+    # x^2 = 1 from x = 0.1 (the first full step is rejected by admissible): damped steps
+    # never lead to chord steps, the converged root is the same
+    res = newton(lambda x: x**2 - 1.0, lambda x: np.diag(2 * x), np.array([0.1]),
+                 NewtonOptions(chord=True), admissible=lambda x: bool(x[0] < 3.0),
+                 residual_and_jacobian=lambda x: (x**2 - 1.0, np.diag(2 * x)))
+    assert res.converged and res.x[0] == pytest.approx(1.0, abs=1e-10)
+    assert res.damping[0] < 1.0
+
+
+def test_chord_options_are_validated():
+    with pytest.raises(InputError, match="chord_rate"):
+        NewtonOptions(chord=True, chord_rate=1.0)
+    with pytest.raises(InputError, match="chord_max"):
+        NewtonOptions(chord_max=0)

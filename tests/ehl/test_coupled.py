@@ -128,7 +128,21 @@ def test_newton_converges_quadratically_at_a_positive_gap():
 
 def test_base_case_reached_and_the_landing_newton_converges_quadratically(base_trace):
     assert base_trace.completed
-    r = base_trace.results[-1]
+    chord = base_trace.results[-1]
+    # the traces' default correctors take chord steps; with full Newton (the options the
+    # trace had before) the landing is quadratic, and both land on the same nip
+    from dataclasses import replace
+
+    from rollnip.ehl._solve import DEFAULT_NEWTON, TRACE_NEWTON
+
+    opts = ContinuationOptions(initial_step=0.1, max_step=0.5, min_step=1e-4,
+                               newton=DEFAULT_NEWTON, easy_iterations=5, rescale_state=True)
+    assert TRACE_NEWTON == replace(DEFAULT_NEWTON, chord=True)
+    full = trace_nip([4e-3, 2e-3, 0.0, -1e-3, -2e-3], ES, **BASE, options=opts)
+    r = full.results[-1]
+    assert chord.q_star == pytest.approx(r.q_star, rel=1e-10)
+    assert sum(p.newton.factorizations for p in base_trace.results) < sum(
+        p.newton.factorizations for p in full.results)
     assert r.h0 == -2e-3 and r.converged
     # the landing starts from the interpolated arclength points (residual ~10 with the
     # rescaled state, steps of ~1e-3 in H0/R) and converges in a few full Newton steps

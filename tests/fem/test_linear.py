@@ -103,3 +103,118 @@ def test_dense_matrices_and_unknown_backends() -> None:
     with pytest.raises(InputError) as info:
         LinearSolver("mumps")
     assert info.value.parameter == "solver"
+
+
+# ---------------------------------------------------------------- station-ordered strips
+def _block_tridiagonal(n_blocks: int = 30, size: int = 7, seed: int = 3) -> sp.csr_matrix:
+    """A random non-symmetric block-tridiagonal matrix (the strip's station blocks) with
+    zero diagonal entries (the pressures) and sparse off-diagonal blocks."""
+    rng = np.random.default_rng(seed)
+    n = n_blocks * size
+    a = sp.lil_matrix((n, n))
+    for k in range(n_blocks):
+        lo = k * size
+        d = rng.standard_normal((size, size)) + 4 * np.eye(size)
+        d[size - 1, size - 1] = 0.0  # a zero pivot: partial pivoting across the blocks copes
+        a[lo:lo + size, lo:lo + size] = d
+        if k + 1 < n_blocks:  # coupling through the last few unknowns of the station
+            a[lo + size - 3:lo + size, lo + size:lo + 2 * size] = rng.standard_normal((3, size))
+            a[lo + size:lo + 2 * size, lo + size - 3:lo + size] = rng.standard_normal((size, 3))
+    return sp.csr_matrix(a)
+
+
+def _nip_jacobian() -> sp.csr_matrix:
+    """A real one: the rigid nip's Navier-Stokes Jacobian at Re = 10 (1k unknowns; a wide
+    gap, H0/R = 0.05, keeps its condition number at 4e6, so that solutions can agree to
+    1e-10)."""
+    import rollnip.fem as fem
+
+    mesh = fem.nip_mesh(5e-2, 0.25, 40, 2)
+    va, vb = fem.rigid_roll_velocities(mesh, 5e-2)
+    prob = fem.NavierStokesProblem(mesh, va, vb, fem.FlowOptions(re=10.0))
+    u = prob.initial_state()
+    r, jac = prob.residual_and_jacobian(u)
+    u = u + LinearSolver().factor(jac)(-r)
+    return sp.csr_matrix(prob.residual_and_jacobian(u)[1])
+
+
+@pytest.mark.parametrize("backend", [s for s in SOLVERS if s not in ("pardiso", "superlu")])
+@pytest.mark.parametrize("matrix", ["block-tridiagonal", "nip"])
+def test_every_backend_matches_superlu_on_strip_matrices_and_their_borders(
+        backend: str, matrix: str) -> None:
+    a = _block_tridiagonal() if matrix == "block-tridiagonal" else _nip_jacobian()
+    n = a.shape[0]
+    rng = np.random.default_rng(11)
+    b = a @ rng.standard_normal(n)
+    ref = LinearSolver("superlu").factor(a)(b)
+    x = LinearSolver(backend).factor(a)(b)
+    np.testing.assert_allclose(x, ref, rtol=1e-10, atol=1e-10 * np.abs(ref).max())
+    # bordered (the arclength row and column, the load equation): block elimination
+    for k in (1, 2):
+        # border columns in the range of A (like dF/dlam), rows like a unit tangent
+        c = a @ rng.standard_normal((n, k))
+        r = rng.standard_normal((k, n)) / np.sqrt(n)
+        big = sp.bmat([[a, sp.csr_matrix(c)], [sp.csr_matrix(r), sp.csr_matrix(5 * np.eye(k))]],
+                      format="csr")
+        bb = big @ rng.standard_normal(n + k)
+        order = np.arange(n)
+        x_ref = LinearSolver("superlu", permutation=order).factor(big)(bb)
+        x_k = LinearSolver(backend, permutation=order).factor(big)(bb)
+        np.testing.assert_allclose(x_k, x_ref, rtol=1e-9, atol=1e-10 * np.abs(x_ref).max())
+
+
+def test_one_blas_thread_holds_scipys_openblas_at_one_thread_and_restores_it() -> None:
+    from rollnip.numerics import linear
+
+    lib = linear._openblas_threads()
+    if lib is None:
+        pytest.skip("scipy's OpenBLAS not found in this process")
+    get, put = lib
+    before = int(get())
+    with linear.one_blas_thread():
+        assert int(get()) == 1
+    assert int(get()) == before
+    with pytest.raises(KeyError), linear.one_blas_thread():
+        raise KeyError("restored on errors too")
+    assert int(get()) == before
+
+
+def test_pardiso_reuses_its_analysis_and_never_solves_with_overwritten_factors() -> None:
+    pytest.importorskip("pypardiso")
+    from rollnip.numerics.linear import _Pardiso
+
+    for a in (_block_tridiagonal(), _nip_jacobian()):
+        n = a.shape[0]
+        rng = np.random.default_rng(2)
+        b = a @ rng.standard_normal(n)
+        solver = LinearSolver("pardiso")
+        x = solver.factor(a)(b)
+        np.testing.assert_allclose(x, LinearSolver().factor(a)(b), rtol=1e-10,
+                                   atol=1e-10 * np.abs(x).max())
+        backend = solver._factor
+        assert isinstance(backend, _Pardiso)
+        key = backend._key
+        # the next matrix of the same pattern: numerical factorisation on the same analysis
+        a2 = sp.csr_matrix((a.data * (1 + 0.01 * rng.standard_normal(a.nnz)), a.indices,
+                            a.indptr), shape=a.shape)
+        f2 = solver.factor(a2)
+        assert backend._key is key
+        np.testing.assert_allclose(a2 @ f2(b), b, rtol=0, atol=1e-9 * np.abs(b).max())
+        # bordered, through the factors of the leading block
+        big = sp.bmat([[a, sp.csr_matrix(a @ rng.standard_normal((n, 1)))],
+                       [sp.csr_matrix(rng.standard_normal((1, n)) / np.sqrt(n)),
+                        sp.csr_matrix([[5.0]])]],
+                      format="csr")
+        bb = big @ rng.standard_normal(n + 1)
+        order = np.arange(n)
+        np.testing.assert_allclose(LinearSolver("pardiso", permutation=order).factor(big)(bb),
+                                   LinearSolver(permutation=order).factor(big)(bb),
+                                   rtol=1e-9, atol=1e-10 * np.abs(bb).max())
+        # more factorisations alive than slots: the oldest refuses to solve
+        alive = [solver.factor(a2) for _ in range(_Pardiso.SLOTS)]
+        with pytest.raises(RuntimeError, match="overwritten"):
+            f2(b)
+        alive[-1](b)
+        # another pattern: a new analysis
+        solver.factor(a + sp.eye(n, k=n // 2, format="csr"))
+        assert backend._key is not key

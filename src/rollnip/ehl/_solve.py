@@ -20,6 +20,7 @@ last converged gap and carries every point already computed (``.trace``).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -46,6 +47,10 @@ __all__ = ["NipResult", "NipTrace", "make_law", "make_material", "resume_nip", "
 
 #: Newton tolerances of the coupled solve (absolute floor set by the pressure's round-off)
 DEFAULT_NEWTON = NewtonOptions(atol=1e-9, rtol=1e-11, step_tol=1e-12, max_iterations=30)
+#: the continuations' correctors: chord steps with the last factorisation while the residual
+#: falls 10x a step (rollnip.numerics.newton): the Fig. 5 curve 9.4 -> 4.9 s, 107 -> 37
+#: factorisations, q* equal to 1e-11 (docs/ehl.md); single solves keep full Newton
+TRACE_NEWTON = dataclasses.replace(DEFAULT_NEWTON, chord=True)
 
 
 def make_material(cover: CoverKind, ratio: float, de: float | None,
@@ -406,7 +411,7 @@ def trace_nip(h0_values: Any, es: float, ratio: float = 0.0, de: float | None = 
     # max_step 0.5 with the rescaled state: a step changes the state by at most ~half
     # its norm (1.0: the landing Newton started from residual 47, damped, 8 iterations)
     opts = options or ContinuationOptions(initial_step=0.1, max_step=0.5, min_step=1e-4,
-                                          newton=DEFAULT_NEWTON, easy_iterations=5,
+                                          newton=TRACE_NEWTON, easy_iterations=5,
                                           rescale_state=True)
     results: list[NipResult] = []
     timings: dict[str, float] = {}
@@ -620,7 +625,7 @@ def trace_parameter(start: NipResult, group: str, values: Any, *,
         lam0 = series0.ratio
     targets = [math.log(v) if log else v for v in vals]
     opts = options or ContinuationOptions(initial_step=0.1, max_step=1.0, min_step=1e-4,
-                                          newton=DEFAULT_NEWTON, easy_iterations=5)
+                                          newton=TRACE_NEWTON, easy_iterations=5)
     results: list[NipResult] = []
 
     def on_point(pt: Any) -> None:

@@ -1,7 +1,8 @@
 """rollnip.numerics: the physics-free solver cores shared by every model.
 
 * :mod:`.newton`: :func:`newton` (damped Newton with a checked linear solve, a record
-  of every iteration) and :func:`convergence_orders`.
+  of every iteration; optional chord steps on the last factorisation, handed between
+  calls by a :class:`FactorReuse`) and :func:`convergence_orders`.
 * :mod:`.continuation`: :func:`continuation` (natural steps to requested values,
   pseudo-arclength through folds, landing on each value, cut-back on failure).
 
@@ -17,8 +18,16 @@ from .continuation import (
     ContinuationResult,
     continuation,
 )
-from .newton import NewtonOptions, NewtonResult, convergence_orders, default_linear_solver, newton
+from .newton import (
+    FactorReuse,
+    NewtonOptions,
+    NewtonResult,
+    convergence_orders,
+    default_linear_solver,
+    factorize,
+    newton,
+)
 
-__all__ = ["ContinuationOptions", "ContinuationPoint", "ContinuationResult", "NewtonOptions",
-           "NewtonResult", "continuation", "convergence_orders", "default_linear_solver",
-           "newton"]
+__all__ = ["ContinuationOptions", "ContinuationPoint", "ContinuationResult", "FactorReuse",
+           "NewtonOptions", "NewtonResult", "continuation", "convergence_orders",
+           "default_linear_solver", "factorize", "newton"]

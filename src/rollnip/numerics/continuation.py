@@ -21,6 +21,14 @@ A step that fails (Newton, or an inadmissible state such as a closed film) is cu
 back by ``cutback`` down to ``min_step``; steps that converge easily grow by
 ``growth``. Folds (sign changes of dlam/ds) are recorded. The result keeps every
 point reached, and says why it stopped, so a failing sweep loses nothing.
+
+With ``NewtonOptions(chord=True)`` (``ContinuationOptions.newton``) the correctors
+reuse factorisations (:class:`~rollnip.numerics.newton.FactorReuse`): the tangent's
+factorisation of ``F_y`` serves the first natural-step corrector, and each corrector
+starts with a chord step on the last factorisation of the same size (``F_y`` for
+natural steps and landings, the bordered matrix for arclength steps), kept only while
+it cuts the residual fast enough (:func:`rollnip.numerics.newton`). Every requested
+point is still converged to the Newton tolerance.
 """
 
 from __future__ import annotations
@@ -35,7 +43,14 @@ import scipy.sparse as sp
 
 from .._errors import InputError, RollnipError
 from . import progress
-from .newton import NewtonOptions, NewtonResult, default_linear_solver, newton
+from .newton import (
+    FactorReuse,
+    NewtonOptions,
+    NewtonResult,
+    default_linear_solver,
+    factorize,
+    newton,
+)
 
 Array = np.ndarray
 
@@ -102,6 +117,13 @@ class _Problem:
     lam_scale: float
     options: ContinuationOptions
     linear_solver: Callable[[Any, Array], Array]
+    #: last factorisations of F_y and of the bordered matrix (chord steps only)
+    reuse_natural: FactorReuse | None = None
+    reuse_arclength: FactorReuse | None = None
+
+    def __post_init__(self) -> None:
+        if self.options.newton.chord:
+            self.reuse_natural, self.reuse_arclength = FactorReuse(), FactorReuse()
 
     def safe_F(self, y: Array, lam: float) -> Array:
         try:
@@ -113,7 +135,8 @@ class _Problem:
         check = self.admissible
         adm = None if check is None else (lambda y: check(y, lam))
         return newton(lambda y: self.safe_F(y, lam), lambda y: self.J(y, lam), y0,
-                      self.options.newton, linear_solver=self.linear_solver, admissible=adm)
+                      self.options.newton, linear_solver=self.linear_solver, admissible=adm,
+                      reuse=self.reuse_natural)
 
     def arclength(self, x0: Array, t: Array, ds: float) -> NewtonResult:
         """Correct the predictor x0 + ds t on the bordered system; x = [y, lam] unscaled."""
@@ -144,7 +167,8 @@ class _Problem:
                                                       self.options.corrector_rtol),
                         step_tol=max(self.options.newton.step_tol,
                                      1e-2 * self.options.corrector_rtol))
-        return newton(G, DG, x_pred, loose, linear_solver=self.linear_solver, admissible=adm)
+        return newton(G, DG, x_pred, loose, linear_solver=self.linear_solver, admissible=adm,
+                      reuse=self.reuse_arclength)
 
     def rescale(self, y: Array, floor: float) -> None:
         """State scale at the current point (``ContinuationOptions.rescale_state``)."""
@@ -157,8 +181,16 @@ class _Problem:
         return v / np.linalg.norm(v)
 
     def tangent(self, y: Array, lam: float, direction: float) -> Array:
-        """Tangent from F_y dy = -F_lam, oriented so that lam moves along ``direction``."""
-        dy = np.asarray(self.linear_solver(self.J(y, lam), -self.F_lam(y, lam)))
+        """Tangent from F_y dy = -F_lam, oriented so that lam moves along ``direction``.
+
+        With chord steps the factorisation of ``F_y`` is kept for the next corrector.
+        """
+        if self.reuse_natural is not None:
+            solve = factorize(self.linear_solver, self.J(y, lam))
+            dy = np.asarray(solve(-self.F_lam(y, lam)))
+            self.reuse_natural.solve, self.reuse_natural.size = solve, y.size
+        else:
+            dy = np.asarray(self.linear_solver(self.J(y, lam), -self.F_lam(y, lam)))
         t = self.unit(np.concatenate([dy, [1.0]]))
         return t if t[-1] * direction >= 0 else -t
 

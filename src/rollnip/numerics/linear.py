@@ -12,8 +12,15 @@ the residual after *every* solve::
 * **Backends** (:data:`SOLVERS`, :func:`factorizer`): ``"superlu"`` (scipy's
   SuperLU, NATURAL column order: the FEM models number their unknowns along
   the strip, so the natural order is a narrow band), ``"banded"`` (LAPACK
-  ``gbtrf``), ``"superlu-colamd"`` (SuperLU's fill-reducing order) and
-  ``"pardiso"`` (MKL through the optional ``pypardiso``).
+  ``gbtrf``/``gbtrs`` with scipy's OpenBLAS held at one thread, :func:`one_blas_thread`),
+  ``"superlu-colamd"`` (SuperLU's fill-reducing order) and ``"pardiso"`` (MKL
+  through the optional ``pypardiso``; its analysis is done once per sparsity
+  pattern, then numerical factorisations only). SuperLU NATURAL stays the default
+  by measurement (``benchmarks/bench_strip_solver.py``, FEM Jacobians of 38k-600k
+  unknowns, 2 shared cores): the band LU and a station-block LU on dense LAPACK
+  blocks took 0.5-1.2x its factorisation time depending on the run, with equal or
+  slower back-solves; PARDISO's numerical refactorisation 0.4-0.6x, but MKL is an
+  optional dependency.
 * **Ordering**: with ``permutation`` (new position ``k`` holds unknown
   ``permutation[k]``) the matrix is factorised as ``A[perm][:, perm]``. For a
   matrix with the same sparsity pattern as the previous one (a Newton
@@ -51,8 +58,11 @@ matrices): ``docs/fem.md``, ``docs/ehl.md``.
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
+import re
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import Any
 
 import numpy as np
@@ -63,7 +73,7 @@ import scipy.sparse.linalg as spla
 from .._errors import InputError
 
 __all__ = ["MAX_BORDER", "SOLVERS", "Factor", "LinearSolver", "factorizer",
-           "make_linear_solver", "vector_norm"]
+           "make_linear_solver", "one_blas_thread", "vector_norm"]
 
 #: backend names of :func:`factorizer`
 SOLVERS = ("superlu", "banded", "superlu-colamd", "pardiso")
@@ -87,6 +97,59 @@ def vector_norm(a: np.ndarray) -> float:
     return float(np.sqrt(np.sum(a * a)))
 
 
+_OPENBLAS: list[Any] = []  # [(get, set) or None], found once
+
+
+def _openblas_threads() -> Any:
+    """``(get, set)`` thread-count functions of scipy's bundled OpenBLAS, or None."""
+    if not _OPENBLAS:
+        found = None
+        try:
+            with open("/proc/self/maps") as fh:
+                paths = set(re.findall(r"(/\S*openblas\S*\.so\S*)", fh.read()))
+            # scipy's own copy first (numpy's has only the ILP64 ``...64_`` symbols)
+            for path in sorted(paths, key=lambda p: ("scipy.libs" not in p, p)):
+                lib = ctypes.CDLL(path)
+                for prefix in ("scipy_openblas", "openblas"):
+                    get = getattr(lib, f"{prefix}_get_num_threads", None)
+                    put = getattr(lib, f"{prefix}_set_num_threads", None)
+                    if get is not None and put is not None:
+                        found = (get, put)
+                        break
+                if found is not None:
+                    break
+        except OSError:  # not Linux, or no such library: leave the threads alone
+            found = None
+        _OPENBLAS.append(found)
+    return _OPENBLAS[0]
+
+
+@contextlib.contextmanager
+def one_blas_thread() -> Iterator[None]:
+    """scipy's OpenBLAS (the one ``scipy.linalg.lapack`` calls) at one thread inside the block.
+
+    The band LU's BLAS calls are small; with two threads on two shared cores (other
+    processes, XLA's worker threads) OpenBLAS's threads wait on each other: measured
+    on the FEM Jacobians (``benchmarks/bench_strip_solver.py``) ``dgbtrf`` took 3.7-28.5 s
+    at 147k unknowns, 8 elements across, instead of 0.50-0.72 s on one thread, and
+    15.7-30 s instead of 2.4-4.6 s at 144k, 16 across. A no-op where the library is not
+    found.
+    """
+    lib = _openblas_threads()
+    if lib is None:
+        yield
+        return
+    get, put = lib
+    old = int(get())
+    if old != 1:
+        put(1)
+    try:
+        yield
+    finally:
+        if old != 1:
+            put(old)
+
+
 def _superlu(ordering: str) -> Callable[[Any], RawSolve]:
     def factor(a: Any) -> RawSolve:
         lu = spla.splu(sp.csc_matrix(a), permc_spec=ordering,
@@ -103,31 +166,115 @@ def _banded(a: Any) -> RawSolve:
     # gbtrf storage: kl extra rows for the fill of partial pivoting
     ab = np.zeros((2 * kl + ku + 1, n))
     ab[kl + ku + coo.row - coo.col, coo.col] = coo.data
-    lub, piv, info = sla.lapack.dgbtrf(ab, kl, ku, overwrite_ab=True)
+    with one_blas_thread():
+        lub, piv, info = sla.lapack.dgbtrf(ab, kl, ku, overwrite_ab=True)
     if info != 0:
         raise RuntimeError(f"banded LU failed (dgbtrf info = {info})")
 
     def solve(b: np.ndarray) -> np.ndarray:
-        x, info2 = sla.lapack.dgbtrs(lub, kl, ku, b, piv)
+        with one_blas_thread():
+            x, info2 = sla.lapack.dgbtrs(lub, kl, ku, b, piv)
         if info2 != 0:
             raise RuntimeError(f"banded solve failed (dgbtrs info = {info2})")
         return np.asarray(x)
     return solve
 
 
-def _pardiso(a: Any) -> RawSolve:
-    try:
-        import pypardiso
-    except ImportError as exc:  # pragma: no cover - optional backend
-        raise InputError("solver", "'pardiso' needs the optional package pypardiso "
-                                   "(pip install pypardiso)") from exc
-    solver = pypardiso.PyPardisoSolver()
-    a = sp.csr_matrix(a)
-    solver.factorize(a)
+class _Pardiso:
+    """MKL PARDISO (optional ``pypardiso``) with its analysis reused per sparsity pattern.
 
-    def solve(b: np.ndarray) -> np.ndarray:
-        return np.asarray(solver.solve(a, b))
-    return solve
+    The analysis (phase 11: fill-reducing order, symbolic factorisation) runs once for a
+    pattern; each matrix of that pattern is then only factorised numerically (phase 22)
+    into one of :attr:`SLOTS` factor slots sharing the analysis (PARDISO's ``maxfct`` /
+    ``mnum``), and solved by phase 33, MKL at one thread. A solve whose slot has since
+    been refilled (more than :attr:`SLOTS` factorisations alive) raises
+    :class:`RuntimeError` instead of using the wrong factors. Measured on the FEM
+    Jacobians (``benchmarks/bench_strip_solver.py``): the numerical factorisation takes
+    0.44-0.60x SuperLU NATURAL's time at 38k-600k unknowns, 0.17-0.36x on 8 and 16
+    elements across; the first call of a pattern (analysis) 5-9x, solves 3-6x.
+    """
+
+    SLOTS = 4
+
+    def __init__(self) -> None:
+        self._solver: Any = None
+        self._key: Any = None
+        self._generation = [0] * self.SLOTS
+        self._next = 0
+
+    def _call(self, phase: int, mnum: int, a: sp.csr_matrix, b: np.ndarray) -> np.ndarray:
+        ps = self._solver
+        x = np.zeros_like(b)
+        err = ctypes.c_int32(0)
+        i32 = ctypes.POINTER(ctypes.c_int32)
+        f64 = ctypes.POINTER(ctypes.c_double)
+        ia, ja = self._key[2], self._key[3]
+        set_local = getattr(ps.libmkl, "MKL_Set_Num_Threads_Local", None)
+        old = set_local(1) if set_local is not None else None
+        try:
+            ps._mkl_pardiso(ps.pt.ctypes.data_as(ctypes.POINTER(ps._pt_type[0])),
+                            ctypes.byref(ctypes.c_int32(self.SLOTS)),
+                            ctypes.byref(ctypes.c_int32(mnum)),
+                            ctypes.byref(ctypes.c_int32(11)),  # real non-symmetric
+                            ctypes.byref(ctypes.c_int32(phase)),
+                            ctypes.byref(ctypes.c_int32(a.shape[0])),
+                            a.data.ctypes.data_as(f64), ia.ctypes.data_as(i32),
+                            ja.ctypes.data_as(i32), ps.perm.ctypes.data_as(i32),
+                            ctypes.byref(ctypes.c_int32(1)), ps.iparm.ctypes.data_as(i32),
+                            ctypes.byref(ctypes.c_int32(0)), b.ctypes.data_as(f64),
+                            x.ctypes.data_as(f64), ctypes.byref(err))
+        finally:
+            if set_local is not None:
+                set_local(old)
+        if err.value != 0:
+            raise RuntimeError(f"PARDISO phase {phase} failed (error {err.value})")
+        return x
+
+    def _release(self) -> None:
+        if self._solver is not None and self._key is not None:
+            with contextlib.suppress(Exception):
+                empty = sp.csr_matrix(self._key[0])
+                empty.data = np.zeros(0)
+                self._call(-1, 1, empty, np.zeros(self._key[0][0]))
+        self._solver = None
+        self._key = None
+
+    def __del__(self) -> None:
+        self._release()
+
+    def __call__(self, a: Any) -> RawSolve:
+        try:
+            import pypardiso
+        except ImportError as exc:  # pragma: no cover - optional backend
+            raise InputError("solver", "'pardiso' needs the optional package pypardiso "
+                                       "(pip install pypardiso)") from exc
+        m = sp.csr_matrix(a, dtype=float, copy=True)
+        m.sort_indices()
+        if m.shape[0] != m.shape[1] or not np.all(np.diff(m.indptr)):
+            raise RuntimeError("PARDISO needs a square matrix without empty rows")
+        key = self._key
+        if key is None or not (m.shape == key[0] and m.nnz == key[1]
+                               and np.array_equal(m.indptr + 1, key[2])
+                               and np.array_equal(m.indices + 1, key[3])):
+            self._release()
+            self._solver = pypardiso.PyPardisoSolver()
+            self._solver.iparm[:] = 0  # MKL's defaults (weighted matching, METIS order)
+            self._key = (m.shape, m.nnz, (m.indptr + 1).astype(np.int32),
+                         (m.indices + 1).astype(np.int32))
+            self._generation = [g + 1 for g in self._generation]  # old factors are stale
+            self._call(11, 1, m, np.zeros(m.shape[0]))
+        slot = self._next
+        self._next = (slot + 1) % self.SLOTS
+        self._generation[slot] += 1
+        generation = self._generation[slot]
+        self._call(22, slot + 1, m, np.zeros(m.shape[0]))
+
+        def solve(b: np.ndarray) -> np.ndarray:
+            if self._generation[slot] != generation:
+                raise RuntimeError(f"PARDISO factors overwritten (more than {self.SLOTS} "
+                                   "factorisations alive)")
+            return self._call(33, slot + 1, m, np.ascontiguousarray(b, dtype=float))
+        return solve
 
 
 def factorizer(name: str) -> Callable[[Any], RawSolve]:
@@ -142,7 +289,7 @@ def factorizer(name: str) -> Callable[[Any], RawSolve]:
     if name == "banded":
         return _banded
     if name == "pardiso":
-        return _pardiso
+        return _Pardiso()
     raise InputError("solver", f"unknown linear solver {name!r}; choose one of {SOLVERS}")
 
 
