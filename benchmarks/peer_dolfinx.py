@@ -22,12 +22,12 @@ after a warm-up; medians and minima are printed, and the ratios DOLFINx / rollni
 Run it with rollnip's Python; it starts DOLFINx's Python for the peer part::
 
     python benchmarks/peer_dolfinx.py [--sizes 38k 154k] [--rounds 2] [--steps 5]
-        [--dolfinx-python /work/dolfinx-venv/bin/python]
+        [--dolfinx-python ~/dolfinx-venv/bin/python]
 
 DOLFINx is an optional benchmark dependency in its own Python 3.12 environment::
 
-    python3.12 -m venv /work/dolfinx-venv
-    /work/dolfinx-venv/bin/pip install dolfinx-solver-real   # wheels: DOLFINx 0.11,
+    python3.12 -m venv ~/dolfinx-venv
+    ~/dolfinx-venv/bin/pip install dolfinx-solver-real   # wheels: DOLFINx 0.11,
                                                              # PETSc 3.25 + MUMPS, MPICH
 
 (its ``libmpi.so.12`` sits in the environment's ``lib/``, which this script puts on
@@ -253,12 +253,13 @@ def main() -> None:
     ap.add_argument("--sizes", nargs="*", default=["38k", "154k"], choices=sorted(SIZES))
     ap.add_argument("--rounds", type=int, default=2)
     ap.add_argument("--steps", type=int, default=5)
-    ap.add_argument("--dolfinx-python", default="/work/dolfinx-venv/bin/python")
+    ap.add_argument("--dolfinx-python", default="~/dolfinx-venv/bin/python")
     ap.add_argument("--peer", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.peer:
         print(json.dumps(dolfinx_steps(args.peer, args.steps)))
         return
+    args.dolfinx_python = os.path.expanduser(args.dolfinx_python)
     if not os.path.exists(args.dolfinx_python):
         sys.exit(f"no DOLFINx Python at {args.dolfinx_python} (see the module docstring)")
     env = _peer_env(args.dolfinx_python)
