@@ -34,9 +34,11 @@ def test_serial_progress_counts_each_point_not_each_branch(tmp_path: Path, capsy
 
 def test_process_pool_progress_shows_points_before_any_branch_returns(tmp_path: Path, capsys):
     # two branches of 61 points, solved at once by two workers: any count other than
-    # 0, 61, 122 was read from the point files the workers wrote
-    spec = StudySpec(cover="sls", grid={"h0": tuple(4e-3 - 8e-3 * i / 60 for i in range(61)),
-                                        "de": (1e-3, 1e-2)}, base=NipParameters(es=1e-4))
+    # 0, 61, 122 was read from the point files the workers wrote (the layer cover, 10-25 ms
+    # a point, so a branch outlasts the 0.25 s between the counts; an sls branch now
+    # takes about 0.1 s)
+    spec = StudySpec(cover="layer", grid={"h0": tuple(4e-3 - 8e-3 * i / 60 for i in range(61)),
+                                          "de": (1e-3, 1e-2)}, base=NipParameters(es=1e-4))
     res = run_study(spec, tmp_path, engine="processes", workers=2, progress=True, plot=False)
     assert res.done == 122
     counts = progress_counts(capsys.readouterr().err, 122)
