@@ -28,7 +28,8 @@ def _problem(re=25.0):
 
 def _random_state(prob):
     u = prob.initial_state()
-    u[prob.free] = RNG.standard_normal(int(prob.free.sum()))
+    free = ~prob.dofmap.is_prescribed
+    u[free] = RNG.standard_normal(int(free.sum()))
     return u
 
 

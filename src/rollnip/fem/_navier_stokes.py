@@ -231,7 +231,6 @@ class NavierStokesProblem:
                                     pressure_dofs], axis=1)
         self.dirichlet = self.dofmap.prescribed
         self.rows = self.dofmap.element_rows(self.dofs)
-        self.free = ~self.dofmap.is_prescribed
         self.set_wall_velocity(velocity_a, velocity_b)
         # inlet/outlet edge elements
         e_in, e_out = mesh.inlet_elements, mesh.outlet_elements
