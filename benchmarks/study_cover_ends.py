@@ -2,8 +2,8 @@
 
 The 2D model's cover sector ends at the liquid's synthetic inlet/outlet x = +-X
 (``extent``; the cover's surface nodes are the liquid's bottom nodes). Its entry and exit
-faces are either clamped (u = 0, today's default) or traction-free (``cover_ends="free"``,
-only the core bonded). Three cases, L/R = 0.05, Es = 1e-4, ratio 0.3:
+faces are either clamped (u = 0) or traction-free (``cover_ends="free"``, only the core
+bonded; the default this study chose, with X = 0.45). Three cases, L/R = 0.05, Es = 1e-4, ratio 0.3:
 
 * ``viscoelastic``: the base case, De = 1e-2, H0/R = -2e-3;
 * ``elastic`` (Fig. 5): no relaxation, H0/R = -2e-3, -5e-3 (the deepest of Fig. 5, one
@@ -13,9 +13,10 @@ only the core bonded). Three cases, L/R = 0.05, Es = 1e-4, ratio 0.3:
   move with X as well), with no cover end at all;
 
 for cover_ends in (clamped, free) and X in :data:`EXTENTS`, meshes "coarse" and "default"
-(``nip_mesh_spec`` scales n_x with asinh(X / l), so the element size at the nip stays the
-same and the unknowns grow only logarithmically). Negative gaps by continuation from
-4e-3 (``trace_nip([4e-3, h0])``), positive ones by Newton from rest (``solve_nip``).
+(``nip_mesh_spec`` scales n_x with asinh(X / l) from the presets taken at X = 0.3,
+``preset_extent=0.3``, so the element size at the nip stays the same and the unknowns
+grow only logarithmically). Negative gaps by continuation from 4e-3
+(``trace_nip([4e-3, h0])``), positive ones by Newton from rest (``solve_nip``).
 
 Two deviations separate the two effects of X:
 
@@ -87,6 +88,11 @@ def _de(case: str) -> float | None:
     return DE if case == "viscoelastic" else None
 
 
+def _spec(mesh: str, extent: float) -> Any:
+    """The study's mesh: the preset's n_x taken at X = 0.3 and scaled to ``extent``."""
+    return nip_mesh_spec(mesh, extent, preset_extent=0.3)
+
+
 def solve_run(case: str, gaps: tuple[float, ...], extent: float, mesh: str,
               ends: str) -> list[dict[str, Any]]:
     """Rows of one case at ``gaps`` with the given sector and end condition: one trace
@@ -96,14 +102,14 @@ def solve_run(case: str, gaps: tuple[float, ...], extent: float, mesh: str,
     stamps: list[float] = []
     if case == "rigid":
         results = [solve_nip(gaps[0], 0.0, RATIO, thickness=THICKNESS, cover="rigid",
-                             mesh=mesh, extent=extent)]
+                             mesh=_spec(mesh, extent), extent=extent)]
         steps = 0
     elif gaps[0] > 0.0:
-        results = [solve_nip(gaps[0], ES, RATIO, _de(case), THICKNESS, mesh=mesh,
+        results = [solve_nip(gaps[0], ES, RATIO, _de(case), THICKNESS, mesh=_spec(mesh, extent),
                              extent=extent, cover_ends=ends)]
         steps = 0
     else:
-        tr = trace_nip([START, *gaps], ES, RATIO, _de(case), THICKNESS, mesh=mesh,
+        tr = trace_nip([START, *gaps], ES, RATIO, _de(case), THICKNESS, mesh=_spec(mesh, extent),
                        extent=extent, cover_ends=ends,
                        on_result=lambda r: stamps.append(time.perf_counter()))
         results, steps, stamps = list(tr.results[1:]), tr.steps, stamps[1:]
@@ -125,10 +131,10 @@ def warm_up(case: str, extent: float, mesh: str) -> float:
     """Compile the kernels of a law on this mesh (a Newton solve at 4e-3); its time."""
     t0 = time.perf_counter()
     if case == "rigid":
-        solve_nip(START, 0.0, RATIO, thickness=THICKNESS, cover="rigid", mesh=mesh,
+        solve_nip(START, 0.0, RATIO, thickness=THICKNESS, cover="rigid", mesh=_spec(mesh, extent),
                   extent=extent)
     else:
-        solve_nip(START, ES, RATIO, _de(case), THICKNESS, mesh=mesh, extent=extent)
+        solve_nip(START, ES, RATIO, _de(case), THICKNESS, mesh=_spec(mesh, extent), extent=extent)
     return time.perf_counter() - t0
 
 
@@ -151,7 +157,7 @@ def compute(meshes: tuple[str, ...]) -> list[dict[str, Any]]:
     rows: list[dict[str, Any]] = []
     for mesh in meshes:
         for extent in EXTENTS:
-            spec = nip_mesh_spec(mesh, extent)
+            spec = _spec(mesh, extent)
             t_mesh = time.perf_counter()
             warm: dict[str, float] = {}
             for case, gaps in RUNS:

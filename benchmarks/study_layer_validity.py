@@ -1,8 +1,9 @@
 """Study: where does the exact-layer lubrication cover reproduce the 2D model?
 
 The q* deviation of the ``layer`` cover from the 2D model over H0/R x Es: elastic cover
-(De = inf), ratio 0, L/R = 0.05, extent 0.3 for both; H0/R from 5e-3 to -5e-3 in 11
-traced values, Es in (1e-5, 3e-5, 1e-4, 3e-4); the 2D model on the default mesh.
+(De = inf), ratio 0, L/R = 0.05, extent 0.45 for both (the 2D model's default, free
+cover ends); H0/R from 5e-3 to -5e-3 in 11 traced values, Es in (1e-5, 3e-5, 1e-4,
+3e-4); the 2D model on the default mesh.
 
 Writes docs/figures/layer_validity.csv (h0, es, q_star_2d, q_star_layer, deviation,
 max_strain_2d; deviation = q*_layer / q*_2D - 1, empty where either model failed) and
@@ -34,7 +35,8 @@ from rollnip._plotting import _figure, _save  # noqa: E402
 
 H0 = [float(v) for v in np.round(np.linspace(5e-3, -5e-3, 11), 12)]
 ES = (1e-5, 3e-5, 1e-4, 3e-4)
-GROUPS: dict[str, Any] = {"ratio": 0.0, "de": float("inf"), "thickness": 0.05}
+GROUPS: dict[str, Any] = {"ratio": 0.0, "de": float("inf"), "thickness": 0.05,
+                          "extent": 0.45}
 STRAINS = (0.05, 0.10, 0.20)
 FIGURES = Path(__file__).resolve().parents[1] / "docs" / "figures"
 
@@ -51,7 +53,7 @@ def compute(mesh: str) -> list[dict[str, float]]:
                                          numerics={"mesh": mesh}, **GROUPS),
                             "h0", H0, raise_on_failure=False)
         lay = rollnip.trace(rollnip.Case(model="lubrication", cover="layer", h0=H0[0], es=es,
-                                         extent=0.3, **GROUPS),
+                                         **GROUPS),
                             "h0", H0, raise_on_failure=False)
         a, b = by_h0(fem), by_h0(lay)
         for h0 in H0:
@@ -98,7 +100,7 @@ def plot(rows: list[dict[str, float]], path: Path, mesh: str) -> None:
     ax.axhline(0.0, color="0.5", lw=0.6)
     ax.set_xlabel("H0/R")
     ax.set_ylabel("q*(layer) / q*(2D) - 1  [%]")
-    ax.set_title(f"layer cover vs 2D model: elastic, ratio 0, L/R = 0.05, extent 0.3 "
+    ax.set_title(f"layer cover vs 2D model: elastic, ratio 0, L/R = 0.05, extent 0.45 "
                  f"({mesh} mesh)", fontsize=9)
     ax.invert_xaxis()
     ax.legend(fontsize=8)

@@ -111,8 +111,9 @@ def test_the_2d_model_draws_fig7_from_its_base_case_with_progress_and_inputs(tmp
     inputs = json.loads((tmp_path / "inputs.json").read_text())
     assert inputs["figures"] == ["fig7"] and inputs["mesh"] == "coarse"
     (fig7,) = inputs["cases"]["fig7"]
-    assert fig7["case"]["model"] == "fem" and fig7["case"]["numerics"] == {"mesh": "coarse"}
-    assert fig7["parameter"] == "ratio" and fig7["case"]["groups"]["extent"] == 0.3
+    assert fig7["case"]["model"] == "fem" and fig7["case"]["numerics"] == {"mesh": "coarse",
+                                                                     "cover_ends": "free"}
+    assert fig7["parameter"] == "ratio" and fig7["case"]["groups"]["extent"] == 0.45
 
 
 def test_the_cross_model_view_adds_springs_with_the_layers_stiffness_at_the_nip(tmp_path):

@@ -24,7 +24,7 @@ EXAMPLES = ROOT / "examples"
 def test_case_defaults_come_from_the_model_registry():
     lub, fem = rollnip.Case(), rollnip.Case(model="fem")
     assert (lub.cover, lub.extent) == ("sls", 0.25)
-    assert (fem.cover, fem.extent) == ("viscoelastic", 0.3)
+    assert (fem.cover, fem.extent) == ("viscoelastic", 0.45)
     assert rollnip.Case(model="fem").replace(model="lubrication").cover == "sls"
 
 
@@ -70,7 +70,7 @@ def test_from_si_gives_the_groups_of_each_cover():
     fem = rollnip.Case.from_si(model="fem", shear_modulus=1e6, **si)
     # beta0 + beta1 = G / (1 - ratio/2) for Christensen's law
     assert fem.es == pytest.approx(0.05 / (1e6 / 0.85 * 0.1))
-    assert fem.extent == 0.3  # the 2D model's domain unless the SI case gives one
+    assert fem.extent == 0.45  # the 2D model's domain unless the SI case gives one
     hard = rollnip.Case.from_si(model="fem", shore_a=60, **si)
     assert hard.es < fem.es  # Shore 60 is stiffer than 1 MPa shear... (about 1.3 MPa)
     many = rollnip.Case.from_si(model="fem", shear_modulus=1e6,
@@ -326,7 +326,7 @@ def test_sweep_workers_that_cannot_be_used_are_refused_before_any_work(tmp_path,
 def test_a_study_spec_takes_the_domain_of_its_model_by_default():
     fem = rollnip.StudySpec(cover="viscoelastic", model="fem", grid={"h0": (1e-3,)})
     lub = rollnip.StudySpec(cover="sls", grid={"h0": (1e-3,)})
-    assert (fem.base.extent, lub.base.extent) == (0.3, 0.25)
+    assert (fem.base.extent, lub.base.extent) == (0.45, 0.25)
 
 
 def test_a_mooney_rivlin_cover_runs_from_the_cli_and_toml_beside_neo_hookean(tmp_path, capsys):

@@ -45,7 +45,7 @@ class Case:
     ``model`` is ``"lubrication"`` (Reynolds equation, covers rigid, spring, sls,
     thin-layer) or ``"fem"`` (the 2D model, covers rigid, elastic, viscoelastic);
     ``cover`` defaults to the model's (sls, viscoelastic), ``extent`` to the model's
-    domain (0.25, 0.3). Groups are dimensionless (``docs/physics.md``, section 1):
+    domain (0.25, 0.45). Groups are dimensionless (``docs/physics.md``, section 1):
     ``h0`` = H0/R, ``es``, ``ratio`` = beta1/(beta0+beta1), ``de`` = lambda V/R
     (``inf``: elastic), ``thickness`` = L/R, ``speed_ratio`` = V_A/V_B, ``re``,
     ``extent``, ``radius_ratio`` = R_A/R_B. ``modes`` is a relaxation spectrum
@@ -174,7 +174,9 @@ class Case:
     def to_dict(self) -> dict[str, Any]:
         """Every resolved input (the ``inputs.json`` of a run)."""
         out: dict[str, Any] = {"model": self.model, "cover": self.cover,
-                               "groups": self.groups(), "numerics": dict(self.numerics)}
+                               "groups": self.groups(),
+                               "numerics": {**_models.get_model(self.model).numerics_defaults,
+                                            **self.numerics}}
         if self.modes is not None:
             out["modes"] = {"beta0": self.modes.beta0, "betas": list(self.modes.betas),
                             "times": list(self.modes.times)}
@@ -229,7 +231,7 @@ def _check_extent(params: NipParameters) -> None:
         raise InputError("extent", f"the inlet and outlet at x = -/+{params.extent:g} R lie "
                                    f"inside the interference: the undeformed rolls overlap for "
                                    f"|x| < {overlap:.3g} R at H0/R = {params.h0:g}; give "
-                                   f"extent > {overlap:.3g} (default 0.25, 2D model 0.3)")
+                                   f"extent > {overlap:.3g} (default 0.25, 2D model 0.45)")
 
 
 def _from_si(si: Mapping[str, Any], model: str, cover: str | None,

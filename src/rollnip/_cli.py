@@ -43,7 +43,7 @@ def group_options(func: Callable[..., Any]) -> Callable[..., Any]:
         click.option("--speed-ratio", "speed_ratio", help="S = V_A/V_B. Default 1."),
         click.option("--re", help="Reynolds number (2D model). Default 0."),
         click.option("--extent", help="Inlet and outlet at x = -X R and +X R. Default 0.25 "
-                     "(lubrication models), 0.3 (--model fem)."),
+                     "(lubrication models), 0.45 (--model fem)."),
         click.option("--radius-ratio", "radius_ratio", help="R_A/R_B. Default 1."),
     ]
     for opt in reversed(opts):

@@ -42,6 +42,8 @@ class Model(Protocol):
     default_extent: float
     #: groups a trace may follow
     continuable: tuple[str, ...]
+    #: the numerics options a run's inputs record when the case does not give them
+    numerics_defaults: dict[str, Any]
 
     def uses(self, cover: str) -> tuple[str, ...]: ...
     def takes_modes(self, cover: str) -> bool: ...
@@ -201,6 +203,8 @@ class _Described:
 
     _uses: dict[str, tuple[str, ...]]
     _modes_covers: tuple[str, ...]
+    #: the numerics options a run's inputs record when the case does not give them
+    numerics_defaults: dict[str, Any] = {}
 
     def uses(self, cover: str) -> tuple[str, ...]:
         return self._uses[cover]
@@ -385,7 +389,7 @@ class FemModel(_Described):
     name = "fem"
     covers: tuple[str, ...] = ("rigid", "elastic", "viscoelastic")
     default_cover = "viscoelastic"
-    default_extent = 0.3
+    default_extent = 0.45  # ehl.DEFAULT_EXTENT (ehl loads only when a 2D case runs)
     continuable: tuple[str, ...] = ("h0", "es", "ratio", "de")
     _uses = {
         "rigid": ("h0", "re", "speed_ratio", "radius_ratio", "extent"),
@@ -398,6 +402,8 @@ class FemModel(_Described):
 
     #: numerics options and their allowed values (docs/ehl.md: "Cover ends")
     _numerics = {"mesh": FEM_MESHES, "cover_ends": ("clamped", "free")}
+    default_cover_ends = "free"  # ehl.DEFAULT_COVER_ENDS
+    numerics_defaults = {"cover_ends": default_cover_ends}
 
     def check_numerics(self, numerics: dict[str, Any]) -> dict[str, Any]:
         for key, value in numerics.items():
@@ -445,7 +451,7 @@ class FemModel(_Described):
         p = case.params
         out = {"cover": case.cover, "extent": p.extent, "re": p.re,
                "speed_ratio": p.speed_ratio, "mesh": self._mesh(case), "modes": case.modes,
-               "cover_ends": str(case.numerics.get("cover_ends", "clamped"))}
+               "cover_ends": str(case.numerics.get("cover_ends", self.default_cover_ends))}
         if case.law is not None:
             out["law"] = case.law
         return out

@@ -10,6 +10,7 @@ import pytest
 from rollnip import ConvergenceError, InputError
 from rollnip.cover import PronySeries
 from rollnip.ehl import (
+    DEFAULT_EXTENT,
     DEFAULT_NEWTON,
     CoupledNipProblem,
     LoadedNip,
@@ -208,7 +209,7 @@ def test_q_star_falls_as_rolls_are_pressed_and_flattens_at_interference(elastic_
     slope = np.diff(q) / np.diff(h)
     assert slope[-1] < 0.5 * slope[0], slope
     # deformable cover opens the gap compared with rigid rolls at the same positive gap
-    rig = solve_rigid_fem(2e-3, 0.3)
+    rig = solve_rigid_fem(2e-3, DEFAULT_EXTENT)
     assert q[1] > rig.q_star
 
 
@@ -216,7 +217,7 @@ def test_softer_cover_gives_larger_q_star_and_merges_with_rigid_at_large_gaps(el
     r_soft = elastic_trace.results[2]  # H0 = 0, Es = 1e-4
     stiff = trace_nip([4e-3, 0.0], 1e-5, ratio=0.3, mesh="coarse")
     assert stiff.results[1].q_star < r_soft.q_star
-    rig = solve_rigid_fem(4e-3, 0.3)
+    rig = solve_rigid_fem(4e-3, DEFAULT_EXTENT)
     far = solve_nip(4e-3, 1e-6, ratio=0.3, mesh="coarse")
     assert abs(far.q_star / rig.q_star - 1) < 5e-3
     assert abs(stiff.results[0].q_star / rig.q_star - 1) < abs(
@@ -395,7 +396,9 @@ def test_q_star_converges_as_the_synthetic_inlet_and_outlet_move_away():
     q = np.array([trace_nip([4e-3, -2e-3], ES, extent=e, **BASE).results[-1].q_star
                   for e in (0.3, 0.4, 0.5)])
     d1, d2 = q[1] - q[0], q[2] - q[1]
-    assert abs(d2) < 0.5 * abs(d1), q
+    # free ends (the default): the liquid's truncation dominates and decays slowly
+    # (increments 1.8e-6, 1.5e-6 on this mesh; clamped ends: ratio < 0.5, docs/ehl.md)
+    assert d1 > 0 and 0 < d2 < 0.9 * d1, q
     assert abs(q[2] / q[0] - 1) < 1e-2, q  # truncation at extent 0.3 costs < 1%
 
 
@@ -426,8 +429,8 @@ def test_free_cover_ends_leave_only_the_core_bonded():
     from rollnip.cover import NeoHookean
 
     spec = nip_mesh_spec((8, 1, 1))
-    clamped = CoupledNipProblem(spec, 0.05, NeoHookean(1.0), 1e-4)
-    free = CoupledNipProblem(spec, 0.05, NeoHookean(1.0), 1e-4, cover_ends="free")
+    clamped = CoupledNipProblem(spec, 0.05, NeoHookean(1.0), 1e-4, cover_ends="clamped")
+    free = CoupledNipProblem(spec, 0.05, NeoHookean(1.0), 1e-4)  # free: the default
     sector = free.cover.mesh
     assert free.cover.dofmap.prescribed.size == 2 * sector.core_nodes.size
     assert clamped.cover.dofmap.prescribed.size > free.cover.dofmap.prescribed.size
@@ -455,12 +458,27 @@ def test_the_cover_mesh_can_be_graded_towards_the_surface():
 def test_a_case_chooses_free_cover_ends_and_its_result_says_so():
     import rollnip
 
-    case = rollnip.Case(model="fem", cover="elastic", h0=2e-3, es=ES, ratio=0.3,
-                        numerics={"mesh": "coarse", "cover_ends": "free"})
-    free = rollnip.solve(case)
-    clamped = rollnip.solve(case.replace(numerics={"mesh": "coarse"}))
+    case = rollnip.Case(model="fem", cover="elastic", h0=2e-3, es=ES, ratio=0.3, extent=0.3,
+                        numerics={"mesh": "coarse", "cover_ends": "clamped"})
+    clamped = rollnip.solve(case)
+    free = rollnip.solve(case.replace(numerics={"mesh": "coarse"}))  # free: the default
     assert free.extras["cover_ends"] == "free" and clamped.extras["cover_ends"] == "clamped"
     assert 1e-5 < free.q_star / clamped.q_star - 1 < 2e-3  # docs/ehl.md, "Cover ends"
     with pytest.raises(InputError) as info:
         rollnip.Case(model="fem", numerics={"cover_ends": "sliding"})
     assert info.value.parameter == "numerics.cover_ends"
+
+
+def test_the_registry_defaults_are_the_coupled_models_and_the_inputs_record_them():
+    import rollnip
+    from rollnip._models import MODELS
+    from rollnip.ehl import DEFAULT_COVER_ENDS
+
+    fem = MODELS["fem"]
+    assert (fem.default_extent, fem.default_cover_ends) == (DEFAULT_EXTENT, DEFAULT_COVER_ENDS)
+    assert (DEFAULT_EXTENT, DEFAULT_COVER_ENDS) == (0.45, "free")  # docs/ehl.md, "Cover ends"
+    case = rollnip.Case(model="fem", numerics={"mesh": "coarse"})
+    assert case.to_dict()["numerics"] == {"cover_ends": "free", "mesh": "coarse"}  # resolved
+    clamped = rollnip.Case(model="fem", numerics={"cover_ends": "clamped"})
+    assert clamped.to_dict()["numerics"] == {"cover_ends": "clamped"}
+    assert case.replace(model="lubrication", numerics={}).to_dict()["numerics"] == {}

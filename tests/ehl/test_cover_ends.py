@@ -3,7 +3,7 @@
 the stored study reproduces.
 
 Base case (viscoelastic, Es = 1e-4, ratio 0.3, De = 1e-2, L/R = 0.05, H0/R = -2e-3),
-coarse mesh, extents 0.3 (the default) and 0.5.
+the study's coarse meshes (the preset's n_x taken at X = 0.3), extents 0.3 and 0.5.
 """
 
 from __future__ import annotations
@@ -14,10 +14,10 @@ from pathlib import Path
 
 import pytest
 
-from rollnip.ehl import trace_nip
+from rollnip.ehl import nip_mesh_spec, trace_nip
 
 CSV_PATH = Path(__file__).resolve().parents[2] / "docs" / "figures" / "cover_ends.csv"
-BASE = {"es": 1e-4, "ratio": 0.3, "de": 1e-2, "thickness": 0.05, "mesh": "coarse"}
+BASE = {"es": 1e-4, "ratio": 0.3, "de": 1e-2, "thickness": 0.05}
 H0 = -2e-3
 EXTENTS = (0.3, 0.5)
 #: the stored study against a recomputation (a converged Newton solution: q* to ~1e-10)
@@ -31,7 +31,8 @@ def results():
     out = {}
     for extent in EXTENTS:
         for ends in ("clamped", "free"):
-            tr = trace_nip([4e-3, H0], extent=extent, cover_ends=ends, **BASE)
+            mesh = nip_mesh_spec("coarse", extent, preset_extent=0.3)
+            tr = trace_nip([4e-3, H0], extent=extent, cover_ends=ends, mesh=mesh, **BASE)
             out[extent, ends] = tr.results[-1]
     return out
 

@@ -12,8 +12,10 @@ from rollnip.ehl import solve_nip, trace_nip, trace_parameter
 from rollnip.fem._element import NODE_COORDS, Q2, lagrange_1d, pressure_basis_physical
 
 ES = 1e-4
-BASE = {"ratio": 0.3, "de": 1e-2, "thickness": 0.05, "mesh": "coarse"}
-#: gaps of the sweep (decreasing, from 4e-3); the largest pressure node of the coarse mesh
+#: the coarse mesh on the clamped X = 0.3 sector (the stations the sweep was measured on)
+BASE = {"ratio": 0.3, "de": 1e-2, "thickness": 0.05, "mesh": (40, 2, 2), "extent": 0.3,
+        "cover_ends": "clamped"}
+#: gaps of the sweep (decreasing, from 4e-3); the largest pressure node of that mesh
 #: moves to the next element end between -1.70e-3 and -1.75e-3; the last is the base case
 SWEEP = (-1.6e-3, -1.65e-3, -1.7e-3, -1.75e-3, -1.8e-3, -1.85e-3, -2e-3)
 

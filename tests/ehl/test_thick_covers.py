@@ -2,8 +2,8 @@
 covers"): L/R = 0.3 converges on three small meshes of one nested family, q* differences
 falling at the rate measured for these members, and rows of the stored study reproduce.
 
-Elastic, Es = 1e-4, ratio 0.3, extent 0.3, clamped ends (the 2D model's defaults),
-traced from H0/R = 4e-3 as in the study.
+Elastic, Es = 1e-4, ratio 0.3, extent 0.3, clamped ends (the study's setup), traced
+from H0/R = 4e-3 as in the study.
 """
 
 from __future__ import annotations
@@ -18,7 +18,8 @@ import rollnip
 from rollnip.ehl import nip_mesh_spec, trace_nip
 
 CSV_PATH = Path(__file__).resolve().parents[2] / "docs" / "figures" / "thick_covers.csv"
-GROUPS = {"es": 1e-4, "ratio": 0.3, "thickness": 0.3, "cover": "elastic"}
+GROUPS = {"es": 1e-4, "ratio": 0.3, "thickness": 0.3, "cover": "elastic",
+          "cover_ends": "clamped"}
 H0 = -2e-3
 #: a nested family (counts x2, radial ratio square-rooted per member), the study's
 #: construction on members small enough for the test (812, 2860, 10676 unknowns)

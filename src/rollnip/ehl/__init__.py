@@ -19,7 +19,16 @@ See ``docs/ehl.md``.
 
 from __future__ import annotations
 
-from ._coupled import MESH_PRESETS, CoupledNipProblem, NipGroups, NipMesh, nip_mesh_spec
+from ._coupled import (
+    DEFAULT_COVER_ENDS,
+    DEFAULT_EXTENT,
+    MESH_PRESETS,
+    THICK_PRESETS,
+    CoupledNipProblem,
+    NipGroups,
+    NipMesh,
+    nip_mesh_spec,
+)
 from ._load import LoadedNip, load_and_gradient, solve_for_load
 from ._solve import (
     DEFAULT_NEWTON,
@@ -36,7 +45,8 @@ from ._solve import (
     trace_parameter,
 )
 
-__all__ = ["DEFAULT_NEWTON", "MESH_PRESETS", "CoupledNipProblem", "LoadedNip", "NipGroups",
+__all__ = ["DEFAULT_COVER_ENDS", "DEFAULT_EXTENT", "DEFAULT_NEWTON", "MESH_PRESETS",
+           "THICK_PRESETS", "CoupledNipProblem", "LoadedNip", "NipGroups",
            "NipMesh", "NipResult", "NipTrace", "groups_of", "load_and_gradient", "make_law",
            "make_material", "newton_at", "nip_mesh_spec", "resume_nip", "solve_for_load",
            "solve_nip", "trace_nip", "trace_parameter", "PARAMETER_GROUPS"]

@@ -81,11 +81,28 @@ from ._interface import EdgeFluxConstraint
 from ._liquid import SlidingGapProblem
 
 __all__ = ["CoupledNipProblem", "NipGroups", "NipMesh", "MESH_PRESETS", "nip_mesh_spec",
-           "cover_element_pattern"]
+           "cover_element_pattern", "DEFAULT_EXTENT", "DEFAULT_COVER_ENDS", "THICK_PRESETS",
+           "THIN_COVER", "THICK_COVER", "PRESET_EXTENT"]
+
+#: the 2D model's sector, x = -X ... +X (R), and its cover ends: free ends at X = 0.45
+#: keep the end condition's effect on q* below 1e-4 (|clamped / free - 1| <= 4.1e-5 at
+#: H0/R = -2e-3, 9.5e-5 at -5e-3), at the cost the clamped X = 0.3 sector had
+#: (docs/ehl.md, "Cover ends")
+DEFAULT_EXTENT = 0.45
+DEFAULT_COVER_ENDS = "free"
+#: the extent for which the presets' n_x are given (other extents scale n_x)
+PRESET_EXTENT = 0.45
 
 #: named meshes: (liquid/cover elements along x, liquid elements across, cover elements across)
 MESH_PRESETS: dict[str, tuple[int, int, int]] = {
     "coarse": (40, 2, 2), "default": (80, 3, 3), "fine": (160, 4, 4)}
+#: the presets for covers outside L/R = THIN_COVER ... THICK_COVER: a nested family, each
+#: member's elements split in two in every direction in the next, more cover elements
+#: across (docs/ehl.md, "Thick covers"; benchmarks/study_default_mesh.py)
+THICK_PRESETS: dict[str, tuple[int, int, int]] = {
+    "coarse": (40, 1, 2), "default": (80, 2, 4), "fine": (160, 4, 8)}
+THIN_COVER = 0.03
+THICK_COVER = 0.15
 
 
 @dataclass(frozen=True)
@@ -120,17 +137,30 @@ class NipMesh:
         return nip_stations(self.n_x, self.extent, self.nip_length)
 
 
-def nip_mesh_spec(mesh: str | tuple[int, int, int] = "default", extent: float = 0.3,
-                  nip_length: float = 0.05, radial_ratio: float = 1.0) -> NipMesh:
+def nip_mesh_spec(mesh: str | tuple[int, int, int] = "default",
+                  extent: float = DEFAULT_EXTENT,
+                  nip_length: float = 0.05, radial_ratio: float | None = None, *,
+                  thickness: float | None = None,
+                  preset_extent: float = PRESET_EXTENT) -> NipMesh:
     """:class:`NipMesh` from a preset name (:data:`MESH_PRESETS`) or ``(n_x, n_y, n_r)``.
 
-    The presets' ``n_x`` are for extent 0.3 and scale with ``asinh(extent / l)``
-    for other extents (the same element sizes near the nip).
+    The presets' ``n_x`` are for ``preset_extent`` (:data:`PRESET_EXTENT`, 0.45) and
+    scale with ``asinh(extent / l)`` for other extents (the same element sizes near the
+    nip). For a cover (``thickness`` L/R) thinner than :data:`THIN_COVER` or thicker
+    than :data:`THICK_COVER` a preset takes the thick-cover family
+    (:data:`THICK_PRESETS`: fewer liquid elements across, more cover elements, graded
+    towards the loaded surface with ``radial_ratio`` ``max(1, L/0.02)^(1/2^(k+1))`` for
+    member k; docs/ehl.md, "Thick covers").
 
     ``nip_length`` grades the stations (``x = l sinh t``): element size ~``l dt``
     at the nip, growing like ``|x|``; the default 0.05 keeps the cover's surface
     elements below L/2 (docs/physics.md, docs/cover.md) across the contact at
-    L/R = 0.05 on the default mesh.
+    L/R = 0.05 on the default mesh. ``radial_ratio`` (default 1, or the thick
+    preset's) grades the cover's elements (:class:`NipMesh`).
+
+    >>> m = nip_mesh_spec("default", 0.45, thickness=0.3)
+    >>> (m.n_x, m.n_y, m.n_r), round(m.radial_ratio, 3)
+    ((80, 2, 4), 1.968)
     """
     if not 0.0 < extent < 0.9:
         raise InputError("extent", f"must be in (0, 0.9) (lengths in R), got {extent}")
@@ -141,15 +171,21 @@ def nip_mesh_spec(mesh: str | tuple[int, int, int] = "default", extent: float = 
             raise InputError("mesh", f"unknown mesh {mesh!r}; choose one of "
                                      f"{sorted(MESH_PRESETS)} or give (n_x, n_y, n_r)")
         n_x, n_y, n_r = MESH_PRESETS[mesh]
-        # presets are for extent 0.3; keep the element size at the nip for other extents
+        if thickness is not None and not THIN_COVER <= thickness <= THICK_COVER:
+            n_x, n_y, n_r = THICK_PRESETS[mesh]
+            if radial_ratio is None:
+                member = ("coarse", "default", "fine").index(mesh)
+                radial_ratio = max(1.0, thickness / 0.02) ** (0.5 ** (member + 1))
+        # keep the presets' element size at the nip for other extents
         l_ = min(nip_length, extent)
-        n_x = 2 * max(2, round(0.5 * n_x * np.arcsinh(extent / l_) / np.arcsinh(0.3 / l_)))
+        n_x = 2 * max(2, round(0.5 * n_x * np.arcsinh(extent / l_)
+                               / np.arcsinh(preset_extent / l_)))
     else:
         if len(mesh) != 3:
             raise InputError("mesh", f"give a preset name or (n_x, n_y, n_r), got {mesh}")
         n_x, n_y, n_r = (int(v) for v in mesh)
     return NipMesh(n_x, n_y, n_r, float(extent), float(min(nip_length, extent)),
-                   float(radial_ratio))
+                   1.0 if radial_ratio is None else float(radial_ratio))
 
 
 def cover_element_pattern(cover: RollingCoverProblem) -> np.ndarray:
@@ -202,8 +238,8 @@ class CoupledNipProblem:
     re, speed_ratio:
         Reynolds number and S = V_A / V_B.
     cover_ends:
-        The cover sector's entry and exit faces: ``"clamped"`` (u = 0, the default) or
-        ``"free"`` (traction-free), :data:`rollnip.cover.COVER_ENDS`.
+        The cover sector's entry and exit faces: ``"free"`` (traction-free, the
+        default) or ``"clamped"`` (u = 0), :data:`rollnip.cover.COVER_ENDS`.
     no_penetration:
         True (default): the liquid's velocity on the cover is projected with zero net
         flux through every surface edge (:mod:`._interface`; one multiplier per edge is
@@ -226,7 +262,7 @@ class CoupledNipProblem:
 
     def __init__(self, mesh: NipMesh, thickness: float, material: CoverLaw | PronySeries,
                  es: float, *, re: float = 0.0, speed_ratio: float = 1.0,
-                 cover_ends: str = "clamped", no_penetration: bool = True) -> None:
+                 cover_ends: str = DEFAULT_COVER_ENDS, no_penetration: bool = True) -> None:
         if not (np.isfinite(es) and es >= 0.0):
             raise InputError("es", f"the elasticity number must be >= 0 and finite, got {es}")
         if not (np.isfinite(speed_ratio) and speed_ratio >= 0.0):

@@ -38,7 +38,15 @@ from ..numerics.continuation import ContinuationOptions, continuation
 from ..numerics.linear import vector_norm
 from ..numerics.newton import NewtonOptions, NewtonResult, newton
 from ..numerics.profiles import film_minimum, wall_pressure_peak
-from ._coupled import At, CoupledNipProblem, NipGroups, NipMesh, nip_mesh_spec
+from ._coupled import (
+    DEFAULT_COVER_ENDS,
+    DEFAULT_EXTENT,
+    At,
+    CoupledNipProblem,
+    NipGroups,
+    NipMesh,
+    nip_mesh_spec,
+)
 
 CoverKind = Literal["rigid", "elastic", "viscoelastic"]
 
@@ -170,7 +178,9 @@ class NipResult:
     problem: CoupledNipProblem | None = field(default=None, repr=False)
     law: CoverLaw | None = field(default=None, repr=False)
     #: the cover sector's end faces: "clamped" or "free"
-    cover_ends: str = "clamped"
+    cover_ends: str = DEFAULT_COVER_ENDS
+    #: the cover elements' thickness ratio from the surface inwards (:class:`NipMesh`)
+    radial_ratio: float = 1.0
 
     @property
     def film_min(self) -> float:
@@ -192,6 +202,7 @@ class NipResult:
             "law": {"name": "christensen"} if self.law is None else self.law.describe(),
             "thickness": self.thickness, "extent": self.extent, "re": self.re,
             "speed_ratio": self.speed_ratio, "mesh": list(self.mesh),
+            "radial_ratio": self.radial_ratio,
             "cover_ends": self.cover_ends, "n_unknowns": self.n_unknowns,
             "q_star_spread": float(np.ptp(self.q_star_sections) / abs(self.q_star)),
             "surface_flux": self.surface_flux, "max_strain": self.max_strain,
@@ -334,21 +345,22 @@ def _result(problem: CoupledNipProblem, y: np.ndarray, at: At, res: NewtonResult
         surface=b, surface_normal_displacement=cover_result.surface_normal_displacement,
         traction=problem.interface_traction(y, at), n_unknowns=problem.n,
         timings=dict(timings), state=y.copy(), problem=problem, law=at.law,
-        cover_ends=problem.cover.ends)
+        cover_ends=problem.cover.ends, radial_ratio=spec.radial_ratio)
 
 
 def _problem(cover: CoverKind, es: float, ratio: float, de: float | None, thickness: float,
              extent: float, re: float, speed_ratio: float,
              mesh: str | tuple[int, int, int] | NipMesh, nip_length: float | None,
              modes: PronySeries | None, law: CoverLaw | PronySeries | None = None,
-             cover_ends: str = "clamped") -> CoupledNipProblem:
+             cover_ends: str = DEFAULT_COVER_ENDS) -> CoupledNipProblem:
     cover_law = make_law(cover, ratio, de, modes, law)
     if cover == "rigid":
         es = 0.0
     if isinstance(mesh, NipMesh):
         spec = mesh
     else:
-        spec = nip_mesh_spec(mesh, extent, 0.05 if nip_length is None else nip_length)
+        spec = nip_mesh_spec(mesh, extent, 0.05 if nip_length is None else nip_length,
+                             thickness=thickness)
     return CoupledNipProblem(spec, thickness, cover_law, es, re=re, speed_ratio=speed_ratio,
                              cover_ends=cover_ends)
 
@@ -367,10 +379,10 @@ def newton_at(problem: CoupledNipProblem, at: At, y0: np.ndarray,
 
 def trace_nip(h0_values: Any, es: float, ratio: float = 0.0, de: float | None = None,
               thickness: float = 0.05, *, cover: CoverKind | None = None,
-              extent: float = 0.3, re: float = 0.0, speed_ratio: float = 1.0,
+              extent: float = DEFAULT_EXTENT, re: float = 0.0, speed_ratio: float = 1.0,
               mesh: str | tuple[int, int, int] | NipMesh = "default",
               nip_length: float | None = None, modes: PronySeries | None = None,
-              law: CoverLaw | PronySeries | None = None, cover_ends: str = "clamped",
+              law: CoverLaw | PronySeries | None = None, cover_ends: str = DEFAULT_COVER_ENDS,
               start_h0: float | None = None, guess: NipResult | None = None,
               options: ContinuationOptions | None = None, y_scale: float = 1.0,
               raise_on_failure: bool = True,
@@ -456,10 +468,10 @@ def trace_nip(h0_values: Any, es: float, ratio: float = 0.0, de: float | None = 
 
 def solve_nip(h0: float, es: float, ratio: float = 0.0, de: float | None = None,
               thickness: float = 0.05, *, cover: CoverKind | None = None,
-              extent: float = 0.3, re: float = 0.0, speed_ratio: float = 1.0,
+              extent: float = DEFAULT_EXTENT, re: float = 0.0, speed_ratio: float = 1.0,
               mesh: str | tuple[int, int, int] | NipMesh = "default",
               nip_length: float | None = None, modes: PronySeries | None = None,
-              law: CoverLaw | PronySeries | None = None, cover_ends: str = "clamped",
+              law: CoverLaw | PronySeries | None = None, cover_ends: str = DEFAULT_COVER_ENDS,
               guess: NipResult | None = None, start_h0: float = 4e-3,
               vtu: str | None = None) -> NipResult:
     """The coupled elastohydrodynamic nip at H0/R = ``h0`` (docs/physics.md, section 3).
@@ -487,7 +499,7 @@ def solve_nip(h0: float, es: float, ratio: float = 0.0, de: float | None = None,
         ``MooneyRivlin(c10, c01)``, ...), taken in its own stress scale
         (:func:`make_law`); ``ratio`` must then be 0 and ``de``, ``modes`` None.
     cover_ends:
-        The cover sector's entry and exit faces, ``"clamped"`` or ``"free"``
+        The cover sector's entry and exit faces, ``"free"`` (the default) or ``"clamped"``
         (:class:`CoupledNipProblem`).
     guess, start_h0, vtu:
         A converged result of the same problem to start from; the positive gap a
@@ -536,11 +548,11 @@ def solve_nip(h0: float, es: float, ratio: float = 0.0, de: float | None = None,
 
 def resume_nip(state: np.ndarray, h0: float, es: float, ratio: float = 0.0,
                de: float | None = None, thickness: float = 0.05, *,
-               cover: CoverKind | None = None, extent: float = 0.3, re: float = 0.0,
+               cover: CoverKind | None = None, extent: float = DEFAULT_EXTENT, re: float = 0.0,
                speed_ratio: float = 1.0, mesh: str | tuple[int, int, int] | NipMesh = "default",
                nip_length: float | None = None, modes: PronySeries | None = None,
                law: CoverLaw | PronySeries | None = None,
-               cover_ends: str = "clamped") -> NipResult | None:
+               cover_ends: str = DEFAULT_COVER_ENDS) -> NipResult | None:
     """Newton at H0/R = ``h0`` from a stored state vector of the same problem (a study
     resuming a branch; parameters as :func:`solve_nip`); None if the state does not fit
     the problem or Newton fails."""
