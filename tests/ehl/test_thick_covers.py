@@ -104,3 +104,22 @@ def test_study_family_reproduces_at_thick_cover():
         q.append(r.q_star)
     assert (q[1] - q[0]) * (q[2] - q[1]) > 0.0
     assert abs(q[2] - q[1]) < abs(q[1] - q[0]) / 4.0
+
+
+def test_the_presets_take_the_thick_cover_family_outside_the_uniform_range():
+    """benchmarks/study_default_mesh.py: the uniform (80, 3, 3) misses by 1.2e-3 at L/R =
+    0.3 and 1.6e-3 at 0.02 (-2e-3); the family's (80, 2, 4) graded mesh by 4.4e-5, 2.0e-4."""
+    from rollnip.ehl import THICK_PRESETS
+
+    for thickness in (0.05, 0.1, 0.15, 0.03):
+        m = nip_mesh_spec("default", thickness=thickness)
+        assert (m.n_y, m.n_r, m.radial_ratio) == (3, 3, 1.0)
+    for name, member in (("coarse", 0), ("default", 1), ("fine", 2)):
+        m = nip_mesh_spec(name, thickness=0.3)
+        assert (m.n_x, m.n_y, m.n_r) == THICK_PRESETS[name]
+        assert m.radial_ratio == pytest.approx(15.0 ** (0.5 ** (member + 1)))
+    thin = nip_mesh_spec("default", thickness=0.02)
+    assert (thin.n_r, thin.radial_ratio) == (4, 1.0)
+    r = trace_nip([4e-3], mesh="coarse", **GROUPS).results[0]  # the model picks it
+    assert r.mesh == THICK_PRESETS["coarse"] and r.summary()["radial_ratio"] == pytest.approx(
+        15.0 ** 0.5)
