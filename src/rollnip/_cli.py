@@ -23,6 +23,7 @@ from ._version import __version__
 
 COVER_CHOICES = tuple(dict.fromkeys(c for m in MODELS.values() for c in m.covers))
 MODEL_CHOICES = tuple(MODELS)
+OUTLET_CHOICES = ("submerged", "film-split")  # rollnip.lubrication.OUTLETS (loaded lazily)
 
 # CLI flag -> group name
 GROUP_FLAGS = {
@@ -61,6 +62,9 @@ def model_options(func: Callable[..., Any]) -> Callable[..., Any]:
                           "2D: rigid, elastic, viscoelastic (default)."),
         click.option("--n-cells", "n_cells", type=int, default=None,
                      help="Lubrication grid cells (default 400)."),
+        click.option("--outlet", type=click.Choice(OUTLET_CHOICES), default=None,
+                     help="submerged (default: p = 0 at x = +X) or film-split (lubrication: "
+                          "the liquid leaves at a meniscus as a film on each roll)."),
     ]
     for opt in reversed(opts):
         func = opt(func)
@@ -69,8 +73,8 @@ def model_options(func: Callable[..., Any]) -> Callable[..., Any]:
 
 def _resolve(case: str | None, model: str | None, cover: str | None,
              flags: dict[str, str | None], n_cells: int | None, mesh: str | None,
-             modes: str | None, *, grid: bool = False, max_points: int | None = None
-             ) -> tuple[Any, dict[str, list[float]]]:
+             modes: str | None, *, grid: bool = False, max_points: int | None = None,
+             outlet: str | None = None) -> tuple[Any, dict[str, list[float]]]:
     """The case of a command: the TOML file (if any) with the flags over it.
 
     Returns the :class:`rollnip.Case` at the first value of every group and the values
@@ -110,6 +114,11 @@ def _resolve(case: str | None, model: str | None, cover: str | None,
             raise InputError("mesh", "sets the 2D model's mesh (--model fem); the "
                                      "lubrication grid is --n-cells")
         numerics["mesh"] = mesh
+    if outlet is not None:
+        if chosen == "fem" and outlet != "submerged":
+            raise InputError("outlet", "the film-split outlet is the lubrication model's "
+                                       "(--model lubrication); the 2D model is submerged")
+        numerics["outlet"] = outlet
     overrides: dict[str, Any] = {k: v[0] for k, v in values.items()}
     series = read_modes(modes, "modes") if modes is not None else None
     base = case_from_tables(tables, Path(case).parent if case else None, model=model,
@@ -173,7 +182,7 @@ def cli() -> None:
 @click.option("--c10", type=float, default=None, help="Mooney-Rivlin c10 (relative).")
 @click.option("--c01", type=float, default=None, help="Mooney-Rivlin c01 (relative).")
 def solve(case: str | None, model: str | None, cover: str | None, n_cells: int | None,
-          load: float | None, as_json: bool, out: str | None, mesh: str | None,
+          outlet: str | None, load: float | None, as_json: bool, out: str | None, mesh: str | None,
           modes: str | None, law: str | None, c10: float | None, c01: float | None,
           **flags: str | None) -> None:
     """Solve one nip (CASE: optional TOML case file; flags override it)."""
@@ -182,7 +191,7 @@ def solve(case: str | None, model: str | None, cover: str | None, n_cells: int |
 
     if load is not None and cover == "rigid":
         raise InputError("load", "rigid rolls: the gap sets the load; give --h0 instead")
-    the_case, _ = _resolve(case, model, cover, flags, n_cells, mesh, modes)
+    the_case, _ = _resolve(case, model, cover, flags, n_cells, mesh, modes, outlet=outlet)
     if law is not None or c10 is not None or c01 is not None:
         from ._case import make_law
 
@@ -244,8 +253,11 @@ def _fmt(v: Any) -> str:
 def _print_summary(res: Any) -> None:
     summary = res.summary()
     click.echo("results:")
-    for k in ("q_star", "load", "p_max", "x_p_max", "h_min", "x_h_min", "h0",
-              "newton_iterations"):
+    keys = ["q_star", "load", "p_max", "x_p_max", "h_min", "x_h_min", "h0",
+            "newton_iterations"]
+    if summary.get("outlet") == "film-split":  # the films a coater designs for
+        keys[1:1] = ["film_a", "film_b", "x_meniscus"]
+    for k in keys:
         v = summary[k]
         click.echo(f"  {k:18s} {v:.6g}" if isinstance(v, float) else f"  {k:18s} {v}")
     si = summary.get("si")
@@ -276,9 +288,9 @@ def _print_summary(res: Any) -> None:
               help="Allow a grid of up to N points (default: 100000 for the lubrication "
                    "model, 2000 for the 2D model).")
 def sweep(case: str | None, model: str | None, cover: str | None, n_cells: int | None,
-          out: str, workers: int | None, scheduler: str | None, engine: str | None,
-          retry_failed: bool, mesh: str | None, progress: bool, max_points: int | None,
-          **flags: str | None) -> None:
+          outlet: str | None, out: str, workers: int | None, scheduler: str | None,
+          engine: str | None, retry_failed: bool, mesh: str | None, progress: bool,
+          max_points: int | None, **flags: str | None) -> None:
     """Sweep a grid of groups: each flag takes a value, a list a,b,c or a range START:STOP:N.
 
     The grid is the product; branches along H0 (or the first swept group) are solved by
@@ -300,7 +312,7 @@ def sweep(case: str | None, model: str | None, cover: str | None, n_cells: int |
     if scheduler is not None:  # before anything is written
         scheduler = check_scheduler(scheduler)
     base, values = _resolve(case, model, cover, flags, n_cells, mesh, None, grid=True,
-                            max_points=max_points)
+                            max_points=max_points, outlet=outlet)
     if base.model == "fem" and "mesh" not in base.numerics:  # studies default to coarse
         base = base.replace(numerics={**base.numerics, "mesh": "coarse"})
     if base.modes is not None:

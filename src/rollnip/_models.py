@@ -31,6 +31,8 @@ OnResult = Callable[[Result], None] | None
 
 #: meshes of the 2D model (elements along x, across the gap, across the cover)
 FEM_MESHES = ("coarse", "default", "fine")
+#: the outlet's results (a submerged nip: p_min and x_p_min only, the films None)
+OUTLET_KEYS = ("outlet", "p_min", "x_p_min", "film_a", "film_b", "x_meniscus")
 
 
 class Model(Protocol):
@@ -223,7 +225,8 @@ class LubricationModel(_Described):
     continuable: tuple[str, ...] = ("h0", "es", "ratio", "de", "thickness", "speed_ratio")
     #: numerics options; memory .. geometry are the layer cover's (docs/physics.md 2.3.1)
     _numerics = {"n_cells": int, "grading": float, "gap_shape": str, "memory": str,
-                 "shear_traction": bool, "surface_stretch": bool, "geometry": str}
+                 "shear_traction": bool, "surface_stretch": bool, "geometry": str,
+                 "outlet": str}
     _uses = {
         "rigid": ("h0", "speed_ratio", "radius_ratio", "extent"),
         "spring": ("h0", "es", "thickness", "speed_ratio", "radius_ratio", "extent"),
@@ -269,8 +272,9 @@ class LubricationModel(_Described):
             raise InputError(f"numerics.{exc.parameter}", str(exc).split(": ", 1)[-1]) from None
 
     def check(self, case: Case) -> None:
-        from .lubrication import check_cover_can_absorb
+        from .lubrication import check_cover_can_absorb, check_outlet
 
+        check_outlet(str(case.numerics.get("outlet", "submerged")), str(case.cover))
         p = case.params
         if p.h0 > LUBRICATION_H0_MAX:
             raise InputError("h0", f"H0/R = {p.h0:g} > {LUBRICATION_H0_MAX:g}: the lubrication "
@@ -293,7 +297,7 @@ class LubricationModel(_Described):
                       residual_norm=res.newton.residual_norm, x=res.x, p=res.p, h=res.h,
                       deflection=res.d,
                       extras={k: s[k] for k in ("n_cells", "nip_half_width_over_thickness",
-                                                "resolved")},
+                                                "resolved", *OUTLET_KEYS)},
                       state=res.state, native=res, wall_time=wall)
 
     def solve(self, case: Case, load: float | None, start: Result | None) -> Result:
@@ -401,7 +405,9 @@ class FemModel(_Described):
 
 
     #: numerics options and their allowed values (docs/ehl.md: "Cover ends")
-    _numerics = {"mesh": FEM_MESHES, "cover_ends": ("clamped", "free")}
+    #: (the film-split outlet is the lubrication model's: docs/physics.md 2.7)
+    _numerics = {"mesh": FEM_MESHES, "cover_ends": ("clamped", "free"),
+                 "outlet": ("submerged",)}
     default_cover_ends = "free"  # ehl.DEFAULT_COVER_ENDS
     numerics_defaults = {"cover_ends": default_cover_ends}
 

@@ -34,7 +34,8 @@ PROFILES = ("x", "p", "h", "deflection")
 #: units of each output in SI (what the "si" object and the CSV headers carry)
 SI_UNITS = {"flow_rate": "m^2/s", "load": "N/m", "p_max": "Pa", "x_p_max": "m",
             "h_min": "m", "x_h_min": "m", "film_thickness": "m", "x": "m", "p": "Pa",
-            "h": "m", "deflection": "m"}
+            "h": "m", "deflection": "m", "p_min": "Pa", "x_p_min": "m", "film_a": "m",
+            "film_b": "m", "x_meniscus": "m"}
 
 
 @dataclass(frozen=True)
@@ -79,17 +80,26 @@ class Result:
 
         ``flow_rate`` Q = 2 q* V R [m^2/s per unit width], ``load`` W mu V [N/m],
         ``p_max`` [Pa], ``x_p_max``, ``h_min``, ``x_h_min`` [m], ``film_thickness``
-        Q/(V_A + V_B) [m] (the film the rolls carry away, split by their speeds).
+        Q/(V_A + V_B) [m] (the film the rolls carry away, split by their speeds); with the
+        film-split outlet also ``film_a``, ``film_b`` (the films on roll A and roll B far
+        downstream [m]), ``x_meniscus`` [m], and for every outlet that reports them
+        ``p_min`` [Pa], ``x_p_min`` [m].
         """
         dim = self.case.dimensional
         if dim is None:
             return None
         mu, v, r = dim.viscosity, dim.speed_b, dim.radius_b
         q = 2.0 * self.q_star * v * r
-        return {"flow_rate": q, "load": self.load * mu * v, "p_max": self.p_max * mu * v / r,
-                "x_p_max": self.x_p_max * r, "h_min": self.h_min * r,
-                "x_h_min": self.x_h_min * r,
-                "film_thickness": q / (dim.speed_a_value + v)}
+        out = {"flow_rate": q, "load": self.load * mu * v, "p_max": self.p_max * mu * v / r,
+               "x_p_max": self.x_p_max * r, "h_min": self.h_min * r,
+               "x_h_min": self.x_h_min * r,
+               "film_thickness": q / (dim.speed_a_value + v)}
+        scale = {"p_min": mu * v / r, "x_p_min": r, "film_a": r, "film_b": r, "x_meniscus": r}
+        for key, factor in scale.items():
+            value = self.extras.get(key)
+            if value is not None:
+                out[key] = float(value) * factor
+        return out
 
     def profiles(self, si: bool = False) -> dict[str, np.ndarray]:
         """The profiles by name; with ``si`` (and an SI case), in SI with units in the

@@ -69,6 +69,7 @@ from .._params import NipParameters
 from .._summary import core_summary
 from ..numerics.newton import NewtonOptions, NewtonResult, default_linear_solver, newton
 from ..numerics.profiles import parabolic_peak
+from ._outlet import OUTLETS, FilmSplitRows, check_outlet, films
 
 Cover = Literal["rigid", "spring", "sls", "thin-layer", "layer"]
 COVERS: tuple[str, ...] = ("rigid", "spring", "sls", "thin-layer", "layer")
@@ -140,6 +141,9 @@ class LubricationOptions:
     geometry: str = "ring"
     modes: Any = None
     circumference: float = 2.0 * math.pi
+    #: ``"submerged"`` (p = 0 at x = +X) or ``"film-split"`` (a meniscus at Reynolds'
+    #: separation point, :mod:`._outlet`)
+    outlet: str = "submerged"
 
     def __post_init__(self) -> None:
         if self.n_cells < 8:
@@ -157,6 +161,8 @@ class LubricationOptions:
                 raise InputError(name, f"must be true or false, got {getattr(self, name)!r}")
         if not (math.isfinite(self.circumference) and self.circumference > 0.0):
             raise InputError("circumference", f"must be > 0, got {self.circumference}")
+        if self.outlet not in OUTLETS:
+            raise InputError("outlet", f"one of {', '.join(OUTLETS)}, got {self.outlet!r}")
 
     def grading_for(self, extent: float, half_width: float | None,
                     radius_ratio: float = 1.0) -> float:
@@ -466,6 +472,14 @@ class LubricationResult:
     x_h_min: float
     newton: NewtonResult
     state: np.ndarray = field(repr=False)
+    #: the sub-ambient loop: the smallest pressure and where (between the nodes)
+    p_min: float = 0.0
+    x_p_min: float = 0.0
+    #: the film-split outlet's: films far downstream on roll A and roll B (/R) and the
+    #: meniscus (None for a submerged nip)
+    film_a: float | None = None
+    film_b: float | None = None
+    x_meniscus: float | None = None
 
     @property
     def converged(self) -> bool:
@@ -499,6 +513,9 @@ class LubricationResult:
         """The scalar results (the CLI's JSON keys)."""
         return {
             **core_summary(self, "lubrication", self.cover, self.params.h0),
+            "p_min": self.p_min, "x_p_min": self.x_p_min,
+            "outlet": "submerged" if self.x_meniscus is None else "film-split",
+            "film_a": self.film_a, "film_b": self.film_b, "x_meniscus": self.x_meniscus,
             "n_cells": int(self.x.size - 1),
             # the thin-layer model needs the nip (half-width ~ sqrt(2 |H0| R)) wide
             # compared with the cover thickness L
@@ -544,12 +561,15 @@ class LubricationProblem:
         hs = max(abs(2.0 * scale_h0), floor) + xc**2
         self.hs2 = hs**2
         self.nz = n + 1 if cover == "sls" else 0
-        self.size = (n - 1) + 1 + self.nz
+        check_outlet(self.options.outlet, cover)
+        #: the submerged unknowns [p_1 .. p_{N-1}, q, z]; the film-split outlet appends x_m
+        self.base_size = (n - 1) + 1 + self.nz
+        self.size = self.base_size + (self.options.outlet == "film-split")
         # p_full = P y (end pressures are zero)
         self.P = sp.csr_matrix((np.ones(n - 1), (np.arange(1, n), np.arange(n - 1))),
-                               shape=(n + 1, self.size))
+                               shape=(n + 1, self.base_size))
         self.Z = sp.csr_matrix((np.ones(self.nz), (np.arange(self.nz), n + np.arange(self.nz))),
-                               shape=(self.nz, self.size))
+                               shape=(self.nz, self.base_size))
         # D: p_{i+1} - p_i, scaled by h_s^2/(12 dx)
         rows = np.repeat(np.arange(n), 2)
         cols = np.stack([np.arange(n), np.arange(1, n + 1)], axis=1).ravel()
@@ -581,7 +601,7 @@ class LubricationProblem:
             from ._layer import LayerLinearSolver
 
             self.linear_solver = dense_linear_solver if self.reference else LayerLinearSolver()
-        elif not self.reference:
+        elif not self.reference and self.options.outlet == "submerged":
             from ._banded import BandedSolver
 
             self.linear_solver = BandedSolver(n, self.nz)
@@ -591,6 +611,8 @@ class LubricationProblem:
         self.L2 = sp.csr_matrix(
             (np.concatenate([2 / (hm * (hm + hp)), -2 / (hm * hp), 2 / (hp * (hm + hp))]),
              (np.tile(i, 3), np.concatenate([i - 1, i, i + 1]))), shape=(n + 1, n + 1))
+        #: the film-split outlet's rows (None: submerged)
+        self.outlet = FilmSplitRows(self) if self.options.outlet == "film-split" else None
 
     @classmethod
     def for_nip(cls, params: NipParameters, cover: str,
@@ -692,7 +714,12 @@ class LubricationProblem:
         n = self.n
         p = np.zeros(n + 1)
         p[1:n] = y[: n - 1]
-        return p, float(y[n - 1]), y[n:]
+        return p, float(y[n - 1]), y[n:self.base_size]
+
+    def deflection_operator(self, params: NipParameters) -> Any:
+        """d(deflection at the nodes)/d(submerged unknowns), (N + 1, base_size), sparse
+        (a local cover's: d is linear in p and z)."""
+        return self._cached(params)[4]
 
     def deflection(self, y: np.ndarray, params: NipParameters,
                    ops: tuple[Any, Any, Any, Any] | None = None) -> np.ndarray:
@@ -741,6 +768,8 @@ class LubricationProblem:
             return lambda y: layer.admissible(y, *gaps, ops[0], params.speed_ratio)
 
         def ok(y: np.ndarray) -> bool:
+            if self.outlet is not None and not self.outlet.admissible(y):
+                return False
             h_nodes, h_gauss = self.film(y, params, ops)
             return bool(np.all(h_nodes > 0.0) and np.all(h_gauss > 0.0))
 
@@ -758,11 +787,11 @@ class LubricationProblem:
         with np.errstate(divide="ignore", invalid="ignore"):
             inv = 1.0 / hg
             integral = (self.hs2[:, None] * _GAUSS_W * (u * inv**2 - q * inv**3)).sum(axis=1)
-        flux = self.Dd @ p - integral
-        if not self.nz:
-            return np.asarray(flux)
-        _, dz, gz, gd = ops
-        return np.concatenate([flux, gz @ z + gd @ d])
+        flux = np.asarray(self.Dd @ p - integral)
+        rest = np.asarray(ops[2] @ z + ops[3] @ d) if self.nz else np.zeros(0)
+        if self.outlet is not None:
+            return self.outlet.residual(flux, rest, y, params)
+        return flux if not self.nz else np.concatenate([flux, rest])
 
     def _film_sensitivities(self, y: np.ndarray, params: NipParameters,
                             ops: tuple[Any, ...]) -> tuple[np.ndarray, np.ndarray]:
@@ -784,7 +813,11 @@ class LubricationProblem:
         dq, dfdh = self._film_sensitivities(y, params, cached[:4])
         wl = (dfdh * (1.0 - _GAUSS_XI)).sum(axis=1)
         wr = (dfdh * _GAUSS_XI).sum(axis=1)
-        shape = (self.size, self.size)
+        shape = (self.base_size, self.base_size)
+        if self.outlet is not None:
+            return self.outlet.jacobian(
+                sp.csc_matrix(self._jacobian_triplets(cached, dq, wl, wr), shape=shape),
+                y, params)
         if self.reference:
             return sp.csc_matrix(self._jacobian_triplets(cached, dq, wl, wr), shape=shape)
         # fast path: the same triplets summed into the CSC structure found once
@@ -827,11 +860,11 @@ class LubricationProblem:
             _, where = self._jacobian_triplets(cached, np.zeros(n), np.zeros(n), np.zeros(n))
             assert where is not None
             rows, cols = where
-            entries, inverse = np.unique(cols.astype(np.int64) * self.size + rows,
+            size = self.base_size
+            entries, inverse = np.unique(cols.astype(np.int64) * size + rows,
                                          return_inverse=True)
-            indices = (entries % self.size).astype(np.int32)
-            indptr = np.searchsorted(entries // self.size, np.arange(self.size + 1)
-                                     ).astype(np.int32)
+            indices = (entries % size).astype(np.int32)
+            indptr = np.searchsorted(entries // size, np.arange(size + 1)).astype(np.int32)
             hit = self._patterns[key] = (inverse.ravel(), indices, indptr)
         return hit
 
@@ -853,6 +886,9 @@ class LubricationProblem:
         ops = self.cover_operators(params)
         _, dfdh = self._film_sensitivities(y, params, ops)
         col = 2.0 * dfdh.sum(axis=1)  # dh/dH0 = 2 at every point
+        if self.outlet is not None:
+            col_m = self.outlet.d_residual_d_h0(col, y, params)
+            return np.concatenate([col_m[:self.n], np.zeros(self.nz), col_m[-1:]])
         return np.concatenate([col, np.zeros(self.nz)])
 
     def d_residual_d(self, name: str, y: np.ndarray, params: NipParameters) -> np.ndarray:
@@ -873,7 +909,8 @@ class LubricationProblem:
         if params.h0 <= 0.0:
             raise InputError("h0", "rigid rolls need a positive gap (H0/R > 0)")
         rigid = LubricationProblem("rigid", self.extent,
-                                   replace(self.options, grading=self.grading),
+                                   replace(self.options, grading=self.grading,
+                                           outlet="submerged"),
                                    scale_h0=self.scale_h0, half_width=self.half_width,
                                    radius_ratio=self.radius_ratio)
         zero = np.zeros(rigid.size)
@@ -884,7 +921,16 @@ class LubricationProblem:
         y[: rigid.size] = y_rigid
         if self._layer is not None:
             return self._plain_layer_state(y, params)
-        return self._complete_internal(y, params)
+        return self._with_meniscus(self._complete_internal(y, params), params)
+
+    def _with_meniscus(self, y: np.ndarray, params: NipParameters) -> np.ndarray:
+        """A submerged-like state with the film-split meniscus guessed where its film
+        separates (:meth:`FilmSplitRows.meniscus_guess`); ``y`` itself if submerged."""
+        if self.outlet is None:
+            return y
+        out = y.copy()
+        out[-1] = self.outlet.meniscus_guess(y[: self.base_size], params)
+        return out
 
     def _plain_layer_state(self, y: np.ndarray, params: NipParameters) -> np.ndarray:
         """Layer cover with its first-order corrections: the plain pressure-loaded layer's
@@ -911,7 +957,7 @@ class LubricationProblem:
         # (Gz + Gd Dz) z = -Gd Dp p
         z = sp.linalg.spsolve(sp.csc_matrix(gz + gd @ dz), -(gd @ (dp @ p)))
         out = y.copy()
-        out[self.n:] = z
+        out[self.n:self.base_size] = z
         return out
 
     def indentation_state(self, params: NipParameters, film_factor: float = 1.0) -> np.ndarray:
@@ -941,12 +987,12 @@ class LubricationProblem:
             _, _, gz, gd = self.cover_operators(params)
             z = np.asarray(sp.linalg.spsolve(sp.csc_matrix(gz), -(gd @ d)))
             p = (d - params.ratio * z) / params.es
-            y[n:] = z
+            y[n:self.base_size] = z
         else:
             p = d / params.es
         y[: n - 1] = p[1:n]
         y[n - 1] = u * hc
-        return y
+        return self._with_meniscus(y, params)
 
     # -------------------------------------------------------------- results
     def result(self, y: np.ndarray, params: NipParameters, newton_result: NewtonResult
@@ -964,10 +1010,18 @@ class LubricationProblem:
         else:
             h_min, x_h_min = float(h_gauss[kg]), float(self.xg[kg])
         load = float(np.sum(0.5 * (p[1:] + p[:-1]) * self.dx))
+        x_pm, p_pm = parabolic_peak(self.x, -p, int(np.argmin(p)))
+        outlet: dict[str, float | None] = {"film_a": None, "film_b": None, "x_meniscus": None}
+        if self.outlet is not None:
+            film_a, film_b = films(q, params.speed_ratio)
+            outlet = {"film_a": film_a, "film_b": film_b, "x_meniscus": float(y[-1])}
+            if p_pm <= 0.0:  # no sub-ambient loop (Reynolds' condition): p = 0 at x_m
+                x_pm, p_pm = float(y[-1]), 0.0
         return LubricationResult(params=params, cover=self.cover, x=self.x.copy(), p=p, h=h_nodes,
                                  d=d, q_star=0.5 * q, load=load, p_max=p_pk, x_p_max=x_pk,
                                  h_min=h_min, x_h_min=x_h_min, newton=newton_result,
-                                 state=y.copy())
+                                 state=y.copy(), p_min=-p_pm if p_pm else 0.0, x_p_min=x_pm,
+                                 **outlet)
 
 
 def check_cover_can_absorb(params: NipParameters, cover: str) -> None:
@@ -1002,6 +1056,21 @@ def check_result_is_physical(res: LubricationResult) -> None:
         raise InputError("h0", f"the cover deflection {float(np.max(res.d)):.3g} R reaches the "
                                f"cover thickness L/R = {res.params.thickness:g}: the cover would "
                                "pass through the core at this load")
+    x_m = res.x_meniscus
+    if x_m is not None and x_m > res.x[-1 - MENISCUS_END_CELLS]:
+        raise ConvergenceError(
+            f"{res.cover} cover at H0/R = {res.params.h0:g}: the film-split meniscus at x = "
+            f"{x_m:.3g} R reaches the end of the domain (its last {MENISCUS_END_CELLS} cells "
+            f"before X = {res.params.extent:g}): give a larger extent", res.params.h0)
+    if x_m is not None and x_m <= res.x_h_min:
+        raise ConvergenceError(
+            f"{res.cover} cover at H0/R = {res.params.h0:g}: the film-split meniscus at x = "
+            f"{x_m:.3g} R lies upstream of the thinnest film ({res.x_h_min:.3g} R): no "
+            "separating flow", res.params.h0)
+
+
+#: a film-split meniscus this many cells from the domain's end is refused
+MENISCUS_END_CELLS = 4
 
 
 def solve_state(problem: LubricationProblem, params: NipParameters, y0: np.ndarray
@@ -1035,6 +1104,11 @@ def solve_direct(params: NipParameters, cover: str, options: LubricationOptions 
     starts = []
     if guess is not None and guess.state.size == problem.size:
         starts.append(lambda: guess.state)
+    if problem.outlet is not None:  # from the submerged nip, the meniscus at its p_min
+        submerged = solve_direct(params, cover, replace(problem.options, outlet="submerged"))
+        if submerged is not None and np.array_equal(submerged.x, problem.x):
+            sub = submerged
+            starts.append(lambda: np.append(sub.state, sub.x_p_min))
     if params.h0 > 0.0:
         starts.append(lambda: problem.rigid_state(params))
     if cover in ("spring", "sls") and params.es > 0.0:

@@ -64,6 +64,9 @@ from ..numerics import progress
 
 SCALARS = ("q_star", "load", "p_max", "x_p_max", "h_min", "x_h_min", "residual_norm",
            "newton_iterations", "converged", "wall_time")
+#: scalars a model reports for some cases only (the outlet's: docs/guide.md, "Outputs"):
+#: stored where present, collected (NaN elsewhere) when any point has them
+OPTIONAL_SCALARS = ("p_min", "x_p_min", "film_a", "film_b", "x_meniscus")
 ENGINES = ("serial", "processes", "dask")
 STATUS_CODES = {"missing": 0, "done": 1, "failed": 2}
 
@@ -619,6 +622,7 @@ def _record(spec: StudySpec, index: int, res: Result, run_id: str) -> dict[str, 
               "params": spec.params(index).as_dict(), "rollnip_version": __version__,
               "run_id": run_id, "wall_time": res.wall_time,
               **{k: s[k] for k in SCALARS if k in s},
+              **{k: s[k] for k in OPTIONAL_SCALARS if s.get(k) is not None},
               **{k: np.asarray(getattr(res, k)) for k in PROFILES}}
     if res.state is not None:
         record["state"] = res.state
@@ -1179,6 +1183,9 @@ def collect(store: StudyStore) -> Collected:
         try:
             for key in SCALARS:
                 scalars[key][pos] = float(rec[key])
+            for key in OPTIONAL_SCALARS:
+                if key in rec:
+                    scalars.setdefault(key, np.full(shape, np.nan))[pos] = float(rec[key])
             for key in PROFILES:  # stores written before "deflection" called it "d"
                 arr = np.asarray(rec[key] if key in rec or key != "deflection" else rec["d"],
                                  dtype=float)
@@ -1245,7 +1252,7 @@ def _write_tables(spec: StudySpec, data: dict[str, np.ndarray], reasons: dict[in
     for name in GROUP_NAMES:
         cols[name] = [getattr(spec.params(i), name) for i in flat]
     cols["status"] = [("", "done", "failed")[int(data["status"].flat[i])] for i in flat]
-    for k in SCALARS:
+    for k in (*SCALARS, *(k for k in OPTIONAL_SCALARS if k in data)):
         cols[k] = [data[k].flat[i] for i in flat]
     cols["reason"] = [reasons.get(i, "") for i in flat]
     files["csv"] = d / "sweep.csv"

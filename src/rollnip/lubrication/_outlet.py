@@ -1,0 +1,200 @@
+"""The film-splitting outlet of the lubrication models: Reynolds' separation condition.
+
+Downstream of the nip of a forward roll coater the liquid leaves at a meniscus that
+splits it into two films, one on each roll. At large capillary number Ca = mu V_B /
+sigma the meniscus sits where the lubrication flow separates (Reynolds' condition, the
+Swift-Stieber condition of journal bearings):
+
+    p(x_m) = 0  and  dp/dx(x_m) = 0,   so   q = U h(x_m),   U = (1 + S)/2,
+
+on the liquid side, with the meniscus position x_m an unknown; downstream of it the
+rolls carry the films at ambient pressure (p = 0 on the cover). For rigid rolls with a
+parabolic gap h = 2 H0 + x^2 far from the inlet this gives the classical q = 1.2257 (2
+H0) U, x_m = 0.4751 sqrt(2 H0 R). The two films, far downstream, carry the flux at
+their rolls' speeds, S film_a + film_b = q (lengths in R, speeds in V_B); their ratio is
+the asymptotic result film_a / film_b = S^0.65 of Coyle, Macosko & Scriven (J. Fluid
+Mech. 171, 1986; H0/R < 1e-3, Ca > 0.1), so S = 1 gives equal films. Capillary pressure
+at finite Ca is not modelled (Ca -> inf; docs/physics.md 2.7).
+
+Discretisation, on the model's fixed grid: x_m lies in cell k, at the fraction
+``sigma = (x_m - x_k)/dx_k``. Every cell keeps its equation ``p_{i+1} - p_i = int 12 (U
+h^-2 - q h^-3) dx`` with the integral cut at x_m: whole before cell k, from x_k to x_m in
+cell k (3-point Gauss on the cut part, the deflection linear over the whole cell), none
+after it. So the pressure is constant from x_m on, equal to its value p = 0 at x = +X,
+which is p(x_m) = 0; one more row is the separation condition ``q - U h(x_m) = 0``. The
+unknown vector is the submerged one with x_m appended. The equations are continuous in
+x_m (a cell's cut integral runs from nothing to the whole cell as x_m crosses it) and
+their Jacobian is exact. The cover's own rows (sls) are unchanged: its dashpot runs on
+under the films.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import scipy.sparse as sp
+
+from .._errors import InputError
+
+if TYPE_CHECKING:
+    from .._params import NipParameters
+    from ._reynolds import LubricationProblem
+
+OUTLETS: tuple[str, ...] = ("submerged", "film-split")
+#: the covers the film-split outlet takes (the thin layer's p'' and the exact layer's
+#: non-local operators do not take the pressure's kink at the meniscus yet)
+FILM_SPLIT_COVERS: tuple[str, ...] = ("rigid", "spring", "sls")
+#: Coyle, Macosko & Scriven (1986): film_a / film_b = S^SPLIT_EXPONENT
+SPLIT_EXPONENT = 0.65
+#: the separation point of rigid rolls, x_m / sqrt(2 H0 R) (h = 2 H0 + x^2, X -> inf)
+RIGID_SEPARATION = 0.47513
+
+_XI = np.array([0.5 - np.sqrt(15.0) / 10.0, 0.5, 0.5 + np.sqrt(15.0) / 10.0])
+_W = np.array([5.0, 8.0, 5.0]) / 18.0
+
+
+def check_outlet(outlet: str, cover: str) -> None:
+    if outlet not in OUTLETS:
+        raise InputError("outlet", f"one of {', '.join(OUTLETS)}, got {outlet!r}")
+    if outlet == "film-split" and cover not in FILM_SPLIT_COVERS:
+        raise InputError("outlet", f"the lubrication film-split outlet takes the "
+                                   f"{', '.join(FILM_SPLIT_COVERS)} covers, not {cover!r}")
+
+
+def films(q: float, speed_ratio: float) -> tuple[float, float]:
+    """(film_a, film_b) far downstream: S film_a + film_b = q, film_a/film_b = S^0.65."""
+    s = speed_ratio
+    film_b = q / (1.0 + s ** (1.0 + SPLIT_EXPONENT))
+    return s**SPLIT_EXPONENT * film_b, film_b
+
+
+class FilmSplitRows:
+    """The film-split rows of one :class:`LubricationProblem` (its grid and cover)."""
+
+    def __init__(self, problem: LubricationProblem) -> None:
+        self.problem = problem
+        n = problem.n
+        self.n = n
+        self.base_size = problem.size - 1
+        self.DdP = sp.csr_matrix(problem.Dd @ problem.P)
+        # the separation row's fixed scale: the reference film of the grid's nip
+        self.h_ref = float(np.sqrt(problem.hs2.min()))
+
+    # ------------------------------------------------------------ geometry
+    def cell(self, x_m: float) -> tuple[int, float]:
+        """(k, sigma): the cell holding x_m and its fraction of it."""
+        x = self.problem.x
+        k = int(np.clip(np.searchsorted(x, x_m, side="right") - 1, 0, self.n - 1))
+        return k, float((x_m - x[k]) / (x[k + 1] - x[k]))
+
+    def gap(self, x: np.ndarray, params: NipParameters) -> tuple[np.ndarray, np.ndarray]:
+        """The undeformed gap and its slope at x (complex step: exact to round-off)."""
+        from ._reynolds import rigid_gap
+
+        shape = self.problem.options.gap_shape
+        step = 1e-30
+        g = rigid_gap(np.asarray(x, dtype=complex) + 1j * step, params.h0,
+                      params.radius_ratio, shape)
+        return g.real, g.imag / step
+
+    def _cut(self, y: np.ndarray, params: NipParameters) -> dict[str, Any]:
+        """Everything the cut cell and the separation row need at state y."""
+        prob = self.problem
+        yb, x_m = y[:-1], float(y[-1])
+        k, sigma = self.cell(x_m)
+        dx = float(prob.dx[k])
+        d = prob.deflection(yb, params)
+        dk, dk1 = float(d[k]), float(d[k + 1])
+        t = sigma * _XI  # positions in the cell of the cut cell's Gauss points
+        xg = prob.x[k] + dx * t
+        g, dg = self.gap(np.concatenate([xg, [x_m]]), params)
+        h = g + dk * (1.0 - np.concatenate([t, [sigma]])) + dk1 * np.concatenate([t, [sigma]])
+        slope = dg + (dk1 - dk) / dx  # dh/dx at the points (d linear over the cell)
+        return {"k": k, "sigma": sigma, "dx": dx, "t": t, "h": h[:3], "h_m": h[3],
+                "slope": slope[:3], "slope_m": slope[3], "q": float(yb[self.n - 1]),
+                "u": 0.5 * (1.0 + params.speed_ratio), "yb": yb}
+
+    # ------------------------------------------------------------ equations
+    def residual(self, base_flux: np.ndarray, rest: np.ndarray, y: np.ndarray,
+                 params: NipParameters) -> np.ndarray:
+        """The film-split residual from the submerged one's flux rows and cover rows."""
+        c = self._cut(y, params)
+        k, q, u, h = c["k"], c["q"], c["u"], c["h"]
+        prob = self.problem
+        flux = base_flux.copy()
+        p_diff = self.DdP @ c["yb"]
+        flux[k + 1:] = p_diff[k + 1:]
+        integral = prob.hs2[k] * c["sigma"] * float(np.sum(_W * (u / h**2 - q / h**3)))
+        flux[k] = p_diff[k] - integral
+        separation = (q - u * c["h_m"]) / self.h_ref
+        return np.concatenate([flux, rest, [separation]])
+
+    def jacobian(self, base: Any, y: np.ndarray, params: NipParameters) -> Any:
+        """The exact film-split Jacobian from the submerged one (flux and cover rows)."""
+        c = self._cut(y, params)
+        prob = self.problem
+        n, k, q, u, h, sigma, t = self.n, c["k"], c["q"], c["u"], c["h"], c["sigma"], c["t"]
+        dd_dy = prob.deflection_operator(params)  # (n + 1, base_size)
+        base = sp.csr_matrix(base)
+        head = base[:k]
+        tail = self.DdP[k + 1:]
+        cover_rows = base[n:]
+        # cut cell row k
+        f = u / h**2 - q / h**3
+        f_h = -2.0 * u / h**3 + 3.0 * q / h**4
+        hs2 = prob.hs2[k]
+        dI_dq = hs2 * sigma * float(np.sum(_W * (-1.0 / h**3)))
+        dI_ddk = hs2 * sigma * float(np.sum(_W * f_h * (1.0 - t)))
+        dI_ddk1 = hs2 * sigma * float(np.sum(_W * f_h * t))
+        dh_dxm = (c["slope"] * _XI)  # d h(xi_g)/d x_m: the points move with x_m
+        dI_dxm = hs2 * float(np.sum(_W * (f / c["dx"] + sigma * f_h * dh_dxm)))
+        row_k = sp.lil_matrix(self.DdP[k] - dI_ddk * dd_dy[k] - dI_ddk1 * dd_dy[k + 1])
+        row_k[0, n - 1] += -dI_dq
+        # separation row
+        hr = self.h_ref
+        row_m = (-u * (1.0 - sigma) / hr) * dd_dy[k] + (-u * sigma / hr) * dd_dy[k + 1]
+        row_m = sp.lil_matrix(row_m)
+        row_m[0, n - 1] += 1.0 / hr
+        body = sp.vstack([head, sp.csr_matrix(row_k), tail, cover_rows, sp.csr_matrix(row_m)])
+        col = np.zeros(body.shape[0])
+        col[k] = -dI_dxm
+        col[-1] = -u * c["slope_m"] / hr
+        return sp.hstack([body, sp.csr_matrix(col[:, None])]).tocsc()
+
+    def d_residual_d_h0(self, base_col: np.ndarray, y: np.ndarray,
+                        params: NipParameters) -> np.ndarray:
+        """dF/dH0 (the gap moves by 2 dH0 everywhere)."""
+        c = self._cut(y, params)
+        k, h, q, u = c["k"], c["h"], c["q"], c["u"]
+        col = base_col.copy()
+        col[k + 1:self.n] = 0.0
+        f_h = -2.0 * u / h**3 + 3.0 * q / h**4
+        col[k] = -self.problem.hs2[k] * c["sigma"] * float(np.sum(_W * f_h)) * 2.0
+        return np.concatenate([col, [-2.0 * u / self.h_ref]])
+
+    def admissible(self, y: np.ndarray) -> bool:
+        x = self.problem.x
+        return bool(x[1] < y[-1] < x[-2])
+
+    def meniscus_guess(self, yb: np.ndarray, params: NipParameters) -> float:
+        """Where the film of state ``yb`` (without x_m) first equals q / U downstream of
+        its thinnest point: the separation point of that film (for rigid rolls at a
+        positive gap, 0.4751 sqrt(2 H0) there for the rigid solution's q)."""
+        prob = self.problem
+        h_nodes, _ = prob.film(yb, params)
+        q = float(yb[self.n - 1])
+        u = 0.5 * (1.0 + params.speed_ratio)
+        x = prob.x
+        i0 = int(np.argmin(h_nodes))
+        above = np.nonzero(h_nodes[i0:] >= q / u)[0]
+        if above.size == 0:
+            return float(0.5 * x[-2])
+        i = i0 + int(above[0])
+        if i == i0:
+            return float(x[min(i0 + 1, x.size - 2)])
+        # linear interpolation between the nodes around the crossing
+        h1, h2 = h_nodes[i - 1], h_nodes[i]
+        w = (q / u - h1) / (h2 - h1) if h2 != h1 else 0.5
+        return float(np.clip(x[i - 1] + w * (x[i] - x[i - 1]), x[1] * 0.999 + x[2] * 0.001,
+                             x[-2]))
