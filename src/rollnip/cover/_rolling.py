@@ -58,7 +58,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from functools import partial
+from functools import lru_cache, partial
 from typing import Any
 
 import jax
@@ -580,6 +580,15 @@ def element_surface_kinematics(u_e: Array, X_e: Array, s_e: Array, xi: np.ndarra
             "rigid_velocity": (jnp.asarray(dN1) @ top) / ds[:, None]}
 
 
+@lru_cache(maxsize=8)
+def _surface_kinematics_at(xi: tuple[float, ...]) -> Callable[..., dict[str, Array]]:
+    """:func:`element_surface_kinematics` at the edge points ``xi`` on every surface
+    element, compiled once per ``xi`` and shape (a fresh ``vmap`` per call was traced
+    again each time: 9 ms a result)."""
+    points = np.asarray(xi, dtype=float)
+    return jax.jit(jax.vmap(lambda u, X, s_: element_surface_kinematics(u, X, s_, points)))
+
+
 # --------------------------------------------------------------------------- problem
 
 
@@ -905,8 +914,8 @@ class RollingCoverProblem:
         xi = _G1 if xi is None else np.asarray(xi, dtype=float)
         se = self.mesh.surface_elements
         u = self.displacement(x)[self.mesh.elements[se]]
-        f = jax.vmap(lambda ue, Xe, se_: element_surface_kinematics(ue, Xe, se_, xi))
-        out = f(jnp.asarray(u), jnp.asarray(self.X[se]), jnp.asarray(self.s_nodes[se][:, 6:9]))
+        out = _surface_kinematics_at(tuple(float(v) for v in np.ravel(xi)))(
+            jnp.asarray(u), jnp.asarray(self.X[se]), jnp.asarray(self.s_nodes[se][:, 6:9]))
         return {k: np.asarray(v) for k, v in out.items()}
 
     def displacement(self, x: np.ndarray) -> np.ndarray:
