@@ -29,10 +29,27 @@ def figures(tmp_path_factory) -> Path:
 
 
 def test_every_figure_is_a_png_with_its_data_beside_it(figures: Path):
-    for name in ("fig5", "fig7", "fig8", "fig9", "models"):
+    for name in ("fig5", "fig7", "fig8", "fig9", "models", "films"):
         assert (figures / f"{name}.png").stat().st_size > 5000
         assert (figures / f"{name}.csv").exists()
     assert (figures / "inputs.json").exists()
+
+
+def test_the_films_follow_the_rigid_separation_flux_and_soften_with_the_cover(figures: Path):
+    d = read(figures / "films.csv")
+    rigid, stiff, soft = d["film_a_rigid_rolls"], d["film_a_es_1e-07"], d["film_a_es_1e-05"]
+    h0 = d["h0"]
+    pos = np.isfinite(rigid)
+    # rigid rolls, S = 1: each film is q* -> 1.2257 H0 as the inlet recedes (X = 0.25:
+    # 0.9895 of it at H0/R = 4e-3, 0.9994 at 5e-4; circle gap)
+    ratio = rigid[pos] / (1.2257 * h0[pos])
+    assert np.all(np.abs(ratio - 1.0) < 1.2e-2) and abs(ratio[-1] - 1.0) < 1e-3
+    assert np.all(np.diff(ratio) > 0)
+    assert np.all(stiff[pos] >= rigid[pos]) and np.all(soft > stiff)
+    assert np.array_equal(d["film_a_es_1e-06"], d["film_b_es_1e-06"])  # S = 1
+    # at interference the films hardly follow the gap (the inlet meters them)
+    slope = np.gradient(stiff, h0)
+    assert slope[-1] < 0.1 * slope[0]
 
 
 def test_fig5_curves_merge_with_the_rigid_line_at_large_gaps_and_order_with_es(figures: Path):
@@ -87,7 +104,8 @@ def test_a_curve_that_stopped_early_is_labelled_with_the_deepest_gap_it_reached(
 
 
 def test_figure_names_are_checked_and_fig6_needs_the_2d_model():
-    assert select_figures("fem", None) == ("fig5", "fig6", "fig7", "fig8", "fig9", "models")
+    assert select_figures("fem", None) == ("fig5", "fig6", "fig7", "fig8", "fig9", "models",
+                                         "films")
     assert "fig6" not in select_figures("lubrication", None)
     assert select_figures("fem", "models, fig7") == ("fig7", "models")
     for model, only in (("fem", ""), ("lubrication", " "), ("fem", "fig5,,fig7"),

@@ -204,3 +204,17 @@ def test_the_command_line_solves_and_sweeps_the_film_split(tmp_path, capsys):
     assert float(rows[0]["film_a"]) > float(rows[-1]["film_a"])  # thinner as pressed
     code, out, err = run(["solve", "--model", "fem", "--outlet", "film-split"], capsys)
     assert code == 2 and err.count("\n") == 1 and "outlet" in err
+
+
+def test_no_sub_ambient_loop_is_reported_and_a_meniscus_at_the_domain_end_names_extent():
+    # Reynolds' condition: p >= 0 up to the meniscus, so p_min = 0 there (the parabola
+    # through the nodes around the meniscus dips to -0.05 at S = 2: not reported)
+    r = rollnip.solve(rollnip.Case(cover="spring", h0=1e-3, speed_ratio=2.0,
+                                   numerics={"outlet": "film-split"}))
+    assert (r.extras["p_min"], r.extras["x_p_min"]) == (0.0, r.extras["x_meniscus"])
+    sub = rollnip.solve(rollnip.Case(cover="spring", h0=1e-3, speed_ratio=2.0))
+    assert sub.extras["p_min"] < 0.0 < sub.extras["x_p_min"]  # the submerged loop
+    with pytest.raises(InputError) as info:
+        rollnip.solve(rollnip.Case(cover="spring", h0=1e-3, extent=0.1,
+                                   numerics={"outlet": "film-split"}))
+    assert info.value.parameter == "extent"

@@ -360,7 +360,8 @@ def sweep(case: str | None, model: str | None, cover: str | None, n_cells: int |
                f"{res.skipped} already stored) in {res.wall_time:.2f} s; study in {out}")
     if res.failed:
         first = min(res.failures)
-        raise ConvergenceError(f"{res.failed} points failed ({res.done} points kept in {out}); "
+        raise ConvergenceError(f"{res.failed} point{'s' if res.failed != 1 else ''} failed "
+                               f"({res.done} point{'s' if res.done != 1 else ''} kept in {out}); "
                                f"first failure, point {first}: {res.failures[first]}")
 
 

@@ -12,6 +12,10 @@
 * ``models``: the cross-model view, q* against H0/R at the base case for every cover of
   the lubrication models, and of the 2D model when it draws the figures, so a user sees
   where the cheap models hold.
+* ``films``: the films a forward roll coater leaves on each roll (equal at S = 1) and the
+  meniscus position against H0/R, the lubrication model's film-split outlet (Reynolds'
+  separation condition, Ca -> inf) for rigid rolls and spring covers of several Es,
+  whichever model draws the other figures (the 2D model has no free meniscus yet).
 
 S = 1 and L/R = 0.05 throughout, as in the paper. Every figure is computed from a
 :class:`rollnip.Case` template (:func:`figure_case`: the model, its numerics and the
@@ -41,7 +45,7 @@ from ._models import solve, trace
 from ._result import Result, Trace
 
 #: every figure, in the order they are computed (a later one reuses what an earlier traced)
-FIGURES = ("fig5", "fig6", "fig7", "fig8", "fig9", "models")
+FIGURES = ("fig5", "fig6", "fig7", "fig8", "fig9", "models", "films")
 #: figures that need the 2D model's fields
 FEM_ONLY = ("fig6",)
 #: the cover each model calls elastic (the lubrication spring is the sls cover at De -> inf)
@@ -72,6 +76,9 @@ class FigureValues:
     fig9_ratio: float = 0.3
     #: the rigid-roll line is drawn at the positive gaps above this
     rigid_min_h0: float = 2.5e-4
+    #: the film-split figure (lubrication model, spring covers of these Es)
+    films_es: tuple[float, ...] = (1e-7, 1e-6, 1e-5)
+    films_h0: tuple[float, ...] = _gaps(4e-3, -4e-3, 17)
 
 
 VALUES = {
@@ -233,6 +240,14 @@ class _Figures:
                     f"lubrication, sls cover, {matched}", "q_star_lubrication_sls_k"))
         return out
 
+    def film_split(self, es: float) -> Case:
+        """The lubrication model's spring cover (rigid rolls at Es = 0) with the
+        film-split outlet, at the template's S, at the first gap of the figure."""
+        lub = self.lubrication()
+        return lub.replace(cover="spring" if es > 0 else "rigid", es=es,
+                           h0=self.v.films_h0[0],
+                           numerics={**lub.numerics, "outlet": "film-split"})
+
     def rigid_models(self) -> list[Case]:
         return [self.lubrication()] + ([self.t] if self.t.model == "fem" else [])
 
@@ -268,6 +283,11 @@ class _Figures:
                                       label=f"elastic, ratio {r:g}") for r in v.fig8_ratio])
         if "fig9" in which:
             cases["fig9"] = [curve(self.base_case(v.fig9_ratio), "de", v.fig9_de)]
+        if "films" in which:
+            cases["films"] = ([curve(self.film_split(es).replace(h0=v.films_h0[0]), "h0",
+                                     v.films_h0, f"spring cover, Es = {es:g}")
+                               for es in v.films_es]
+                              + [rigid_line(self.film_split(0.0), v.films_h0)])
         if "models" in which:
             cases["models"] = ([curve(c.replace(h0=v.models_h0[0]), "h0", v.models_h0, name)
                                 for c, name, _ in self.model_cases()]
@@ -548,6 +568,58 @@ class _Figures:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, loc="lower right")
         return self.save("models", fig, columns)
+
+    def films(self) -> Path:
+        """Films on both rolls and the meniscus against H0/R (film-split outlet)."""
+        from ._plotting import _figure
+
+        h0 = self.v.films_h0
+        fig = _figure(10.0, 4.4)
+        ax_f, ax_m = fig.subplots(1, 2)
+        columns: dict[str, list[float]] = {"h0": list(h0)}
+        s = self.t.speed_ratio
+        curves: list[tuple[str, Trace | None, list[float], list[Result]]] = []
+        for es in self.v.films_es:
+            name = f"spring cover, Es = {es:g}"
+            self.note(f"films: {name}, {len(h0)} gaps from {h0[0]:g} to {h0[-1]:g}")
+            branch = self.branch(self.film_split(es), "h0", h0, f"films: {name}")
+            curves.append((f"spring, Es = {es:g}", branch, list(branch.column("h0")),
+                           list(branch.results)))
+        gaps = [h for h in h0 if h > self.v.rigid_min_h0]
+        self.note(f"films: rigid rolls, {len(gaps)} gaps")
+        rigid: list[Result] = []
+        for h in gaps:
+            try:
+                rigid.append(solve(self.film_split(0.0).replace(h0=h)))
+            except RollnipError:
+                break
+        curves.append(("rigid rolls", None, gaps[: len(rigid)], rigid))
+        for label, tr, hs, results in curves:
+            key = label.replace("spring, Es = ", "es_").replace(" ", "_")
+            film_a = [float(r.extras["film_a"]) for r in results]
+            film_b = [float(r.extras["film_b"]) for r in results]
+            x_m = [float(r.extras["x_meniscus"]) for r in results]
+            n = len(h0)
+            start = 0 if tr is not None else list(h0).index(hs[0]) if hs else n
+            for col, vals in (("film_a", film_a), ("film_b", film_b), ("x_meniscus", x_m)):
+                columns[f"{col}_{key}"] = [math.nan] * start + _padded(vals, n - start)
+            style = "k-" if tr is None else "o-"
+            shown = label if tr is None else reached_label(label, tr)
+            ax_f.plot(hs, film_a, style, ms=3, label=shown if s == 1.0 else f"{shown}, roll A")
+            if s != 1.0:
+                ax_f.plot(hs, film_b, style.replace("-", "--"), ms=3, label=f"{label}, roll B")
+            ax_m.plot(hs, x_m, style, ms=3, label=shown)
+        ax_f.set_xlabel("$H_0/R$")
+        ax_f.set_ylabel("film on each roll / R" if s == 1.0 else "film / R")
+        ax_m.set_xlabel("$H_0/R$")
+        ax_m.set_ylabel("meniscus $x_m/R$")
+        for ax in (ax_f, ax_m):
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=8)
+        fig.suptitle("Films of a forward roll coater: film-split outlet (Reynolds' separation, "
+                     f"Ca -> inf), S = {s:g}; {_model_text(self.lubrication())}, spring "
+                     "covers (their Es = mu V/(K R^2))", fontsize=9)
+        return self.save("films", fig, columns)
 
 
 def _padded_results(results: Sequence[Result], n: int) -> list[Result | None]:

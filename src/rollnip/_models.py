@@ -417,6 +417,10 @@ class FemModel(_Described):
                 raise InputError(f"numerics.{key}", "not an option of the 2D model; known: "
                                                     f"{', '.join(self._numerics)}")
             _numeric_option(key, value, str)
+            if key == "outlet" and value == "film-split":
+                raise InputError("numerics.outlet", "the film-split outlet is the lubrication "
+                                                    "model's (model name = \"lubrication\"); "
+                                                    "the 2D model is submerged")
             if value not in self._numerics[key]:
                 raise InputError(f"numerics.{key}", f"one of {', '.join(self._numerics[key])}"
                                                     f", got {value!r}")

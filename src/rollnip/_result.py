@@ -81,7 +81,7 @@ class Result:
         ``flow_rate`` Q = 2 q* V R [m^2/s per unit width], ``load`` W mu V [N/m],
         ``p_max`` [Pa], ``x_p_max``, ``h_min``, ``x_h_min`` [m], ``film_thickness``
         Q/(V_A + V_B) [m] (the film the rolls carry away, split by their speeds); with the
-        film-split outlet also ``film_a``, ``film_b`` (the films on roll A and roll B far
+        film-split outlet instead ``film_a``, ``film_b`` (the films on roll A and roll B far
         downstream [m]), ``x_meniscus`` [m], and for every outlet that reports them
         ``p_min`` [Pa], ``x_p_min`` [m].
         """
@@ -92,8 +92,9 @@ class Result:
         q = 2.0 * self.q_star * v * r
         out = {"flow_rate": q, "load": self.load * mu * v, "p_max": self.p_max * mu * v / r,
                "x_p_max": self.x_p_max * r, "h_min": self.h_min * r,
-               "x_h_min": self.x_h_min * r,
-               "film_thickness": q / (dim.speed_a_value + v)}
+               "x_h_min": self.x_h_min * r}
+        if self.extras.get("film_a") is None:  # (film-split: the films themselves)
+            out["film_thickness"] = q / (dim.speed_a_value + v)
         scale = {"p_min": mu * v / r, "x_p_min": r, "film_a": r, "film_b": r, "x_meniscus": r}
         for key, factor in scale.items():
             value = self.extras.get(key)

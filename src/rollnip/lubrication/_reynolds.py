@@ -1015,7 +1015,9 @@ class LubricationProblem:
         if self.outlet is not None:
             film_a, film_b = films(q, params.speed_ratio)
             outlet = {"film_a": film_a, "film_b": film_b, "x_meniscus": float(y[-1])}
-            if p_pm <= 0.0:  # no sub-ambient loop (Reynolds' condition): p = 0 at x_m
+            # Reynolds' condition has no sub-ambient loop: p >= 0 up to the meniscus (the
+            # parabola through the nodes around it dips below; round-off at 1e-12 p_max)
+            if float(p.min()) >= -1e-12 * float(np.abs(p).max()):
                 x_pm, p_pm = float(y[-1]), 0.0
         return LubricationResult(params=params, cover=self.cover, x=self.x.copy(), p=p, h=h_nodes,
                                  d=d, q_star=0.5 * q, load=load, p_max=p_pk, x_p_max=x_pk,
@@ -1058,10 +1060,11 @@ def check_result_is_physical(res: LubricationResult) -> None:
                                "pass through the core at this load")
     x_m = res.x_meniscus
     if x_m is not None and x_m > res.x[-1 - MENISCUS_END_CELLS]:
-        raise ConvergenceError(
-            f"{res.cover} cover at H0/R = {res.params.h0:g}: the film-split meniscus at x = "
-            f"{x_m:.3g} R reaches the end of the domain (its last {MENISCUS_END_CELLS} cells "
-            f"before X = {res.params.extent:g}): give a larger extent", res.params.h0)
+        raise InputError(
+            "extent", f"the film-split meniscus of the {res.cover} cover at H0/R = "
+                      f"{res.params.h0:g} lies at x = {x_m:.3g} R, in the last "
+                      f"{MENISCUS_END_CELLS} cells before X = {res.params.extent:g}: give a "
+                      f"larger extent")
     if x_m is not None and x_m <= res.x_h_min:
         raise ConvergenceError(
             f"{res.cover} cover at H0/R = {res.params.h0:g}: the film-split meniscus at x = "

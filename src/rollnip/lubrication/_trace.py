@@ -364,11 +364,13 @@ def solve_lubrication(params: NipParameters, cover: str = "sls",
                                        options=fixed, guess=branch.results[-1],
                                        raise_on_failure=True, check_range=False)
     except ConvergenceError as exc:
+        hint = ("; with the film-split outlet the meniscus may lie beyond x = +X: try a "
+                f"larger extent than {params.extent:g}" if fixed.outlet == "film-split" else "")
         raise ConvergenceError(f"{asked}: Newton found no solution from the rigid rolls"
                                + (" or the indentation state" if cover in ("spring", "sls")
                                   else "")
                                + f", and the continuation from a nearly rigid cover (Es = "
-                                 f"{start.es:g} at H0/R = {start.h0:g}) failed: {exc}",
+                                 f"{start.es:g} at H0/R = {start.h0:g}) failed: {exc}{hint}",
                                exc.last_converged) from exc
     return branch.results[-1]
 
