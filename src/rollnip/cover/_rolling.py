@@ -825,7 +825,10 @@ class RollingCoverProblem:
         out["load"] = jnp.asarray(at.load, dtype=float)
         return out
 
-    def _assembled(self, x: np.ndarray, r_e: np.ndarray) -> np.ndarray:
+    def assembled_residual(self, x: np.ndarray, r_e: np.ndarray) -> np.ndarray:
+        """The residual ``(n,)`` from element residuals ``r_e`` (:meth:`element_arrays`)
+        at ``x``: the weak-form rows summed, ``z - g`` on the prescribed rows (a coupled
+        problem that evaluates the cover's element arrays itself assembles them here)."""
         r = assemble_vector(r_e, self.rows, self.n)
         r[self.dofmap.prescribed] = self.dofmap.prescribed_residual(x, self.prescribed_values)
         return r
@@ -833,7 +836,7 @@ class RollingCoverProblem:
     def residual(self, x: np.ndarray, at: CoverLoading | None = None) -> np.ndarray:
         """Residual ``(n,)``: the weak form, and ``z - g`` on the prescribed rows."""
         x = np.asarray(x, dtype=float)
-        return self._assembled(x, self._kernel.residual(x, self._jdofs, self._data,
+        return self.assembled_residual(x, self._kernel.residual(x, self._jdofs, self._data,
                                                         self.params(at)))
 
     def jacobian(self, x: np.ndarray, at: CoverLoading | None = None) -> Any:
@@ -845,7 +848,7 @@ class RollingCoverProblem:
         """Residual and exact Jacobian (CSR) in one kernel call."""
         x = np.asarray(x, dtype=float)
         r_e, k_e = self.element_arrays(x, at)
-        return self._assembled(x, r_e), self.scatter.assemble(k_e, self._ones)
+        return self.assembled_residual(x, r_e), self.scatter.assemble(k_e, self._ones)
 
     def element_arrays(self, x: np.ndarray, at: CoverLoading | None = None
                        ) -> tuple[np.ndarray, np.ndarray]:

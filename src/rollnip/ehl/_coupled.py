@@ -455,7 +455,7 @@ class CoupledNipProblem:
         roll_a_shape_values = liquid.shape_dirichlet(bottom)[2]
         r_cover_e, k_cover = cover.element_arrays(x_cover, self._cover_at(at))
         t1 = time.perf_counter()
-        r_cover = cover._assembled(x_cover, r_cover_e)
+        r_cover = cover.assembled_residual(x_cover, r_cover_e)
         mu = self.multipliers(y)
         r_liquid, r_cover = self._couple_residuals(r_liquid, r_cover, u_liquid, u_surface,
                                                    at.es, mu)
