@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from rollnip import Case, InputError, Trace
-from rollnip._figures import figure_case, make_figures, reached_label, select_figures
+from rollnip._figures import VALUES, figure_case, make_figures, reached_label, select_figures
 
 
 def read(path: Path) -> dict[str, np.ndarray]:
@@ -151,3 +151,26 @@ def test_the_cross_model_view_adds_springs_with_the_layers_stiffness_at_the_nip(
     # the sls cover relaxes to the rubber's relaxed modulus: (1 - ratio_K) = (1 - r)/(1 - r/2)
     assert 1 - sls.ratio == pytest.approx((1 - base.ratio) / (1 - base.ratio / 2))
     assert "layer" in {case.cover for case in entries.values()}
+
+
+def test_working_ahead_in_a_second_thread_gives_the_same_figures(figures: Path, tmp_path):
+    # the module fixture ran with the default jobs (2 on two cores); one thread here
+    one = tmp_path / "one"
+    make_figures(one, echo=lambda _: None, jobs=1, which=("fig5", "fig8", "fig9"))
+    for name in ("fig5", "fig8", "fig9"):
+        assert (one / f"{name}.csv").read_text() == (figures / f"{name}.csv").read_text()
+
+
+def test_an_error_in_a_curve_worked_ahead_reaches_the_caller(tmp_path, monkeypatch):
+    from rollnip._figures import _Figures
+
+    real = _Figures.fig5_trace
+
+    def failing(self, es):
+        if es == VALUES["lubrication"].fig5_es[-1]:  # a curve the second thread traces
+            raise RuntimeError("a curve failed")
+        return real(self, es)
+
+    monkeypatch.setattr(_Figures, "fig5_trace", failing)
+    with pytest.raises(RuntimeError, match="a curve failed"):
+        make_figures(tmp_path, echo=lambda _: None, jobs=2, which=("fig5",))

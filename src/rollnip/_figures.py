@@ -29,10 +29,16 @@ spring and sls covers is mu V/(K R^2), a spring constant per unit area, not the 
 
 from __future__ import annotations
 
+import contextvars
 import math
+import os
+import queue
+import threading
 import time
 from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import Future
 from dataclasses import asdict, dataclass
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -43,6 +49,12 @@ from ._errors import InputError, RollnipError
 from ._io import atomic_write_text, csv_text, write_inputs
 from ._models import solve, trace
 from ._result import Result, Trace
+
+#: threads of a figures run: with 2, one works ahead on curves that share no solver
+#: state with the figures drawn meanwhile (the kernels and factorisations release the
+#: GIL: three Fig. 5 traces on 2 cores took 13.6 s side by side against 20.2 s one after
+#: another, with the same q*)
+JOBS = max(1, min(2, os.cpu_count() or 1))
 
 #: every figure, in the order they are computed (a later one reuses what an earlier traced)
 FIGURES = ("fig5", "fig6", "fig7", "fig8", "fig9", "models", "films")
@@ -181,6 +193,8 @@ class _Figures:
     """One figures run: the template, the values, what has been solved (shared)."""
 
     def __init__(self, template: Case, out: Path, echo: Callable[[str], None]) -> None:
+        #: curves computed ahead in a second thread, by key (:meth:`work_ahead`)
+        self.ahead: dict[tuple[Any, ...], Future[Any]] = {}
         self.t = template
         self.v = VALUES[template.model]
         self.out = out
@@ -346,8 +360,52 @@ class _Figures:
                     out[i] = r
         return out
 
+    def work_ahead(self, which: Sequence[str], pool: _Ahead) -> None:
+        """Start, in ``pool``, curves that share no solver with what the main thread draws
+        meanwhile: Fig. 5's curves after the first (their own problems), Fig. 8's De curve
+        at a ratio no other figure traces from (its own base case), the cross-model
+        view's 2D curve. The figures wait for them where they need them."""
+        v = self.v
+
+        def submit(fn: Callable[..., Any], *args: Any) -> Future[Any]:
+            # in a copy of this context: the curves report progress where the figures do
+            return pool.submit(partial(contextvars.copy_context().run, fn, *args))
+
+        if "fig5" in which:
+            for es in v.fig5_es[1:]:
+                self.ahead["fig5", es] = submit(self.fig5_trace, es)
+        shared = {self.t.ratio} | ({v.fig9_ratio} if "fig9" in which else set())
+        if "fig8" in which:
+            for ratio in v.fig8_ratio:
+                if ratio not in shared:
+                    self.ahead["de", ratio] = submit(self._de_curve, ratio, "fig8")
+        if "models" in which and self.t.model == "fem":
+            case, name, _ = self.model_cases()[0]
+            self.ahead["models", name] = submit(self.model_trace, case, name)
+
+    def awaited(self, key: tuple[Any, ...], compute: Callable[[], Any]) -> Any:
+        """The curve computed ahead under ``key``, else ``compute()`` here."""
+        future = self.ahead.pop(key, None)
+        return compute() if future is None else future.result()
+
+    def fig5_trace(self, es: float) -> Trace:
+        gaps = self.v.fig5_h0
+        self.note(f"fig5: Es = {es:g}, {len(gaps)} gaps from {gaps[0]:g} to {gaps[-1]:g}")
+        return self.branch(self.elastic(es).replace(h0=gaps[0]), "h0", gaps,
+                           f"fig5: Es = {es:g}")
+
+    def model_trace(self, case: Case, name: str) -> Trace:
+        h0 = self.v.models_h0
+        self.note(f"models: {name}, {len(h0)} gaps from {h0[0]:g} to {h0[-1]:g}")
+        return self.branch(case.replace(h0=h0[0]), "h0", h0, f"models: {name}")
+
     def de_curve(self, ratio: float, fig: str) -> dict[float, Result]:
         """q* against De at the base case (Figs. 8 and 9 share it)."""
+        if ("de", ratio) in self.ahead:
+            return self.awaited(("de", ratio), lambda: None)
+        return self._de_curve(ratio, fig)
+
+    def _de_curve(self, ratio: float, fig: str) -> dict[float, Result]:
         if ratio not in self.de_curves:
             des = sorted(set(self.v.fig8_de) | set(self.v.fig9_de))
             self.base(ratio)
@@ -388,9 +446,7 @@ class _Figures:
         ax = fig.subplots()
         columns: dict[str, list[float]] = {"h0": list(gaps)}
         for es in self.v.fig5_es:
-            self.note(f"fig5: Es = {es:g}, {len(gaps)} gaps from {gaps[0]:g} to {gaps[-1]:g}")
-            tr = self.branch(self.elastic(es).replace(h0=gaps[0]), "h0", gaps,
-                            f"fig5: Es = {es:g}")
+            tr = self.awaited(("fig5", es), partial(self.fig5_trace, es))
             self.fig5_traces[es] = tr
             columns[f"q_star_es_{es:g}"] = _padded(tr.q_star, len(gaps))
             ax.plot(tr.column("h0"), tr.q_star, "o-", ms=3,
@@ -550,8 +606,7 @@ class _Figures:
         ax = fig.subplots()
         columns: dict[str, list[float]] = {"h0": list(h0)}
         for case, name, column in self.model_cases():
-            self.note(f"models: {name}, {len(h0)} gaps from {h0[0]:g} to {h0[-1]:g}")
-            tr = self.branch(case.replace(h0=h0[0]), "h0", h0, f"models: {name}")
+            tr = self.awaited(("models", name), partial(self.model_trace, case, name))
             columns[column] = _padded(tr.q_star, len(h0))
             ax.plot(tr.column("h0"), tr.q_star, "o-", ms=3, label=reached_label(name, tr))
         for case, style in zip(self.rigid_models(), ("k-", "k--"), strict=False):
@@ -633,11 +688,14 @@ def _columns(columns: Mapping[str, np.ndarray]) -> dict[str, list[float]]:
 
 
 def make_figures(out: Path, template: Case | None = None, which: Sequence[str] | None = None,
-                 echo: Callable[[str], None] = print) -> dict[str, Path]:
+                 echo: Callable[[str], None] = print, jobs: int = JOBS) -> dict[str, Path]:
     """Recompute the figures ``which`` (default: all the model can draw) from the
     ``template`` case (default: :func:`figure_case` of the lubrication model) into
     ``out``; returns name -> PNG path. ``echo`` receives a progress line (elapsed
-    seconds first) as each curve is traced and each figure written."""
+    seconds first) as each curve is traced and each figure written. With ``jobs`` = 2 (the
+    default on two or more cores) a second thread works ahead on curves that share no
+    solver with the ones drawn meanwhile (:meth:`_Figures.work_ahead`); the results are
+    the same."""
     template = template or figure_case("lubrication")
     if template.model not in VALUES:
         raise InputError("model", f"no figures for the {template.model} model")
@@ -647,6 +705,32 @@ def make_figures(out: Path, template: Case | None = None, which: Sequence[str] |
     out.mkdir(parents=True, exist_ok=True)
     run = _Figures(template, out, echo)
     write_inputs(out, run.inputs(order))
+    if jobs > 1:
+        run.work_ahead(order, _Ahead())
     for name in order:
         getattr(run, name)()
     return run.paths
+
+
+class _Ahead:
+    """One daemon thread running submitted calls in order, each into a Future (a daemon,
+    so Ctrl-C or an error in the figures never waits for a curve computed ahead)."""
+
+    def __init__(self) -> None:
+        self.jobs: queue.SimpleQueue[tuple[Callable[[], Any], Future[Any]] | None] = (
+            queue.SimpleQueue())
+        threading.Thread(target=self._run, name="rollnip-figures-ahead", daemon=True).start()
+
+    def submit(self, fn: Callable[[], Any]) -> Future[Any]:
+        future: Future[Any] = Future()
+        self.jobs.put((fn, future))
+        return future
+
+    def _run(self) -> None:
+        while (job := self.jobs.get()) is not None:
+            fn, future = job
+            if future.set_running_or_notify_cancel():
+                try:
+                    future.set_result(fn())
+                except BaseException as exc:  # handed to whoever awaits it
+                    future.set_exception(exc)
