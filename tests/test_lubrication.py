@@ -237,3 +237,22 @@ def test_thin_layer_reports_node_to_node_oscillation_instead_of_a_q_star(n_cells
     with pytest.raises(ConvergenceError, match="oscillates from node to node"):
         solve_lubrication(NipParameters(h0=9e-4, es=1e-6), "thin-layer",
                           LubricationOptions(n_cells=n_cells))
+
+
+def test_the_inlet_pressure_share_measures_what_the_synthetic_inlet_cuts_off(capsys):
+    """Result.inlet_pressure_share (p at x = -0.9 X over p_max) tracks the q* error of
+    the finite domain about one to one; `rollnip solve` notes it above 1%."""
+    import rollnip
+    from cli_helpers import run
+
+    case = rollnip.Case(cover="sls", es=1e-4)
+    res = {x: rollnip.solve(case.replace(extent=x)) for x in (0.25, 0.4, 0.8)}
+    share = {x: r.inlet_pressure_share for x, r in res.items()}
+    assert share[0.25] > share[0.4] > share[0.8]
+    for x in (0.25, 0.4):
+        error = 1.0 - res[x].q_star / res[0.8].q_star  # measured 0.19, 0.048
+        assert 0.5 * share[x] < error < 2.0 * share[x], (x, share[x], error)
+    code, out, err = run(["solve", "--cover", "sls", "--json"], capsys)
+    assert code == 0 and "note: the pressure at x = -0.9 X" in err and "--extent" in err
+    code, out, err = run(["solve", "--cover", "rigid", "--h0", "1e-3", "--json"], capsys)
+    assert code == 0 and "note" not in err

@@ -23,7 +23,9 @@ from ._version import __version__
 
 COVER_CHOICES = tuple(dict.fromkeys(c for m in MODELS.values() for c in m.covers))
 MODEL_CHOICES = tuple(MODELS)
-OUTLET_CHOICES = ("submerged", "film-split")  # rollnip.lubrication.OUTLETS (loaded lazily)
+OUTLET_CHOICES = ("submerged", "film-split")
+#: the inlet pressure share (Result.inlet_pressure_share) above which `solve` notes it
+INLET_NOTE = 0.01  # rollnip.lubrication.OUTLETS (loaded lazily)
 
 # CLI flag -> group name
 GROUP_FLAGS = {
@@ -202,6 +204,11 @@ def solve(case: str | None, model: str | None, cover: str | None, n_cells: int |
     directory = _prepare_out(out)
     with _progress_on_terminal():
         res = solve_case(the_case, load=load)
+    share = res.inlet_pressure_share
+    if share > INLET_NOTE:
+        click.echo(f"note: the pressure at x = -0.9 X is {share:.1%} of p_max: the synthetic "
+                   f"inlet at x = -{res.case.extent:g} R cuts the nip off and q* depends on "
+                   "it about as much; give a larger --extent", err=True)
     if directory is not None:
         res.write(directory, inputs={"command": "solve", "load": load, "case_file": case,
                                      "modes_file": modes})

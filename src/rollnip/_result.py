@@ -74,6 +74,18 @@ class Result:
     def cover(self) -> str:
         return str(self.case.cover)
 
+    @property
+    def inlet_pressure_share(self) -> float:
+        """The pressure on roll A at x = -0.9 X over p_max: how much of the nip's pressure
+        the synthetic inlet at x = -X cuts off. Measured against X = 0.8 (lubrication,
+        H0/R = -2e-3): 17% at X = 0.25 gave q* 19% low (sls, Es = 1e-4), 6% gave 5%,
+        1.6% gave 1.5% (sls, Es = 1e-6), 0.8% gave 0.6% (layer): about one to one."""
+        x, p = np.asarray(self.x, dtype=float), np.asarray(self.p, dtype=float)
+        extent = self.case.extent
+        if x.size < 2 or extent is None or not self.p_max > 0.0:
+            return 0.0
+        return float(abs(np.interp(-0.9 * extent, x, p)) / self.p_max)
+
     # ------------------------------------------------------------------ SI
     def si(self) -> dict[str, float] | None:
         """The results in SI units, when the case was given in SI (else None).
@@ -122,6 +134,7 @@ class Result:
             "x_p_max": self.x_p_max, "h_min": self.h_min, "film_min": self.h_min,
             "x_h_min": self.x_h_min, "h0": self.h0, "converged": self.converged,
             "newton_iterations": self.newton_iterations, "residual_norm": self.residual_norm,
+            "inlet_pressure_share": self.inlet_pressure_share,
             **self.extras,
             "groups": self.case.groups(),
         }
