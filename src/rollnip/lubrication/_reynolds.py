@@ -1055,9 +1055,10 @@ def check_result_is_physical(res: LubricationResult) -> None:
             "(see thin_layer_softness; docs/architecture.md, 'thin-layer folds'); use the 2D "
             "model (--model fem) or the spring/sls covers", res.params.h0)
     if res.cover != "rigid" and float(np.max(res.d)) >= res.params.thickness:
-        raise InputError("h0", f"the cover deflection {float(np.max(res.d)):.3g} R reaches the "
-                               f"cover thickness L/R = {res.params.thickness:g}: the cover would "
-                               "pass through the core at this load")
+        raise InputError("es", f"the cover deflection {float(np.max(res.d)):.3g} R reaches the "
+                               f"cover thickness L/R = {res.params.thickness:g}: under this "
+                               f"nip's pressure a cover this soft (Es = {res.params.es:g}) would "
+                               "pass through its core; give a smaller es or a larger thickness")
     x_m = res.x_meniscus
     if x_m is not None and x_m > res.x[-1 - MENISCUS_END_CELLS]:
         raise InputError(
