@@ -13,6 +13,7 @@ import warnings
 
 import numpy as np
 import pytest
+from fd_helpers import central_difference_jacobian
 from scipy.integrate import IntegrationWarning, quad
 from scipy.optimize import brentq
 
@@ -99,12 +100,7 @@ def test_jacobian_matches_central_differences(cover, h0, es):
     prob = LubricationProblem.for_nip(prm, cover, opts)
     y = r.state * (1.0 + 1e-3 * np.sin(np.arange(r.state.size)))  # off the solution
     J = prob.jacobian(y, prm).toarray()
-    Jfd = np.zeros_like(J)
-    for j in range(y.size):
-        step = 1e-7 * max(abs(y[j]), 1e-6)
-        e = np.zeros(y.size)
-        e[j] = step
-        Jfd[:, j] = (prob.residual(y + e, prm) - prob.residual(y - e, prm)) / (2 * step)
+    Jfd = central_difference_jacobian(lambda v: prob.residual(v, prm), y, rel_step=1e-7)
     assert np.abs(J - Jfd).max() < 1e-6 * np.abs(J).max()
     eps = 1e-9
     dfd = (prob.residual(y, prm.replace(h0=h0 + eps))

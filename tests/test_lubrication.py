@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from fd_helpers import central_difference_jacobian
 
 from rollnip import (
     ConvergenceError,
@@ -127,11 +128,7 @@ def test_jacobian_matches_finite_differences(cover: str):
     y = y * (1 + 0.05 * rng.standard_normal(y.size))
     jac = prob.jacobian(y, params).toarray()
     r0 = prob.residual(y, params)
-    fd = np.empty_like(jac)
-    for j in range(y.size):
-        e = np.zeros_like(y)
-        e[j] = 1e-6 * max(abs(y[j]), 1e-6)
-        fd[:, j] = (prob.residual(y + e, params) - prob.residual(y - e, params)) / (2 * e[j])
+    fd = central_difference_jacobian(lambda v: prob.residual(v, params), y, rel_step=1e-6)
     assert np.isfinite(r0).all()
     err = np.abs(jac - fd).max() / np.abs(fd).max()
     assert err < 1e-7, err
@@ -242,8 +239,9 @@ def test_thin_layer_reports_node_to_node_oscillation_instead_of_a_q_star(n_cells
 def test_the_inlet_pressure_share_measures_what_the_synthetic_inlet_cuts_off(capsys):
     """Result.inlet_pressure_share (p at x = -0.9 X over p_max) tracks the q* error of
     the finite domain about one to one; `rollnip solve` notes it above 1%."""
-    import rollnip
     from cli_helpers import run
+
+    import rollnip
 
     case = rollnip.Case(cover="sls", es=1e-4)
     res = {x: rollnip.solve(case.replace(extent=x)) for x in (0.25, 0.4, 0.8)}

@@ -12,6 +12,7 @@ from __future__ import annotations
 import jax
 import numpy as np
 import pytest
+from fd_helpers import central_difference_jacobian
 
 from rollnip import InputError
 from rollnip.cover import (
@@ -129,12 +130,7 @@ def test_hyperelastic_rolling_jacobian_matches_central_differences(law: CoverLaw
     prob = RollingCoverProblem(mesh, law, _pressure, lambda s: 0.1 * np.cos(3 * s))
     x = prob.initial_guess() + 0.02 * RNG.standard_normal(prob.n)  # strains ~10%
     J = prob.jacobian(x).toarray()
-    h = 1e-6
-    fd = np.empty_like(J)
-    for j in range(prob.n):
-        e = np.zeros(prob.n)
-        e[j] = h
-        fd[:, j] = (prob.residual(x + e) - prob.residual(x - e)) / (2 * h)
+    fd = central_difference_jacobian(prob.residual, x, 1e-6)
     assert np.abs(J - fd).max() < 1e-7 * np.abs(J).max()
     # no history, no upstream coupling: the element pattern has no upstream columns
     pattern = prob.element_pattern()

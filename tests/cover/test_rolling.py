@@ -10,6 +10,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from fd_helpers import central_difference_jacobian
 
 from rollnip import NewtonOptions, convergence_orders
 from rollnip.cover import (
@@ -89,12 +90,7 @@ def test_jacobian_matches_finite_differences_including_history_terms() -> None:
     prob = RollingCoverProblem(mesh, mat, _gauss(0.3, 0.1), lambda s: 0.1 * np.cos(3 * s))
     x = 0.02 * RNG.standard_normal(prob.n)
     J = prob.jacobian(x).toarray()
-    h = 1e-6
-    Jfd = np.empty_like(J)
-    for j in range(prob.n):
-        e = np.zeros(prob.n)
-        e[j] = h
-        Jfd[:, j] = (prob.residual(x + e) - prob.residual(x - e)) / (2 * h)
+    Jfd = central_difference_jacobian(prob.residual, x, 1e-6)
     err = np.abs(J - Jfd).max() / np.abs(J).max()
     assert err < 1e-7
     # the history block is really there: history rows depend on upstream displacement
