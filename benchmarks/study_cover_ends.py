@@ -49,12 +49,13 @@ import os
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-import csv  # noqa: E402
 import math  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 from typing import Any  # noqa: E402
+
+from _tables import read_rows, write_rows  # noqa: E402
 
 from rollnip._plotting import _figure, _save  # noqa: E402
 from rollnip.ehl import nip_mesh_spec, solve_nip, trace_nip  # noqa: E402
@@ -186,28 +187,13 @@ def _fmt(key: str, v: Any) -> str:
 
 
 def write_csv(rows: list[dict[str, Any]], path: Path) -> None:
-    with path.open("w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(KEYS)
-        for r in rows:
-            w.writerow([_fmt(k, r[k]) for k in KEYS])
+    write_rows(path, KEYS, rows, _fmt)
 
 
 def read_csv(path: Path = CSV_PATH) -> list[dict[str, Any]]:
     """The stored rows, numbers as float/int (empty deviations as nan)."""
-    out = []
-    with path.open() as f:
-        for r in csv.DictReader(f):
-            row: dict[str, Any] = {}
-            for k, v in r.items():
-                if k in ("mesh", "case", "cover_ends"):
-                    row[k] = v
-                elif k in ("n_x", "n_unknowns", "steps"):
-                    row[k] = int(v)
-                else:
-                    row[k] = float(v) if v else math.nan
-            out.append(row)
-    return out
+    return read_rows(path, text=("mesh", "case", "cover_ends"),
+                     ints=("n_x", "n_unknowns", "steps"))
 
 
 def plot(rows: list[dict[str, Any]], path: Path) -> None:

@@ -50,7 +50,6 @@ import os
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-import csv  # noqa: E402
 import dataclasses  # noqa: E402
 import math  # noqa: E402
 import sys  # noqa: E402
@@ -59,6 +58,7 @@ from pathlib import Path  # noqa: E402
 from typing import Any  # noqa: E402
 
 import numpy as np  # noqa: E402
+from _tables import read_rows, write_rows  # noqa: E402
 
 import rollnip  # noqa: E402
 from rollnip._plotting import _figure, _save  # noqa: E402
@@ -332,11 +332,7 @@ def _fmt(key: str, v: Any) -> str:
 
 
 def write_csv(rows: list[dict[str, Any]], path: Path = CSV_PATH) -> None:
-    with path.open("w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(KEYS)
-        for r in rows:
-            w.writerow([_fmt(k, r[k]) for k in KEYS])
+    write_rows(path, KEYS, rows, _fmt)
 
 
 _TEXT = ("part", "model", "law", "ends", "level", "note")
@@ -345,19 +341,7 @@ _INT = ("n_x", "n_y", "n_r", "unknowns", "newton_iterations", "steps", "recommen
 
 def read_csv(path: Path = CSV_PATH) -> list[dict[str, Any]]:
     """The stored rows: numbers as float / int, empty numbers as nan (ints as -1)."""
-    out = []
-    with path.open() as f:
-        for r in csv.DictReader(f):
-            row: dict[str, Any] = {}
-            for k, v in r.items():
-                if k in _TEXT:
-                    row[k] = v
-                elif k in _INT:
-                    row[k] = int(v) if v else -1
-                else:
-                    row[k] = float(v) if v else math.nan
-            out.append(row)
-    return out
+    return read_rows(path, text=_TEXT, ints=_INT, missing_int=-1)
 
 
 def print_tables(rows: list[dict[str, Any]]) -> None:
