@@ -64,6 +64,8 @@ from ..numerics import progress
 
 SCALARS = ("q_star", "load", "p_max", "x_p_max", "h_min", "x_h_min", "residual_norm",
            "newton_iterations", "converged", "wall_time")
+#: scalars written as integers in sweep.csv (True/False as 1/0)
+INTEGER_SCALARS = ("newton_iterations", "converged")
 #: scalars a model reports for some cases only (the outlet's: docs/guide.md, "Outputs"):
 #: stored where present, collected (NaN elsewhere) when any point has them
 OPTIONAL_SCALARS = ("p_min", "x_p_min", "film_a", "film_b", "x_meniscus")
@@ -1254,6 +1256,8 @@ def _write_tables(spec: StudySpec, data: dict[str, np.ndarray], reasons: dict[in
     cols["status"] = [("", "done", "failed")[int(data["status"].flat[i])] for i in flat]
     for k in (*SCALARS, *(k for k in OPTIONAL_SCALARS if k in data)):
         cols[k] = [data[k].flat[i] for i in flat]
+        if k in INTEGER_SCALARS:  # counts and flags as integers (empty where failed)
+            cols[k] = [int(v) if np.isfinite(v) else v for v in cols[k]]
     cols["reason"] = [reasons.get(i, "") for i in flat]
     files["csv"] = d / "sweep.csv"
     atomic_write_text(files["csv"], csv_text(cols))
