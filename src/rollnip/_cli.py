@@ -206,9 +206,10 @@ def solve(case: str | None, model: str | None, cover: str | None, n_cells: int |
         res = solve_case(the_case, load=load)
     share = res.inlet_pressure_share
     if share > INLET_NOTE:
-        click.echo(f"note: the pressure at x = -0.9 X is {share:.1%} of p_max: the synthetic "
-                   f"inlet at x = -{res.case.extent:g} R cuts the nip off and q* depends on "
-                   "it about as much; give a larger --extent", err=True)
+        click.echo(f"rollnip: note: the pressure at x = -0.9 X is {share:.1%} of p_max: the "
+                   f"synthetic inlet at x = -{res.case.extent:g} R cuts the nip off and q* "
+                   "depends on it about as much; give a larger --extent until this note goes "
+                   "(the share fell about 5x per doubling of X, measured)", err=True)
     if directory is not None:
         res.write(directory, inputs={"command": "solve", "load": load, "case_file": case,
                                      "modes_file": modes})
@@ -408,10 +409,11 @@ def demo(out: str) -> None:
 @click.option("--mesh", type=click.Choice(["coarse", "default", "fine"]), default="coarse",
               show_default=True, help="Mesh of the 2D model.")
 @click.option("--only", default=None,
-              help="Comma-separated subset of fig5,fig6,fig7,fig8,fig9,models (fig6: 2D "
-                   "model only).")
+              help="Comma-separated subset of fig5,fig6,fig7,fig8,fig9,models,films (fig6: "
+                   "2D model only).")
 def figures(out: str, model: str, mesh: str, only: str | None) -> None:
-    """Recompute the reference paper's Figs. 5-9 and the cross-model view (PNG + CSV)."""
+    """Recompute the reference paper's Figs. 5-9, the cross-model view and the films of a
+    forward roll coater (PNG + CSV)."""
     from ._figures import figure_case, make_figures, select_figures
 
     which = select_figures(model, only)

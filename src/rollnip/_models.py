@@ -31,6 +31,8 @@ OnResult = Callable[[Result], None] | None
 
 #: meshes of the 2D model (elements along x, across the gap, across the cover)
 FEM_MESHES = ("coarse", "default", "fine")
+#: the 2D model's sector ends before this (ehl.nip_mesh_spec's limit, checked up front)
+FEM_EXTENT_MAX = 0.9
 #: the outlet's results (a submerged nip: p_min and x_p_min only, the films None)
 OUTLET_KEYS = ("outlet", "p_min", "x_p_min", "film_a", "film_b", "x_meniscus")
 
@@ -428,6 +430,10 @@ class FemModel(_Described):
 
     def check(self, case: Case) -> None:
         p = case.params
+        if not p.extent < FEM_EXTENT_MAX:  # before the FEM stack is imported
+            raise InputError("extent", f"must be in (0, {FEM_EXTENT_MAX:g}) for the 2D model "
+                                       f"(lengths in R; its sector is meshed on the roll), "
+                                       f"got {p.extent:g}")
         if p.re > FEM_RE_MAX:
             raise InputError("re", f"Re = {p.re:g} > {FEM_RE_MAX:g}: the 2D model is steady "
                                    "and laminar; measured, rigid rolls converge up to Re = 3e3 "
@@ -496,8 +502,9 @@ class FemModel(_Described):
             solved["ratio"] = nip.material.ratio
             if case.cover == "viscoelastic":
                 solved["de"] = nip.material.times[0]
-        extras = {k: s[k] for k in ("nip_width", "mesh", "cover_ends", "n_unknowns",
-                                    "q_star_spread", "surface_flux", "max_strain", "law")}
+        extras = {k: s[k] for k in ("nip_width", "mesh", "radial_ratio", "cover_ends",
+                                    "n_unknowns", "q_star_spread", "surface_flux",
+                                    "max_strain", "law")}
         return Result(case=_groups_of(case, **solved), q_star=nip.q_star, load=nip.load,
                       p_max=nip.p_max, x_p_max=nip.x_p_max, h_min=nip.h_min,
                       x_h_min=nip.x_h_min, converged=nip.converged,
