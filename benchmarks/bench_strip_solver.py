@@ -139,6 +139,25 @@ def station_blocks(a: Any, max_first: int | None = None) -> np.ndarray:
     return best[1]
 
 
+def _eliminate(a: np.ndarray, m: int) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray],
+                                               np.ndarray, np.ndarray]:
+    """Partial LU of the tall block ``a`` (Fortran order, overwritten): pivots among all
+    its rows in its first ``m`` columns. Returns the row permutation, ``(L11, L21)``,
+    ``U12`` and the Schur block of the rows below the pivots (a view into ``a``)."""
+    lu, piv, info = lapack.dgetrf(a[:, :m], overwrite_a=1)
+    if info > 0:
+        raise np.linalg.LinAlgError("singular matrix (station-block LU)")
+    rest = a[:, m:]
+    if rest.shape[1]:
+        rest = lapack.dlaswp(rest, piv, overwrite_a=1)
+        rest[:m] = blas.dtrsm(1.0, lu[:m, :m], rest[:m], lower=1, diag=1)
+        if a.shape[0] > m:
+            rest[m:] = blas.dgemm(-1.0, lu[m:], rest[:m], beta=1.0, c=rest[m:])
+    perm = lapack.dlaswp(np.arange(a.shape[0], dtype=float)[:, None], piv)[:, 0]
+    return (perm.astype(np.int64), (np.asfortranarray(lu[:m, :m]), np.ascontiguousarray(lu[m:])),
+            rest[:m].copy(order="F"), rest[m:])
+
+
 class StationBlockLU:
     """Block-tridiagonal LU with partial pivoting on dense LAPACK blocks.
 
@@ -268,7 +287,6 @@ class StationBlockLU:
         a.sort_indices()
         if not self._same_pattern(a):
             self.analyse(a)
-        getrf, laswp, trsm, gemm = lapack.dgetrf, lapack.dlaswp, blas.dtrsm, blas.dgemm
         buf = np.zeros(self.size)
         buf[self.dest] = a.data
         b, nb = self.b, self.nb
@@ -284,18 +302,7 @@ class StationBlockLU:
             off_r, sh_r, off_n, sh_n = self.layout[k]
             g = self.G[k].size
             if e:  # stage 1: the E columns, pivots among the carried rows
-                lu1, piv1, info = getrf(carry[:, :e], overwrite_a=1)
-                if info > 0:
-                    raise np.linalg.LinAlgError("singular matrix (station-block LU)")
-                rest = carry[:, e:]
-                if rest.shape[1]:
-                    rest = laswp(rest, piv1, overwrite_a=1)
-                    rest[:e] = trsm(1.0, lu1[:e, :e], rest[:e], lower=1, diag=1)
-                    if bk > e:
-                        rest[e:] = gemm(-1.0, lu1[e:], rest[:e], beta=1.0, c=rest[e:])
-                u1, low1 = rest[:e].copy(order="F"), rest[e:]
-                p1 = laswp(np.arange(bk, dtype=float)[:, None], piv1)[:, 0].astype(np.int64)
-                l1 = (np.asfortranarray(lu1[:e, :e]), np.ascontiguousarray(lu1[e:]))
+                p1, l1, u1, low1 = _eliminate(carry, e)
             else:
                 u1 = p1 = None
                 l1 = None
@@ -306,29 +313,16 @@ class StationBlockLU:
             if nr:
                 v[c:] = buf[off_r:off_r + sh_r[0] * sh_r[1]].reshape(sh_r, order="F")
             if c:  # stage 2: the C columns, pivots among the rest and block k+1's rows R
-                lu2, piv2, info = getrf(v[:, :c], overwrite_a=1)
-                if info > 0:
-                    raise np.linalg.LinAlgError("singular matrix (station-block LU)")
-                rest2 = v[:, c:]
-                if rest2.shape[1]:
-                    rest2 = laswp(rest2, piv2, overwrite_a=1)
-                    rest2[:c] = trsm(1.0, lu2[:c, :c], rest2[:c], lower=1, diag=1)
-                    if nr:
-                        rest2[c:] = gemm(-1.0, lu2[c:], rest2[:c], beta=1.0, c=rest2[c:])
-                p2 = laswp(np.arange(c + nr, dtype=float)[:, None], piv2)[:, 0].astype(np.int64)
-                l2 = (np.asfortranarray(lu2[:c, :c]), np.ascontiguousarray(lu2[c:]))
-                u2 = rest2[:c].copy(order="F")
+                p2, l2, u2, low2 = _eliminate(v, c)
             else:
-                p2 = None
-                l2 = None
-                rest2 = v
-                u2 = None
+                p2 = l2 = u2 = None
+                low2 = v
             steps.append((p1, l1, u1, p2, l2, u2))
             if k + 1 < nb:
                 nxt = np.zeros((bk1, bk1 + bk2), order="F")
-                nxt[:nr, :bk1] = rest2[c:, :bk1]
+                nxt[:nr, :bk1] = low2[:, :bk1]
                 if g:
-                    nxt[:nr, bk1 + self.G[k]] = rest2[c:, bk1:]
+                    nxt[:nr, bk1 + self.G[k]] = low2[:, bk1:]
                 if sh_n[0]:
                     nxt[nr:] = buf[off_n:off_n + sh_n[0] * sh_n[1]].reshape(sh_n, order="F")
                 carry = nxt
