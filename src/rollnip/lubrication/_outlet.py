@@ -47,11 +47,6 @@ OUTLETS: tuple[str, ...] = ("submerged", "film-split")
 FILM_SPLIT_COVERS: tuple[str, ...] = ("rigid", "spring", "sls")
 #: Coyle, Macosko & Scriven (1986): film_a / film_b = S^SPLIT_EXPONENT
 SPLIT_EXPONENT = 0.65
-#: the separation point of rigid rolls, x_m / sqrt(2 H0 R) (h = 2 H0 + x^2, X -> inf)
-RIGID_SEPARATION = 0.47513
-
-_XI = np.array([0.5 - np.sqrt(15.0) / 10.0, 0.5, 0.5 + np.sqrt(15.0) / 10.0])
-_W = np.array([5.0, 8.0, 5.0]) / 18.0
 
 
 def check_outlet(outlet: str, cover: str) -> None:
@@ -73,6 +68,9 @@ class FilmSplitRows:
     """The film-split rows of one :class:`LubricationProblem` (its grid and cover)."""
 
     def __init__(self, problem: LubricationProblem) -> None:
+        from ._reynolds import _GAUSS_W, _GAUSS_XI  # the cell equations' 3-point rule
+
+        self.xi, self.w = _GAUSS_XI, _GAUSS_W
         self.problem = problem
         n = problem.n
         self.n = n
@@ -106,7 +104,7 @@ class FilmSplitRows:
         dx = float(prob.dx[k])
         d = prob.deflection(yb, params)
         dk, dk1 = float(d[k]), float(d[k + 1])
-        t = sigma * _XI  # positions in the cell of the cut cell's Gauss points
+        t = sigma * self.xi  # positions in the cell of the cut cell's Gauss points
         xg = prob.x[k] + dx * t
         g, dg = self.gap(np.concatenate([xg, [x_m]]), params)
         h = g + dk * (1.0 - np.concatenate([t, [sigma]])) + dk1 * np.concatenate([t, [sigma]])
@@ -125,7 +123,7 @@ class FilmSplitRows:
         flux = base_flux.copy()
         p_diff = self.DdP @ c["yb"]
         flux[k + 1:] = p_diff[k + 1:]
-        integral = prob.hs2[k] * c["sigma"] * float(np.sum(_W * (u / h**2 - q / h**3)))
+        integral = prob.hs2[k] * c["sigma"] * float(np.sum(self.w * (u / h**2 - q / h**3)))
         flux[k] = p_diff[k] - integral
         separation = (q - u * c["h_m"]) / self.h_ref
         return np.concatenate([flux, rest, [separation]])
@@ -144,11 +142,11 @@ class FilmSplitRows:
         f = u / h**2 - q / h**3
         f_h = -2.0 * u / h**3 + 3.0 * q / h**4
         hs2 = prob.hs2[k]
-        dI_dq = hs2 * sigma * float(np.sum(_W * (-1.0 / h**3)))
-        dI_ddk = hs2 * sigma * float(np.sum(_W * f_h * (1.0 - t)))
-        dI_ddk1 = hs2 * sigma * float(np.sum(_W * f_h * t))
-        dh_dxm = (c["slope"] * _XI)  # d h(xi_g)/d x_m: the points move with x_m
-        dI_dxm = hs2 * float(np.sum(_W * (f / c["dx"] + sigma * f_h * dh_dxm)))
+        dI_dq = hs2 * sigma * float(np.sum(self.w * (-1.0 / h**3)))
+        dI_ddk = hs2 * sigma * float(np.sum(self.w * f_h * (1.0 - t)))
+        dI_ddk1 = hs2 * sigma * float(np.sum(self.w * f_h * t))
+        dh_dxm = (c["slope"] * self.xi)  # d h(xi_g)/d x_m: the points move with x_m
+        dI_dxm = hs2 * float(np.sum(self.w * (f / c["dx"] + sigma * f_h * dh_dxm)))
         row_k = sp.lil_matrix(self.DdP[k] - dI_ddk * dd_dy[k] - dI_ddk1 * dd_dy[k + 1])
         row_k[0, n - 1] += -dI_dq
         # separation row
@@ -170,7 +168,7 @@ class FilmSplitRows:
         col = base_col.copy()
         col[k + 1:self.n] = 0.0
         f_h = -2.0 * u / h**3 + 3.0 * q / h**4
-        col[k] = -self.problem.hs2[k] * c["sigma"] * float(np.sum(_W * f_h)) * 2.0
+        col[k] = -self.problem.hs2[k] * c["sigma"] * float(np.sum(self.w * f_h)) * 2.0
         return np.concatenate([col, [-2.0 * u / self.h_ref]])
 
     def admissible(self, y: np.ndarray) -> bool:
