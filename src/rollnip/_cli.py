@@ -23,9 +23,9 @@ from ._version import __version__
 
 COVER_CHOICES = tuple(dict.fromkeys(c for m in MODELS.values() for c in m.covers))
 MODEL_CHOICES = tuple(MODELS)
-OUTLET_CHOICES = ("submerged", "film-split")
+OUTLET_CHOICES = ("submerged", "film-split")  # rollnip.lubrication.OUTLETS (loaded lazily)
 #: the inlet pressure share (Result.inlet_pressure_share) above which `solve` notes it
-INLET_NOTE = 0.01  # rollnip.lubrication.OUTLETS (loaded lazily)
+INLET_NOTE = 0.01
 
 # CLI flag -> group name
 GROUP_FLAGS = {

@@ -298,8 +298,8 @@ class _Figures:
         if "fig9" in which:
             cases["fig9"] = [curve(self.base_case(v.fig9_ratio), "de", v.fig9_de)]
         if "films" in which:
-            cases["films"] = ([curve(self.film_split(es).replace(h0=v.films_h0[0]), "h0",
-                                     v.films_h0, f"spring cover, Es = {es:g}")
+            cases["films"] = ([curve(self.film_split(es), "h0", v.films_h0,
+                                     f"spring cover, Es = {es:g}")
                                for es in v.films_es]
                               + [rigid_line(self.film_split(0.0), v.films_h0)])
         if "models" in which:
@@ -401,9 +401,7 @@ class _Figures:
 
     def de_curve(self, ratio: float, fig: str) -> dict[float, Result]:
         """q* against De at the base case (Figs. 8 and 9 share it)."""
-        if ("de", ratio) in self.ahead:
-            return self.awaited(("de", ratio), lambda: None)
-        return self._de_curve(ratio, fig)
+        return self.awaited(("de", ratio), partial(self._de_curve, ratio, fig))
 
     def _de_curve(self, ratio: float, fig: str) -> dict[float, Result]:
         if ratio not in self.de_curves:
