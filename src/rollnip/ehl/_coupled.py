@@ -174,7 +174,7 @@ def nip_mesh_spec(mesh: str | tuple[int, int, int] = "default",
         if thickness is not None and not THIN_COVER <= thickness <= THICK_COVER:
             n_x, n_y, n_r = THICK_PRESETS[mesh]
             if radial_ratio is None:
-                member = ("coarse", "default", "fine").index(mesh)
+                member = list(THICK_PRESETS).index(mesh)  # coarse, default, fine
                 radial_ratio = max(1.0, thickness / 0.02) ** (0.5 ** (member + 1))
         # keep the presets' element size at the nip for other extents
         l_ = min(nip_length, extent)
