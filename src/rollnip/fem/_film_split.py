@@ -1,0 +1,827 @@
+r"""Rigid rolls with a free film-splitting meniscus: steady Navier-Stokes, 2D FEM.
+
+Downstream of a forward roll coater's nip the liquid leaves at a free surface that
+splits it into two films, one carried away on each roll. The domain is bounded by the
+inlet plane ``x = -X`` (ambient pressure, traction free, as the submerged model), roll
+A (centre ``(0, 1 + H0)``, surface speed ``S``), roll B (centre ``(0, -1 - H0)``, speed
+1), the free surface from film A to film B, and the films' outflow planes, radial lines
+of each roll a film length downstream, where the film turns with its roll (rigid
+rotation). Dimensionless as :mod:`._navier_stokes` (lengths R, velocity V_B, stress mu
+V_B / R); the capillary number is ``Ca = mu V_B / sigma``.
+
+On the free surface Gamma the liquid's traction balances surface tension (ambient
+pressure 0, no shear)::
+
+    T n = (1/Ca) dt/ds,                        (normal-stress balance, t the unit tangent)
+    v . n = 0,                                 (kinematic condition: a steady surface)
+
+and in the momentum weak form the traction term is integrated by parts along Gamma, so
+no curvature is ever formed::
+
+    - int_Gamma (T n) . w ds = (1/Ca) int_Gamma t . dw/ds ds = (1/Ca) int (dx/dxi) .
+      (dw/dxi) / |dx/dxi| dxi
+
+(the end terms vanish: the velocity is prescribed at both ends of Gamma). The
+kinematic condition is weighted by the free surface's Q2 basis, ``int N_a v . n ds =
+int N_a v . rot(dx/dxi) dxi``, one row per surface node; it is polynomial, so 3-point
+Gauss integrates it exactly and the rows sum to the discrete flux through Gamma.
+
+Mesh (:func:`film_split_mesh`): two structured Q2 blocks.
+
+* The *nip block* runs from the inlet to a cut ``x = x_c`` upstream of the meniscus, on
+  vertical spines from roll B to roll A (as the submerged gap, fixed for rigid rolls).
+* The *meniscus block* wraps the air finger: its base path runs along roll A from
+  film A's outflow back to the cut, down the cut (sharing the nip block's nodes) and
+  along roll B to film B's outflow; from every base node ``b_k`` a spine of fixed
+  direction ``d_k`` reaches the free surface at ``b_k + h_k d_k``. The spine lengths
+  ``h_k`` are unknowns (the spine method of Kistler & Scriven), the block's nodes sit at
+  fixed fractions of them, so the nodes are linear in ``h`` and the shape derivatives of
+  every element residual are exact (forward-mode JVPs along each spine). The spines of
+  the cut and of the rolls up to the focus's station aim at a focus behind the meniscus
+  tip; further along the rolls they turn to the rolls' normals within a gap, so at the
+  outflow planes they are radial.
+
+Unknowns ``y = [v (nodes, 2) | p (elements, 3) | h (spines)]``; rows: momentum for the
+free velocities, ``v - g`` on the rolls and on the outflow planes (``g`` the rigid
+rotation of the roll at the node's current position, so it depends on ``h`` there),
+continuity per element, the kinematic condition per surface node. One Newton system,
+the exact Jacobian (checked against central differences in the tests).
+
+Mass balance is discrete-exact: the P1-disc continuity rows hold ``int div v = 0`` on
+every element, the rolls' edges carry no flux (rigid rotation on the isoparametric
+circle), the kinematic rows sum to the surface flux, and the rigid rotation on a radial
+outflow line carries ``V t (1 + t/2)`` for a film of thickness ``t``. So ``Q = S
+film_a + film_b`` to solver precision, with the films' flux thicknesses ``film = t (1 +
+t / 2)`` (lengths in R).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import scipy.sparse as sp
+
+from .._errors import ConvergenceError, InputError
+from ..numerics.linear import make_linear_solver, vector_norm
+from ..numerics.newton import NewtonOptions, NewtonResult, newton
+from . import _jax  # noqa: F401
+from ._assembly import build_scatter
+from ._element import Q2, gauss_legendre, lagrange_1d
+from ._mesh import nip_stations
+from ._navier_stokes import _VOLUME
+
+__all__ = ["FilmSplitMesh", "FilmSplitProblem", "FilmSplitResult", "film_split_mesh",
+           "solve_film_split_fem"]
+
+#: named meshes: (nip block elements along x, across the gap, along each film, along
+#: the meniscus block's spines)
+FILM_SPLIT_MESHES: dict[str, tuple[int, int, int, int]] = {
+    "coarse": (20, 3, 10, 3), "default": (40, 4, 20, 6), "fine": (80, 8, 40, 12)}
+#: the mesh of the start (:func:`start_guess`)
+START_MESH = (24, 3, 12, 2)
+
+
+# ----------------------------------------------------------------------------- mesh
+@dataclass(frozen=True)
+class Meniscus:
+    """A meniscus to build a mesh around: the tip's ``x``, the films' thicknesses ``t_a``,
+    ``t_b`` (in R) and, from a solution, its free surface ``surface (n, 2)`` from film A's
+    outflow to film B's (None: the films' surfaces joined by a half circle at the tip)."""
+
+    x_tip: float
+    t_a: float
+    t_b: float
+    surface: np.ndarray | None = field(default=None, repr=False)
+
+
+def _roll_point(phi: np.ndarray, centre: tuple[float, float], sign: float) -> np.ndarray:
+    """Points ``(n, 2)`` of a unit roll at the angle ``phi`` from the nip line (``sign``
+    -1: roll A, the nip below its centre; +1: roll B, above its centre)."""
+    return np.column_stack([centre[0] + np.sin(phi), centre[1] + sign * np.cos(phi)])
+
+
+@dataclass(frozen=True)
+class FilmSplitMesh:
+    """The two-block mesh of the film-splitting nip (module docstring).
+
+    Every node sits at ``base + fraction * h[spine] * direction``; the nip block's nodes
+    and the base nodes have ``fraction = 0``. ``elements (ne, 9)`` in the lexicographic
+    local order of :mod:`._element`; the first ``n_nip`` elements are the nip block's.
+    """
+
+    h0: float
+    x_cut: float
+    base: np.ndarray  # (nn, 2)
+    direction: np.ndarray  # (nn, 2)
+    fraction: np.ndarray  # (nn,)
+    spine: np.ndarray  # (nn,) spine index (0 where fraction = 0)
+    elements: np.ndarray  # (ne, 9)
+    n_nip: int
+    n_spines: int
+    spine_base: np.ndarray  # (n_spines, 2) base point of every spine
+    spine_direction: np.ndarray  # (n_spines, 2)
+    wall_a: np.ndarray  # nodes on roll A (both blocks, outflow spine's base included)
+    wall_b: np.ndarray
+    outflow_a: np.ndarray  # nodes of film A's outflow spine (base excluded)
+    outflow_b: np.ndarray
+    surface_elements: np.ndarray  # meniscus-block elements with an edge on the surface
+    surface_nodes: np.ndarray  # (n_spines,) the free-surface node of every spine
+    inlet_nodes: np.ndarray
+    roll_a_path: np.ndarray  # roll A's nodes ordered from the inlet to film A's outflow
+    path_elements: tuple[int, int, int]  # meniscus block: elements along film A, cut, film B
+    n_radial: int
+
+    @property
+    def n_nodes(self) -> int:
+        return int(self.base.shape[0])
+
+    @property
+    def n_elements(self) -> int:
+        return int(self.elements.shape[0])
+
+    def nodes(self, h: np.ndarray) -> np.ndarray:
+        """Node positions ``(nn, 2)`` for spine lengths ``h (n_spines,)``."""
+        h = np.asarray(h, dtype=float)
+        return self.base + (self.fraction * h[self.spine])[:, None] * self.direction
+
+    def element_nodes(self, h: np.ndarray) -> np.ndarray:
+        return self.nodes(h)[self.elements]
+
+
+def _graded(n: int, length: float, first: float) -> np.ndarray:
+    """``2 n + 1`` node positions from 0 to ``length`` (element ends geometric from
+    ``first``, mid-nodes halfway)."""
+    if first * n >= length:
+        ends = np.linspace(0.0, length, n + 1)
+    else:
+        lo, hi = 1.0, 2.0
+        while first * (hi**n - 1.0) / (hi - 1.0) < length:
+            hi *= 2.0
+        for _ in range(200):  # bisection for the growth ratio
+            mid = 0.5 * (lo + hi)
+            if first * (mid**n - 1.0) / (mid - 1.0) < length:
+                lo = mid
+            else:
+                hi = mid
+        r = 0.5 * (lo + hi)
+        ends = np.concatenate([[0.0], first * np.cumsum(r ** np.arange(n))])
+        ends *= length / ends[-1]
+    out = np.empty(2 * n + 1)
+    out[0::2] = ends
+    out[1::2] = 0.5 * (ends[:-1] + ends[1:])
+    return out
+
+
+def film_split_mesh(h0: float, guess: Meniscus, *, extent: float = 0.25,
+                    mesh: tuple[int, int, int, int] = (40, 4, 20, 4),
+                    film_length: float | None = None, cut: float = 1.5,
+                    focus: float = 6.0) -> tuple[FilmSplitMesh, np.ndarray]:
+    """The mesh for the meniscus ``guess`` (:class:`Meniscus`) and the spine lengths of
+    its surface.
+
+    ``mesh = (n_x, n_y, n_film, n_r)``: nip-block elements along x and across the gap,
+    meniscus-block elements along each film and along the spines. The cut is ``cut``
+    gaps (the gap g_t at ``x_tip``) upstream of the tip, the spines' focus ``focus`` gaps
+    downstream of it; the films run ``film_length`` (default 15 g_t) along their rolls.
+    Returns ``(mesh, h)``.
+    """
+    n_x, n_y, n_f, n_r = (int(v) for v in mesh)
+    if min(n_x, n_y, n_f, n_r) < 1:
+        raise InputError("mesh", f"every element count must be >= 1, got {mesh}")
+    if not h0 > 0.0:
+        raise InputError("h0", f"rigid rolls need a positive gap h0 > 0, got {h0}")
+    c_a, c_b = (0.0, 1.0 + h0), (0.0, -1.0 - h0)
+
+    def y_a(x: np.ndarray) -> np.ndarray:
+        return h0 + x * x / (1.0 + np.sqrt(1.0 - x * x))
+
+    def gap(x: float) -> float:
+        return float(2.0 * y_a(np.array(x)))
+
+    x_tip, t_a, t_b = guess.x_tip, guess.t_a, guess.t_b
+    g_t = gap(x_tip)
+    if not (t_a > 0.0 and t_b > 0.0 and t_a + t_b < g_t):
+        raise InputError("films", f"guessed films {t_a:.3g}, {t_b:.3g} must be positive "
+                                  f"and fit the gap {g_t:.3g} at the meniscus")
+    x_c = x_tip - cut * g_t
+    if not -extent < x_c:
+        raise InputError("extent", f"the inlet at -{extent} is downstream of the cut {x_c:.3g}")
+    length = 15.0 * g_t if film_length is None else float(film_length)
+    # nip block: vertical spines, columns from the inlet to the cut
+    if not x_c > 0.0:
+        raise InputError("h0", f"the meniscus guess x = {x_tip:.3g} is too close to the nip "
+                               "for the cut")
+    xs = nip_stations(n_x, (extent, x_c), np.sqrt(2.0 * h0))
+    s = np.linspace(0.0, 1.0, 2 * n_y + 1)
+    ncol, nrow = 2 * n_x + 1, 2 * n_y + 1
+    top = np.column_stack([xs, y_a(xs)])
+    bot = np.column_stack([xs, -y_a(xs)])
+    nip_nodes = ((1.0 - s)[None, :, None] * bot[:, None, :]
+                 + s[None, :, None] * top[:, None, :]).reshape(-1, 2)
+
+    def nip_node(ix: Any, iy: Any) -> Any:
+        return np.asarray(ix) * nrow + np.asarray(iy)
+
+    conn = []
+    for ex in range(n_x):
+        for ey in range(n_y):
+            conn.append([nip_node(2 * ex + i, 2 * ey + j) for j in range(3) for i in range(3)])
+    # meniscus block: the base path (film A outflow -> cut top -> cut bottom -> film B)
+    phi_c = float(np.arcsin(x_c))
+    arc = _graded(n_f, length, g_t / (2.0 * n_y))
+    path_a = _roll_point(phi_c + arc[::-1], c_a, -1.0)  # towards the cut
+    normal_a = np.column_stack([np.sin(phi_c + arc[::-1]), -np.cos(phi_c + arc[::-1])])
+    sigma_a = arc[::-1]  # arc length from the cut's corner
+    cut_nodes = nip_node(ncol - 1, np.arange(nrow)[::-1])  # top to bottom
+    path_b = _roll_point(phi_c + arc, c_b, 1.0)
+    normal_b = np.column_stack([np.sin(phi_c + arc), np.cos(phi_c + arc)])
+    n_a = 2 * n_f  # path nodes before the cut's top corner
+    base = np.concatenate([path_a[:-1], nip_nodes[cut_nodes], path_b[1:]])
+    n_sp = base.shape[0]
+    r_tip = 0.5 * (g_t - t_a - t_b)
+    y_mid = 0.5 * (t_b - t_a)
+    aim = np.array([x_tip + focus * g_t, y_mid])
+    to_focus = aim - base
+    to_focus /= np.linalg.norm(to_focus, axis=1, keepdims=True)
+    # the spines aim at the focus up to its station, then turn to the rolls' normals
+    # within a gap (they diverge there, so they never cross)
+    sigma_f = max(float(np.arcsin(min(aim[0], 0.99))) - phi_c, 0.0)
+    blend_len = g_t
+    normal = np.zeros_like(base)
+    sigma = np.zeros(n_sp)
+    normal[:n_a] = normal_a[:-1]
+    sigma[:n_a] = sigma_a[:-1]
+    normal[n_a + nrow:] = normal_b[1:]
+    sigma[n_a + nrow:] = arc[1:]
+    w = np.clip(1.0 - (sigma - sigma_f) / blend_len, 0.0, 1.0) ** 2
+    on_cut = np.zeros(n_sp, dtype=bool)
+    on_cut[n_a:n_a + nrow] = True
+    w[on_cut] = 1.0
+    direction = w[:, None] * to_focus + (1.0 - w[:, None]) * normal
+    direction /= np.linalg.norm(direction, axis=1, keepdims=True)
+    # the guessed free surface as a polyline: film A's surface (downstream -> tip),
+    # the half circle, film B's surface (tip -> downstream)
+    xf = x_tip + r_tip + np.linspace(0.0, 1.0, 400) ** 2 * (np.sin(phi_c + length) + 0.1)
+    upper = np.column_stack([xf, y_a(np.minimum(xf, 0.99)) - t_a])
+    lower = np.column_stack([xf, -y_a(np.minimum(xf, 0.99)) + t_b])
+    ang = np.linspace(0.5 * np.pi, 1.5 * np.pi, 121)
+    centre = np.array([x_tip + r_tip, y_mid])
+    circ = centre + r_tip * np.column_stack([np.cos(ang), np.sin(ang)])
+    circ[:, 1] = y_mid + (circ[:, 1] - y_mid) * (upper[0, 1] - lower[0, 1]) / (2 * r_tip)
+    if guess.surface is None:
+        poly = np.concatenate([upper[::-1], circ, lower])
+    else:  # a solution's surface, continued downstream along the films
+        surf = np.asarray(guess.surface, dtype=float)
+        poly = np.concatenate([upper[upper[:, 0] > surf[0, 0]][::-1], surf,
+                               lower[lower[:, 0] > surf[-1, 0]]])
+    h = _ray_polyline(base, direction, poly)
+    # nodes of the meniscus block: fractions along the spines (fraction 0 = the base)
+    f = np.linspace(0.0, 1.0, 2 * n_r + 1)
+    nn_nip = nip_nodes.shape[0]
+    base_id = np.concatenate([nn_nip + np.arange(n_a), cut_nodes,
+                              nn_nip + n_a + np.arange(n_sp - n_a - nrow)])
+    n_base_new = n_sp - nrow
+    first_inner = nn_nip + n_base_new
+    inner_id = first_inner + np.arange(n_sp * 2 * n_r).reshape(n_sp, 2 * n_r)
+    node_of = np.concatenate([base_id[:, None], inner_id], axis=1)  # (n_sp, 2 n_r + 1)
+    nn = first_inner + n_sp * 2 * n_r
+    base_all = np.zeros((nn, 2))
+    dir_all = np.zeros((nn, 2))
+    frac = np.zeros(nn)
+    spine = np.zeros(nn, dtype=np.int64)
+    base_all[:nn_nip] = nip_nodes
+    for k in range(n_sp):
+        ids = node_of[k]
+        base_all[ids] = base[k]
+        dir_all[ids[1:]] = direction[k]
+        frac[ids[1:]] = f[1:]
+        spine[ids[1:]] = k
+    n_s = n_sp // 2
+    for es in range(n_s):
+        for er in range(n_r):
+            conn.append([node_of[2 * es + a, 2 * er + b] for b in range(3) for a in range(3)])
+    elements = np.asarray(conn, dtype=np.int64)
+    n_nip = n_x * n_y
+    wall_a = np.concatenate([nip_node(np.arange(ncol), nrow - 1), base_id[:n_a]])
+    wall_b = np.concatenate([nip_node(np.arange(ncol), 0), base_id[n_a + nrow:]])
+    surface_elements = n_nip + np.arange(n_s) * n_r + (n_r - 1)
+    roll_a_path = np.concatenate([nip_node(np.arange(ncol), nrow - 1), base_id[:n_a][::-1]])
+    out = FilmSplitMesh(
+        h0=float(h0), x_cut=float(x_c), base=base_all, direction=dir_all, fraction=frac,
+        spine=spine, elements=elements, n_nip=n_nip, n_spines=n_sp, spine_base=base,
+        spine_direction=direction, wall_a=wall_a, wall_b=wall_b,
+        outflow_a=node_of[0, 1:], outflow_b=node_of[-1, 1:],
+        surface_elements=surface_elements, surface_nodes=node_of[:, -1],
+        inlet_nodes=nip_node(0, np.arange(nrow)), roll_a_path=roll_a_path,
+        path_elements=(n_f, n_y, n_f), n_radial=n_r)
+    return out, h
+
+
+def _ray_polyline(base: np.ndarray, direction: np.ndarray, poly: np.ndarray) -> np.ndarray:
+    """Distance along each ray ``base + t direction`` to its first crossing of ``poly``."""
+    a, b = poly[:-1], poly[1:]
+    e = b - a  # (m, 2)
+    out = np.full(base.shape[0], np.nan)
+    for k in range(base.shape[0]):
+        d = direction[k]
+        r = a - base[k]
+        den = d[0] * (-e[:, 1]) - d[1] * (-e[:, 0])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (r[:, 0] * (-e[:, 1]) - r[:, 1] * (-e[:, 0])) / den
+            u = (d[0] * r[:, 1] - d[1] * r[:, 0]) / den
+        ok = (np.abs(den) > 0) & (t > 0) & (u >= 0) & (u <= 1)
+        if ok.any():
+            out[k] = t[ok].min()
+    if not np.all(np.isfinite(out)):
+        raise InputError("mesh", "a spine misses the guessed free surface")
+    return out
+
+
+# ----------------------------------------------------------------------------- surface
+_S3, _W3 = gauss_legendre(3)
+_N1, _DN1 = (np.asarray(a) for a in lagrange_1d(_S3))  # (3 points, 3 nodes)
+
+
+def _surface_edge(ue: Any, he: Any, be: Any, de: Any, inv_ca: Any) -> tuple[Any, Any]:
+    """One surface edge: capillary rows ``(3, 2)`` at its nodes' velocities and the
+    kinematic rows ``(3,)``; ``ue (3, 2)`` velocities, ``he (3,)`` spine lengths, ``be, de
+    (3, 2)`` the spines' bases and directions."""
+    x = be + he[:, None] * de
+    t = jnp.asarray(_DN1) @ x  # (3 points, 2) dx/dxi
+    ds = jnp.sqrt(t[:, 0] ** 2 + t[:, 1] ** 2)
+    cap = inv_ca * jnp.einsum("q,qa,qi->ai", jnp.asarray(_W3) / ds, jnp.asarray(_DN1), t)
+    v = jnp.asarray(_N1) @ ue
+    vn = v[:, 0] * t[:, 1] - v[:, 1] * t[:, 0]
+    kin = jnp.einsum("q,qa,q->a", jnp.asarray(_W3), jnp.asarray(_N1), vn)
+    return cap, kin
+
+
+def _surface_all(u_s: Any, h_s: Any, b_s: Any, d_s: Any, inv_ca: Any) -> Any:
+    return jax.vmap(_surface_edge, in_axes=(0, 0, 0, 0, None))(u_s, h_s, b_s, d_s, inv_ca)
+
+
+@jax.jit
+def _surface_jac(u_s: Any, h_s: Any, b_s: Any, d_s: Any, inv_ca: Any) -> Any:
+    def one(ue: Any, he: Any, be: Any, de: Any) -> Any:
+        def f(uu: Any, hh: Any) -> Any:
+            return _surface_edge(uu, hh, be, de, inv_ca)
+        # ((dcap/du, dcap/dh), (dkin/du, dkin/dh))
+        return f(ue, he), *jax.jacfwd(f, argnums=(0, 1))(ue, he)
+    return jax.vmap(one)(u_s, h_s, b_s, d_s)
+
+
+# ----------------------------------------------------------------------------- problem
+class FilmSplitProblem:
+    """Residual and exact Jacobian of the film-splitting nip (module docstring).
+
+    ``mesh`` a :class:`FilmSplitMesh`; ``speed_ratio`` S = V_A / V_B; ``ca`` the
+    capillary number mu V_B / sigma; ``re`` rho V_B R / mu.
+    """
+
+    def __init__(self, mesh: FilmSplitMesh, speed_ratio: float, ca: float,
+                 re: float = 0.0) -> None:
+        if not (np.isfinite(ca) and ca > 0.0):
+            raise InputError("ca", f"the capillary number must be > 0 and finite, got {ca}")
+        if not (np.isfinite(speed_ratio) and speed_ratio > 0.0):
+            raise InputError("speed_ratio", f"S = V_A/V_B must be > 0, got {speed_ratio}")
+        if not (np.isfinite(re) and re >= 0.0):
+            raise InputError("re", f"the Reynolds number must be >= 0, got {re}")
+        self.mesh = mesh
+        self.speed_ratio = float(speed_ratio)
+        self.ca = float(ca)
+        self.re = float(re)
+        nn, ne, nsp = mesh.n_nodes, mesh.n_elements, mesh.n_spines
+        self.velocity_dofs = np.arange(2 * nn).reshape(nn, 2)
+        self.pressure_dofs = 2 * nn + np.arange(3 * ne).reshape(ne, 3)
+        self.height_dofs = 2 * nn + 3 * ne + np.arange(nsp)
+        self.n_dofs = 2 * nn + 3 * ne + nsp
+        self.dofs = np.concatenate([self.velocity_dofs[mesh.elements].reshape(ne, 18),
+                                    self.pressure_dofs], axis=1)
+        # prescribed velocities: roll A (walls, film A's outflow line), roll B
+        self.nodes_a = np.unique(np.concatenate([mesh.wall_a, mesh.outflow_a]))
+        self.nodes_b = np.unique(np.concatenate([mesh.wall_b, mesh.outflow_b]))
+        self.prescribed = np.concatenate([self.velocity_dofs[self.nodes_a].reshape(-1),
+                                          self.velocity_dofs[self.nodes_b].reshape(-1)])
+        is_p = np.zeros(self.n_dofs, dtype=bool)
+        is_p[self.prescribed] = True
+        self._is_prescribed = is_p
+        rows = np.where(is_p[self.dofs], -1, self.dofs)
+        # meniscus-block elements: their 3 spines (path nodes 2 es .. 2 es + 2)
+        n_r = mesh.n_radial
+        em = np.arange(mesh.n_nip, ne)
+        es = (em - mesh.n_nip) // n_r
+        self._moving = em
+        self._moving_spines = 2 * es[:, None] + np.arange(3)[None, :]
+        # surface edges: local nodes 6, 7, 8 of the outer elements, spines 2 es + a
+        se = mesh.surface_elements
+        self._surf_spines = 2 * ((se - mesh.n_nip) // n_r)[:, None] + np.arange(3)[None, :]
+        self._surf_nodes = mesh.elements[se][:, 6:9]
+        surf_vel = self.velocity_dofs[self._surf_nodes].reshape(-1, 6)
+        surf_rows = np.where(is_p[surf_vel], -1, surf_vel)
+        kin_rows = self.height_dofs[self._surf_spines]
+        h_cols = self.height_dofs[self._moving_spines]
+        # sparsity: volume (u), volume shape (h), surface (cap: u-rows x h; kin: h-rows x u, h),
+        # Dirichlet identity and shape rows
+        pd = self.prescribed
+        pres_h_rows, pres_h_cols = self._prescribed_shape_pattern()
+        self._pres_h_rows, self._pres_h_cols = pres_h_rows, pres_h_cols
+        blocks_r = [rows, rows[em], surf_rows, kin_rows, kin_rows]
+        blocks_c = [self.dofs, h_cols, self.height_dofs[self._surf_spines],
+                    surf_vel, self.height_dofs[self._surf_spines]]
+        self._block_shapes = [(r.shape, c.shape) for r, c in zip(blocks_r, blocks_c, strict=True)]
+        # one scatter over every block: rows and columns broadcast per block
+        rr, cc = [], []
+        for r, c in zip(blocks_r, blocks_c, strict=True):
+            rr.append(np.broadcast_to(r[:, :, None], r.shape + (c.shape[1],)).reshape(-1))
+            cc.append(np.broadcast_to(c[:, None, :], (r.shape[0], r.shape[1], c.shape[1])
+                                      ).reshape(-1))
+        n_el = sum(a.size for a in rr)
+        extra_r = np.concatenate([pd, pres_h_rows])
+        extra_c = np.concatenate([pd, pres_h_cols])
+        all_r = np.concatenate(rr + [extra_r])
+        all_c = np.concatenate(cc + [extra_c])
+        self._scatter = build_scatter(all_r[:, None], all_c[:, None], (self.n_dofs,) * 2)
+        self._n_element_entries = n_el
+        self._rows = rows
+        self._surf_rows = surf_rows
+        self._kin_rows = kin_rows
+        self._params = {"re": jnp.asarray(self.re), "fully_developed": jnp.asarray(0.0)}
+        #: the kinematic rows (a velocity times a length) are scaled to the momentum rows
+        #: (the nip's pressure scale H0^-1.5 times a length), so that Newton's line search
+        #: weighs both: it does not change the solution or the Newton step
+        self.kinematic_scale = float(mesh.h0) ** -1.5
+
+    # geometry -------------------------------------------------------------------
+    def heights(self, y: np.ndarray) -> np.ndarray:
+        return np.asarray(y)[self.height_dofs]
+
+    def nodes(self, y: np.ndarray) -> np.ndarray:
+        return self.mesh.nodes(self.heights(y))
+
+    def _prescribed_shape_pattern(self) -> tuple[np.ndarray, np.ndarray]:
+        """Rows ``v - g(x(h))`` of prescribed nodes that move with a spine (the outflow
+        lines): their column is that spine's length."""
+        m = self.mesh
+        nodes = np.concatenate([self.nodes_a, self.nodes_b])
+        moving = nodes[m.fraction[nodes] > 0]
+        rows = self.velocity_dofs[moving].reshape(-1)
+        cols = np.repeat(self.height_dofs[m.spine[moving]], 2)
+        self._moving_prescribed = moving
+        return rows, cols
+
+    def wall_velocity(self, x: np.ndarray) -> np.ndarray:
+        """Rigid-rotation velocities of the prescribed nodes at positions ``x (nn, 2)``,
+        in the order of :attr:`prescribed`."""
+        m = self.mesh
+        ca, cb = (0.0, 1.0 + m.h0), (0.0, -1.0 - m.h0)
+        xa, xb = x[self.nodes_a], x[self.nodes_b]
+        va = self.speed_ratio * np.column_stack([-(xa[:, 1] - ca[1]), xa[:, 0] - ca[0]])
+        vb = -np.column_stack([-(xb[:, 1] - cb[1]), xb[:, 0] - cb[0]])
+        return np.concatenate([va.reshape(-1), vb.reshape(-1)])
+
+    def admissible(self, y: np.ndarray) -> bool:
+        from ._mesh import mesh_is_valid
+
+        h = self.heights(y)
+        if not (np.all(np.isfinite(h)) and np.all(h > 0.0)):
+            return False
+        return mesh_is_valid(self.mesh.nodes(h), self.mesh.elements)
+
+    # equations ------------------------------------------------------------------
+    def _surface_data(self, y: np.ndarray) -> tuple[Any, ...]:
+        m = self.mesh
+        u_s = np.asarray(y)[self.velocity_dofs[self._surf_nodes]]  # (ns, 3, 2)
+        h_s = self.heights(y)[self._surf_spines]
+        return (u_s, h_s, m.spine_base[self._surf_spines], m.spine_direction[self._surf_spines],
+                1.0 / self.ca)
+
+    def residual_and_jacobian(self, y: np.ndarray) -> tuple[np.ndarray, sp.csr_matrix]:
+        y = np.asarray(y, dtype=float)
+        m = self.mesh
+        x = self.nodes(y)
+        xe = x[m.elements]
+        data = {"x": xe, "force": np.zeros((xe.shape[0], Q2.n_points, 2))}
+        r_e, k_e = _VOLUME.residual_and_jacobian(y, self.dofs, data, self._params)
+        # shape derivatives of the meniscus block's elements along their 3 spines
+        em = self._moving
+        loc_a = np.tile(np.arange(3), 3)  # local node -> its xi index (the spine)
+        tang = np.zeros((em.size, 3, 9, 2))
+        nodes_m = m.elements[em]
+        for a in range(3):
+            sel = loc_a == a
+            tang[:, a, sel, :] = (m.fraction[nodes_m[:, sel]][..., None]
+                                  * m.direction[nodes_m[:, sel]])
+        data_m = {k: v[em] for k, v in data.items()}
+        k_h = _VOLUME.data_directional("x", tang, y, self.dofs[em], data_m, self._params)
+        cap, kin, dcap_du, dcap_dh, dkin_du, dkin_dh = self._surface(y)
+        n = self.n_dofs
+        r = np.bincount(self._rows[self._rows >= 0].reshape(-1),
+                        weights=r_e[self._rows >= 0].reshape(-1), minlength=n)
+        keep = self._surf_rows >= 0
+        r += np.bincount(self._surf_rows[keep], weights=cap.reshape(-1, 6)[keep], minlength=n)
+        r += np.bincount(self._kin_rows.reshape(-1), weights=self.kinematic_scale * kin.reshape(-1),
+                         minlength=n)
+        g = self.wall_velocity(x)
+        r[self.prescribed] = y[self.prescribed] - g
+        # the prescribed rows' shape columns: -dg/dx . dx/dh
+        mv = self._moving_prescribed
+        omega = np.where(np.isin(mv, self.nodes_a), self.speed_ratio, -1.0)
+        t = m.fraction[mv][:, None] * m.direction[mv]  # dx/dh
+        dg = omega[:, None] * np.column_stack([-t[:, 1], t[:, 0]])
+        vals = [k_e.reshape(-1), k_h.reshape(-1), dcap_dh.reshape(-1),
+                self.kinematic_scale * dkin_du.reshape(-1),
+                self.kinematic_scale * dkin_dh.reshape(-1),
+                np.ones(self.prescribed.size), -dg.reshape(-1)]
+        jac = self._scatter.assemble([np.concatenate(vals)[:, None, None]])
+        del dcap_du  # the capillary rows do not depend on the velocity
+        return r, jac
+
+    def _surface(self, y: np.ndarray) -> tuple[np.ndarray, ...]:
+        (cap, kin), (dcap_du, dcap_dh), (dkin_du, dkin_dh) = _surface_jac(
+            *self._surface_data(y))
+        return tuple(np.asarray(a) for a in (cap, kin, dcap_du.reshape(-1, 6, 6),
+                                             dcap_dh.reshape(-1, 6, 3),
+                                             dkin_du.reshape(-1, 3, 6), dkin_dh))
+
+    def residual(self, y: np.ndarray) -> np.ndarray:
+        return self.residual_and_jacobian(y)[0]
+
+    def jacobian(self, y: np.ndarray) -> sp.csr_matrix:
+        return self.residual_and_jacobian(y)[1]
+
+    def with_fixed_heights(self, h_fixed: np.ndarray
+                           ) -> tuple[Any, Any]:
+        """Residual-and-Jacobian with the kinematic rows replaced by ``h - h_fixed``: the
+        flow in a given domain (the start of the free-surface solve)."""
+        hd = self.height_dofs
+        mask = np.ones(self.n_dofs)
+        mask[hd] = 0.0
+        eye_h = sp.csr_matrix((np.ones(hd.size), (hd, hd)), shape=(self.n_dofs,) * 2)
+
+        def fixed(y: np.ndarray) -> tuple[np.ndarray, sp.csr_matrix]:
+            r, jac = self.residual_and_jacobian(y)
+            r = r.copy()
+            r[hd] = np.asarray(y)[hd] - h_fixed
+            return r, (sp.diags(mask) @ jac + eye_h).tocsr()
+        return fixed, (lambda y: fixed(y)[0])
+
+    def initial_state(self, h: np.ndarray) -> np.ndarray:
+        """Liquid at rest, the walls' velocities prescribed, spine lengths ``h``."""
+        y = np.zeros(self.n_dofs)
+        y[self.height_dofs] = h
+        y[self.prescribed] = self.wall_velocity(self.mesh.nodes(h))
+        return y
+
+    # outputs --------------------------------------------------------------------
+    def inlet_flux(self, y: np.ndarray) -> float:
+        """Flux through the inlet line (Simpson's rule per element: exact for Q2)."""
+        nodes = self.mesh.inlet_nodes
+        v = np.asarray(y)[self.velocity_dofs[nodes]][:, 0]
+        yy = self.mesh.base[nodes][:, 1]
+        return float(np.sum((yy[2::2] - yy[:-2:2]) / 6.0 * (v[:-2:2] + 4 * v[1::2] + v[2::2])))
+
+    def wall_pressure_a(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Pressure on roll A at its nodes from the inlet to film A's outflow (the P1-disc
+        pressure of the adjacent elements, averaged at shared nodes)."""
+        from ._element import pressure_basis_physical
+
+        m = self.mesh
+        x = self.nodes(y)
+        p_e = np.asarray(y)[self.pressure_dofs]
+        path = m.roll_a_path
+        where = {int(n): k for k, n in enumerate(path)}
+        acc = np.zeros(path.size)
+        cnt = np.zeros(path.size)
+        for e, conn in enumerate(m.elements):
+            on = [a for a in range(9) if int(conn[a]) in where]
+            if len(on) < 2:
+                continue
+            xe = x[conn]
+            ps = pressure_basis_physical(x[conn[on]], xe) @ p_e[e]
+            for a, p in zip(on, ps, strict=True):
+                acc[where[int(conn[a])]] += p
+                cnt[where[int(conn[a])]] += 1
+        return x[path][:, 0], acc / np.maximum(cnt, 1)
+
+
+@dataclass(frozen=True)
+class FilmSplitResult:
+    """A solved film-splitting nip between rigid rolls. Lengths in R, pressure in mu V_B /
+    R, fluxes in V_B R; ``film_a``/``film_b`` the films' flux thicknesses (``S film_a +
+    film_b = flux``), ``thickness_a``/``thickness_b`` their thicknesses at the outflow."""
+
+    h0: float
+    ca: float
+    speed_ratio: float
+    re: float
+    flux: float
+    q_star: float  # flux / 2, the submerged models' q*
+    film_a: float
+    film_b: float
+    thickness_a: float
+    thickness_b: float
+    x_meniscus: float
+    p_min: float
+    x_p_min: float
+    p_max: float
+    x_p_max: float
+    load: float
+    converged: bool
+    newton_iterations: int
+    newton: NewtonResult
+    x_wall: np.ndarray = field(repr=False)
+    p_wall: np.ndarray = field(repr=False)
+    surface: np.ndarray = field(repr=False)  # free-surface nodes (n, 2), film A to film B
+    n_unknowns: int = 0
+    timings: dict[str, float] = field(default_factory=dict)
+    state: np.ndarray | None = field(default=None, repr=False)
+    problem: FilmSplitProblem | None = field(default=None, repr=False)
+
+    @property
+    def mass_balance(self) -> float:
+        """``flux - (S film_a + film_b)`` (zero to solver precision)."""
+        return self.flux - (self.speed_ratio * self.film_a + self.film_b)
+
+
+def reynolds_guess(h0: float, speed_ratio: float) -> Meniscus:
+    """A start for the meniscus: the tip where the gap is 2.5 times the films of
+    Reynolds' separation condition (parabolic gap: q = 1.2257 (2 H0) (1 + S)/2), split
+    S^0.65 (:mod:`rollnip.lubrication._outlet`)."""
+    q = 1.2257 * 2.0 * h0 * 0.5 * (1.0 + speed_ratio)
+    f_b = q / (speed_ratio ** 1.65 + 1.0)
+    f_a = speed_ratio ** 0.65 * f_b
+    x_tip = float(np.sqrt(max(2.5 * (f_a + f_b) - 2.0 * h0, 0.5 * h0)))
+    return Meniscus(x_tip, f_a, f_b)
+
+
+def _counts(mesh: str | tuple[int, int, int, int]) -> tuple[int, int, int, int]:
+    if isinstance(mesh, str):
+        if mesh not in FILM_SPLIT_MESHES:
+            raise InputError("mesh", f"unknown mesh {mesh!r}; choose one of "
+                                     f"{sorted(FILM_SPLIT_MESHES)} or give 4 counts")
+        return FILM_SPLIT_MESHES[mesh]
+    counts = tuple(int(v) for v in mesh)
+    if len(counts) != 4:
+        raise InputError("mesh", f"give (n_x, n_y, n_film, n_r), got {mesh}")
+    return counts[0], counts[1], counts[2], counts[3]
+
+
+@dataclass(frozen=True)
+class _Setup:
+    """What every solve of one case shares: the groups, the inlet, the film length."""
+
+    h0: float
+    speed_ratio: float
+    re: float
+    extent: float
+    film_length: float | None
+    options: NewtonOptions
+
+
+def _solve_on(setup: _Setup, ca: float, counts: tuple[int, int, int, int],
+              guess: Meniscus) -> tuple[FilmSplitProblem, NewtonResult]:
+    """One solve on the mesh built around ``guess``: the flow in the guessed domain, then
+    Newton with the free surface."""
+    fm, h_guess = film_split_mesh(setup.h0, guess, extent=setup.extent, mesh=counts,
+                                  film_length=setup.film_length)
+    prob = FilmSplitProblem(fm, setup.speed_ratio, ca, setup.re)
+    lin = make_linear_solver("superlu-colamd")
+    fixed, fixed_r = prob.with_fixed_heights(h_guess)
+    start = newton(fixed_r, lambda y: fixed(y)[1], prob.initial_state(h_guess),
+                   setup.options, linear_solver=lin, norm=vector_norm,
+                   residual_and_jacobian=fixed)
+    res = newton(prob.residual, prob.jacobian, start.x, setup.options, linear_solver=lin,
+                 norm=vector_norm, residual_and_jacobian=prob.residual_and_jacobian,
+                 admissible=prob.admissible)
+    return prob, res
+
+
+def _guess_from(prob: FilmSplitProblem, y: np.ndarray) -> Meniscus:
+    """The meniscus of a solution (the next mesh's guess): its surface, tip and films."""
+    h = prob.heights(y)
+    surf = prob.nodes(y)[prob.mesh.surface_nodes]
+    return Meniscus(float(surf[:, 0].min()), float(h[0]), float(h[-1]), surf)
+
+
+def _try(setup: _Setup, ca: float, guess: Meniscus
+         ) -> tuple[FilmSplitProblem, NewtonResult] | None:
+    """A solve on the start's mesh, or None if it fails."""
+    try:
+        prob, res = _solve_on(setup, ca, START_MESH, guess)
+    except InputError:  # the guess does not fit a mesh (a spine misses it)
+        return None
+    return (prob, res) if res.converged else None
+
+
+#: the capillary numbers the start is solved at from Reynolds' guess (then continued)
+START_CA = (1.0, 3.0)
+
+
+def start_guess(setup: _Setup, ca: float) -> Meniscus:
+    """The meniscus for ``ca`` on the start's mesh (:data:`START_MESH`): from
+    :func:`reynolds_guess` at Ca in :data:`START_CA` (the one nearest ``ca`` first),
+    remeshed around its own solution, then continued in log Ca (factors of 2 at most,
+    halved on failure), remeshed at every step. Raises :class:`ConvergenceError` naming
+    the Ca reached."""
+    got = None
+    for ca0 in sorted(START_CA, key=lambda c: abs(np.log(c / ca))):
+        got = _try(setup, ca0, reynolds_guess(setup.h0, setup.speed_ratio))
+        if got is None:
+            continue
+        guess = _guess_from(got[0], got[1].x)
+        for _ in range(2):  # the mesh around its own solution (the tip moves from the guess)
+            again = _try(setup, ca0, guess)
+            if again is None:
+                break
+            guess = _guess_from(again[0], again[1].x)
+        break
+    if got is None:
+        raise ConvergenceError(f"the film-split FEM found no meniscus at Ca = "
+                               f"{', '.join(f'{c:g}' for c in START_CA)}, H0/R = "
+                               f"{setup.h0:g}, S = {setup.speed_ratio:g} from the "
+                               "lubrication guess")
+    log_ca, target = np.log(ca0), np.log(ca)
+    step = np.sign(target - log_ca) * np.log(2.0)
+    while abs(target - log_ca) > 1e-12:
+        if abs(step) < np.log(2.0) / 64:
+            raise ConvergenceError(f"the film-split FEM continuation in Ca stopped at Ca = "
+                                   f"{np.exp(log_ca):.4g} on the way to {ca:g} (ca)")
+        nxt = log_ca + step if abs(target - log_ca) > abs(step) else target
+        got = _try(setup, float(np.exp(nxt)), guess)
+        if got is None:
+            step *= 0.5
+            continue
+        guess, log_ca = _guess_from(got[0], got[1].x), nxt
+    return guess
+
+
+def solve_film_split_fem(h0: float, ca: float, *, speed_ratio: float = 1.0, re: float = 0.0,
+                         extent: float = 0.25,
+                         mesh: str | tuple[int, int, int, int] = "default",
+                         guess: Meniscus | None = None,
+                         film_length: float | None = None, remesh: int = 1,
+                         options: NewtonOptions | None = None,
+                         raise_on_failure: bool = True) -> FilmSplitResult:
+    """Steady Navier-Stokes between rigid rolls with a free film-splitting meniscus.
+
+    ``h0`` half the gap at the nip over R (> 0), ``ca`` = mu V_B / sigma, ``speed_ratio``
+    S = V_A / V_B (> 0), ``re`` = rho V_B R / mu, ``extent`` the inlet at ``x = -extent``,
+    ``mesh`` a name of :data:`FILM_SPLIT_MESHES` or ``(n_x, n_y, n_film, n_r)``.
+    The mesh is built around a guessed :class:`Meniscus` ``guess`` (default
+    :func:`start_guess`, the coarse mesh's solution), then ``remesh`` times around the
+    solution on it. Raises :class:`rollnip.ConvergenceError` if Newton fails (unless
+    ``raise_on_failure=False``), :class:`InputError` naming a bad parameter.
+    """
+    counts = _counts(mesh)
+    if not (np.isfinite(h0) and h0 > 0.0):
+        raise InputError("h0", f"rigid rolls need a positive gap h0 > 0, got {h0}")
+    if not (np.isfinite(ca) and ca > 0.0):
+        raise InputError("ca", f"the capillary number must be > 0 and finite, got {ca}")
+    setup = _Setup(float(h0), float(speed_ratio), float(re), float(extent), film_length,
+                   options or NewtonOptions())
+    t0 = time.perf_counter()
+    if guess is None:
+        guess = start_guess(setup, float(ca))
+    t1 = time.perf_counter()
+    prob, res = _solve_on(setup, float(ca), counts, guess)
+    for _ in range(int(remesh)):
+        if not res.converged:
+            break
+        # the mesh around the solution on it; kept only if Newton converges there
+        again = _solve_on(setup, float(ca), counts, _guess_from(prob, res.x))
+        if not again[1].converged:
+            break
+        prob, res = again
+    t2 = time.perf_counter()
+    if not res.converged and raise_on_failure:
+        raise ConvergenceError(f"the film-split FEM Newton did not converge at H0/R = "
+                               f"{h0:g}, Ca = {ca:g}, S = {speed_ratio:g}: {res.message}")
+    return _result(prob, res.x, res, {"start": t1 - t0, "solve": t2 - t1, "total": t2 - t0})
+
+
+def _result(prob: FilmSplitProblem, y: np.ndarray, res: NewtonResult,
+            timings: dict[str, float]) -> FilmSplitResult:
+    from ..numerics.profiles import parabolic_peak, wall_pressure_peak
+
+    h = prob.heights(y)
+    t_a, t_b = float(h[0]), float(h[-1])
+    flux = prob.inlet_flux(y)
+    x_w, p_w = prob.wall_pressure_a(y)
+    x_pk, p_pk = wall_pressure_peak(x_w, p_w)
+    x_mn, p_neg = wall_pressure_peak(x_w, -p_w)
+    surf = prob.nodes(y)[prob.mesh.surface_nodes]
+    k = int(np.argmin(surf[:, 0]))
+    _, neg_x = parabolic_peak(np.arange(surf.shape[0], dtype=float), -surf[:, 0], k)
+    load = float(np.sum(0.5 * (p_w[1:] + p_w[:-1]) * np.diff(x_w)))
+    return FilmSplitResult(
+        h0=prob.mesh.h0, ca=prob.ca, speed_ratio=prob.speed_ratio, re=prob.re, flux=flux,
+        q_star=0.5 * flux, film_a=t_a * (1 + 0.5 * t_a), film_b=t_b * (1 + 0.5 * t_b),
+        thickness_a=t_a, thickness_b=t_b, x_meniscus=-neg_x, p_min=-p_neg, x_p_min=x_mn,
+        p_max=p_pk, x_p_max=x_pk, load=load, converged=res.converged,
+        newton_iterations=res.iterations, newton=res, x_wall=x_w, p_wall=p_w, surface=surf,
+        n_unknowns=prob.n_dofs, timings=timings, state=y, problem=prob)
