@@ -105,14 +105,34 @@ def test_a_curve_that_stopped_early_is_labelled_with_the_deepest_gap_it_reached(
 
 def test_figure_names_are_checked_and_fig6_needs_the_2d_model():
     assert select_figures("fem", None) == ("fig5", "fig6", "fig7", "fig8", "fig9", "models",
-                                         "films")
+                                         "films", "meniscus")
     assert "fig6" not in select_figures("lubrication", None)
+    assert "meniscus" not in select_figures("lubrication", None)
     assert select_figures("fem", "models, fig7") == ("fig7", "models")
     for model, only in (("fem", ""), ("lubrication", " "), ("fem", "fig5,,fig7"),
                         ("fem", "fig10"), ("lubrication", "fig6")):
         with pytest.raises(InputError) as err:
             select_figures(model, only)
         assert err.value.parameter == "only"
+
+
+def test_the_2d_model_draws_the_free_meniscus_against_ca_and_the_gap(tmp_path):
+    """The film thins as Ca grows, stays above the lubrication film split (Ca -> inf),
+    and grows with the gap; the shapes' tips move towards the nip as Ca grows."""
+    import csv
+
+    pytest.importorskip("matplotlib")
+    paths = make_figures(tmp_path, figure_case("fem", "coarse"), which=("meniscus",),
+                         echo=lambda line: None)
+    assert paths["meniscus"].exists()
+    rows = list(csv.DictReader((tmp_path / "meniscus.csv").open()))
+    col = {k: [float(r[k]) for r in rows if r[k] not in ("", "nan")] for k in rows[0]}
+    film = col["film_a_over_h0"]
+    assert len(film) == 7 and all(a > b for a, b in zip(film, film[1:], strict=False))
+    assert min(film) > max(col["film_a_lubrication"][1:2]) / 1e-3
+    assert all(a < b for a, b in zip(col["film_a_2d"], col["film_a_2d"][1:], strict=False))
+    tips = [min(col[f"x_surface_ca_{ca:g}"]) for ca in (0.1, 1.0, 10.0)]
+    assert tips[0] > tips[1] > tips[2]
 
 
 def test_the_2d_model_draws_fig7_from_its_base_case_with_progress_and_inputs(tmp_path):

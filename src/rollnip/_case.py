@@ -48,7 +48,8 @@ class Case:
     domain (0.25, 0.45). Groups are dimensionless (``docs/physics.md``, section 1):
     ``h0`` = H0/R, ``es``, ``ratio`` = beta1/(beta0+beta1), ``de`` = lambda V/R
     (``inf``: elastic), ``thickness`` = L/R, ``speed_ratio`` = V_A/V_B, ``re``,
-    ``extent``, ``radius_ratio`` = R_A/R_B. ``modes`` is a relaxation spectrum
+    ``extent``, ``radius_ratio`` = R_A/R_B, ``ca`` = mu V/sigma (the 2D film-split
+    outlet's capillary number; ``inf`` otherwise). ``modes`` is a relaxation spectrum
     (a :class:`rollnip.PronySeries` in relative moduli and Deborah numbers) used
     instead of ``ratio``/``de`` by the 2D viscoelastic cover. ``law`` is a hyperelastic
     cover law for the 2D elastic cover instead of Christensen's (``rollnip.cover.
@@ -75,6 +76,7 @@ class Case:
     re: float = NipParameters.re
     extent: float | None = None            # None: the model's own domain
     radius_ratio: float = NipParameters.radius_ratio
+    ca: float = NipParameters.ca           # inf: no surface tension (the 2D film split's)
     modes: Any = None
     law: Any = None
     numerics: Mapping[str, Any] = field(default_factory=dict)

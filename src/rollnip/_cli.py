@@ -31,6 +31,7 @@ INLET_NOTE = 0.01
 GROUP_FLAGS = {
     "h0": "h0", "es": "es", "ratio": "ratio", "de": "de", "thickness": "thickness",
     "speed_ratio": "speed_ratio", "re": "re", "extent": "extent", "radius_ratio": "radius_ratio",
+    "ca": "ca",
 }
 
 
@@ -48,6 +49,8 @@ def group_options(func: Callable[..., Any]) -> Callable[..., Any]:
         click.option("--extent", help="Inlet and outlet at x = -X R and +X R. Default 0.25 "
                      "(lubrication models), 0.45 (--model fem)."),
         click.option("--radius-ratio", "radius_ratio", help="R_A/R_B. Default 1."),
+        click.option("--ca", help="Capillary number mu V_B/sigma of the film-splitting "
+                                  "meniscus (--model fem --cover rigid --outlet film-split)."),
     ]
     for opt in reversed(opts):
         func = opt(func)
@@ -65,8 +68,10 @@ def model_options(func: Callable[..., Any]) -> Callable[..., Any]:
         click.option("--n-cells", "n_cells", type=int, default=None,
                      help="Lubrication grid cells (default 400)."),
         click.option("--outlet", type=click.Choice(OUTLET_CHOICES), default=None,
-                     help="submerged (default: p = 0 at x = +X) or film-split (lubrication: "
-                          "the liquid leaves at a meniscus as a film on each roll)."),
+                     help="submerged (default: p = 0 at x = +X) or film-split: the liquid "
+                          "leaves at a meniscus as a film on each roll (lubrication: Reynolds' "
+                          "separation, Ca -> inf; --model fem --cover rigid: the free surface "
+                          "at --ca)."),
     ]
     for opt in reversed(opts):
         func = opt(func)
@@ -117,9 +122,6 @@ def _resolve(case: str | None, model: str | None, cover: str | None,
                                      "lubrication grid is --n-cells")
         numerics["mesh"] = mesh
     if outlet is not None:
-        if chosen == "fem" and outlet != "submerged":
-            raise InputError("outlet", "the film-split outlet is the lubrication model's "
-                                       "(--model lubrication); the 2D model is submerged")
         numerics["outlet"] = outlet
     overrides: dict[str, Any] = {k: v[0] for k, v in values.items()}
     series = read_modes(modes, "modes") if modes is not None else None
@@ -265,6 +267,8 @@ def _print_summary(res: Any) -> None:
             "newton_iterations"]
     if summary.get("outlet") == "film-split":  # the films a coater designs for
         keys[1:1] = ["film_a", "film_b", "x_meniscus"]
+        if summary.get("p_min"):  # the 2D meniscus' sub-ambient loop
+            keys[4:4] = ["p_min", "x_p_min"]
     for k in keys:
         v = summary[k]
         click.echo(f"  {k:18s} {v:.6g}" if isinstance(v, float) else f"  {k:18s} {v}")

@@ -15,7 +15,10 @@
 * ``films``: the films a forward roll coater leaves on each roll (equal at S = 1) and the
   meniscus position against H0/R, the lubrication model's film-split outlet (Reynolds'
   separation condition, Ca -> inf) for rigid rolls and spring covers of several Es,
-  whichever model draws the other figures (the 2D model has no free meniscus yet).
+  whichever model draws the other figures.
+* ``meniscus`` (the 2D model): rigid rolls with the free film-splitting meniscus, the
+  film against the capillary number and against H0/R beside the lubrication film split,
+  and the meniscus shapes at several Ca.
 
 S = 1 and L/R = 0.05 throughout, as in the paper. Every figure is computed from a
 :class:`rollnip.Case` template (:func:`figure_case`: the model, its numerics and the
@@ -57,9 +60,9 @@ from ._result import Result, Trace
 JOBS = max(1, min(2, os.cpu_count() or 1))
 
 #: every figure, in the order they are computed (a later one reuses what an earlier traced)
-FIGURES = ("fig5", "fig6", "fig7", "fig8", "fig9", "models", "films")
+FIGURES = ("fig5", "fig6", "fig7", "fig8", "fig9", "models", "films", "meniscus")
 #: figures that need the 2D model's fields
-FEM_ONLY = ("fig6",)
+FEM_ONLY = ("fig6", "meniscus")
 #: the cover each model calls elastic (the lubrication spring is the sls cover at De -> inf)
 ELASTIC_COVER = {"lubrication": "spring", "fem": "elastic"}
 
@@ -91,6 +94,11 @@ class FigureValues:
     #: the film-split figure (lubrication model, spring covers of these Es)
     films_es: tuple[float, ...] = (1e-7, 1e-6, 1e-5)
     films_h0: tuple[float, ...] = _gaps(4e-3, -4e-3, 17)
+    #: the 2D meniscus figure: Ca at H0/R = meniscus_h0, gaps at Ca = 1, shapes at these Ca
+    meniscus_ca: tuple[float, ...] = (0.03, 0.1, 0.3, 1.0, 3.0, 10.0, 100.0)
+    meniscus_h0: float = 1e-3
+    meniscus_gaps: tuple[float, ...] = (5e-4, 1e-3, 2e-3, 4e-3)
+    meniscus_shapes: tuple[float, ...] = (0.1, 1.0, 10.0)
 
 
 VALUES = {
@@ -262,6 +270,11 @@ class _Figures:
                            h0=self.v.films_h0[0],
                            numerics={**lub.numerics, "outlet": "film-split"})
 
+    def meniscus_case(self) -> Case:
+        """Rigid rolls with the 2D film-splitting meniscus at the figure's gap, Ca = 1."""
+        return self.t.replace(cover="rigid", h0=self.v.meniscus_h0, ca=1.0,
+                              numerics={**self.t.numerics, "outlet": "film-split"})
+
     def rigid_models(self) -> list[Case]:
         return [self.lubrication()] + ([self.t] if self.t.model == "fem" else [])
 
@@ -302,6 +315,12 @@ class _Figures:
                                      f"spring cover, Es = {es:g}")
                                for es in v.films_es]
                               + [rigid_line(self.film_split(0.0), v.films_h0)])
+        if "meniscus" in which:
+            c = self.meniscus_case()
+            cases["meniscus"] = [curve(c.replace(ca=v.meniscus_ca[0]), "ca", v.meniscus_ca),
+                                 curve(c.replace(h0=v.meniscus_gaps[0]), "h0",
+                                       v.meniscus_gaps),
+                                 rigid_line(self.film_split(0.0), v.meniscus_gaps)]
         if "models" in which:
             cases["models"] = ([curve(c.replace(h0=v.models_h0[0]), "h0", v.models_h0, name)
                                 for c, name, _ in self.model_cases()]
@@ -382,6 +401,8 @@ class _Figures:
         if "models" in which and self.t.model == "fem":
             case, name, _ = self.model_cases()[0]
             self.ahead["models", name] = submit(self.model_trace, case, name)
+        if "meniscus" in which:
+            self.ahead["meniscus",] = submit(self._meniscus_traces)
 
     def awaited(self, key: tuple[Any, ...], compute: Callable[[], Any]) -> Any:
         """The curve computed ahead under ``key``, else ``compute()`` here."""
@@ -673,6 +694,83 @@ class _Figures:
                      f"Ca -> inf), S = {s:g}; {_model_text(self.lubrication())}, spring "
                      "covers (their Es = mu V/(K R^2))", fontsize=9)
         return self.save("films", fig, columns)
+
+
+    def _meniscus_traces(self) -> tuple[Trace, Trace]:
+        v = self.v
+        case = self.meniscus_case()
+        self.note(f"meniscus: Ca from {v.meniscus_ca[0]:g} to {v.meniscus_ca[-1]:g} at "
+                  f"H0/R = {v.meniscus_h0:g}")
+        by_ca = self.branch(case.replace(ca=v.meniscus_ca[0]), "ca", v.meniscus_ca,
+                            "meniscus: Ca")
+        self.note(f"meniscus: {len(v.meniscus_gaps)} gaps at Ca = {case.ca:g}")
+        by_h0 = self.branch(case.replace(h0=v.meniscus_gaps[0]), "h0", v.meniscus_gaps,
+                            "meniscus: H0/R")
+        return by_ca, by_h0
+
+    def meniscus(self) -> Path:
+        """The 2D film split of rigid rolls: film against Ca and H0/R, meniscus shapes."""
+        from ._plotting import _figure
+
+        v = self.v
+        by_ca, by_h0 = self.awaited(("meniscus",), self._meniscus_traces)
+        lub = []
+        for h in v.meniscus_gaps:
+            try:
+                lub.append(float(solve(self.film_split(0.0).replace(h0=h)).extras["film_a"]))
+            except RollnipError:
+                lub.append(math.nan)
+        fig = _figure(13.0, 4.2)
+        ax_ca, ax_h, ax_s = fig.subplots(1, 3)
+        h0 = v.meniscus_h0
+        cas = list(by_ca.column("ca"))
+        film_ca = [float(r.extras["film_a"]) / h0 for r in by_ca.results]
+        ax_ca.semilogx(cas, film_ca, "o-", ms=3, label=reached_label("2D, free meniscus", by_ca))
+        ax_ca.axhline(lub[_index(v.meniscus_gaps, h0) or 0] / h0, color="k", ls="--",
+                      label="lubrication, Ca -> inf (Reynolds' separation)")
+        ax_ca.set_xlabel("capillary number $Ca = \\mu V_B/\\sigma$")
+        ax_ca.set_ylabel("film on each roll / $H_0$")
+        ax_ca.set_title(f"H0/R = {h0:g}", fontsize=9)
+        gaps = list(by_h0.column("h0"))
+        ax_h.plot(gaps, [float(r.extras["film_a"]) for r in by_h0.results], "o-", ms=3,
+                  label=reached_label(f"2D, Ca = {self.meniscus_case().ca:g}", by_h0))
+        ax_h.plot(v.meniscus_gaps, lub, "k--", label="lubrication, Ca -> inf")
+        ax_h.set_xlabel("$H_0/R$")
+        ax_h.set_ylabel("film on each roll / R")
+        ax_h.ticklabel_format(style="sci", scilimits=(0, 0))
+        columns: dict[str, Sequence[float]] = {
+            "ca": cas, "film_a_over_h0": film_ca,
+            "x_meniscus_over_nip": [float(r.extras["x_meniscus"]) / math.sqrt(2 * h0)
+                                    for r in by_ca.results],
+            "h0": list(v.meniscus_gaps),
+            "film_a_2d": _padded([float(r.extras["film_a"]) for r in by_h0.results],
+                                 len(v.meniscus_gaps)),
+            "film_a_lubrication": lub}
+        scale = math.sqrt(2.0 * h0)
+        for ca in v.meniscus_shapes:
+            k = _index(cas, ca)
+            if k is None:
+                continue
+            surf = by_ca.results[k].native.surface
+            ax_s.plot(surf[:, 0] / scale, surf[:, 1] / h0, "-", label=f"Ca = {ca:g}")
+            columns[f"x_surface_ca_{ca:g}"] = list(surf[:, 0])
+            columns[f"y_surface_ca_{ca:g}"] = list(surf[:, 1])
+        xs = np.linspace(0.0, 4.0, 200) * scale
+        wall = (h0 + xs**2 / (1.0 + np.sqrt(1.0 - xs**2))) / h0
+        ax_s.plot(xs / scale, wall, "k-", lw=1)
+        ax_s.plot(xs / scale, -wall, "k-", lw=1)
+        ax_s.set_xlim(0.0, 4.0)
+        ax_s.set_ylim(-8.0, 8.0)
+        ax_s.set_xlabel("$x/\\sqrt{2 H_0 R}$")
+        ax_s.set_ylabel("$y/H_0$")
+        ax_s.set_title("the meniscus between the rolls", fontsize=9)
+        for ax in (ax_ca, ax_h, ax_s):
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=8)
+        fig.suptitle(f"Rigid rolls with the free film-splitting meniscus, S = "
+                     f"{self.t.speed_ratio:g}; {_model_text(self.t)}", fontsize=9)
+        return self.save("meniscus", fig, _columns({k: np.asarray(c, dtype=float)
+                                                    for k, c in columns.items()}))
 
 
 def _padded_results(results: Sequence[Result], n: int) -> list[Result | None]:

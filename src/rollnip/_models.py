@@ -278,6 +278,11 @@ class LubricationModel(_Described):
 
         check_outlet(str(case.numerics.get("outlet", "submerged")), str(case.cover))
         p = case.params
+        if math.isfinite(p.ca):
+            raise InputError("ca", "the lubrication film split is the Ca -> inf limit "
+                                   "(Reynolds' separation condition); a finite capillary "
+                                   "number needs the 2D meniscus: --model fem --cover rigid "
+                                   "--outlet film-split")
         if p.h0 > LUBRICATION_H0_MAX:
             raise InputError("h0", f"H0/R = {p.h0:g} > {LUBRICATION_H0_MAX:g}: the lubrication "
                                    "models need a film thin against the roll (measured: the 2D "
@@ -396,9 +401,9 @@ class FemModel(_Described):
     covers: tuple[str, ...] = ("rigid", "elastic", "viscoelastic")
     default_cover = "viscoelastic"
     default_extent = 0.45  # ehl.DEFAULT_EXTENT (ehl loads only when a 2D case runs)
-    continuable: tuple[str, ...] = ("h0", "es", "ratio", "de")
+    continuable: tuple[str, ...] = ("h0", "es", "ratio", "de", "ca")
     _uses = {
-        "rigid": ("h0", "re", "speed_ratio", "radius_ratio", "extent"),
+        "rigid": ("h0", "re", "speed_ratio", "radius_ratio", "extent", "ca"),
         "elastic": ("h0", "es", "ratio", "thickness", "re", "speed_ratio", "extent"),
         "viscoelastic": ("h0", "es", "ratio", "de", "thickness", "re", "speed_ratio",
                          "extent"),
@@ -406,10 +411,10 @@ class FemModel(_Described):
     _modes_covers = ("viscoelastic",)
 
 
-    #: numerics options and their allowed values (docs/ehl.md: "Cover ends")
-    #: (the film-split outlet is the lubrication model's: docs/physics.md 2.7)
+    #: numerics options and their allowed values (docs/ehl.md: "Cover ends"; the
+    #: film-split outlet: rigid rolls, docs/fem.md "The film-splitting meniscus")
     _numerics = {"mesh": FEM_MESHES, "cover_ends": ("clamped", "free"),
-                 "outlet": ("submerged",)}
+                 "outlet": ("submerged", "film-split")}
     default_cover_ends = "free"  # ehl.DEFAULT_COVER_ENDS
     numerics_defaults = {"cover_ends": default_cover_ends}
 
@@ -419,10 +424,6 @@ class FemModel(_Described):
                 raise InputError(f"numerics.{key}", "not an option of the 2D model; known: "
                                                     f"{', '.join(self._numerics)}")
             _numeric_option(key, value, str)
-            if key == "outlet" and value == "film-split":
-                raise InputError("numerics.outlet", "the film-split outlet is the lubrication "
-                                                    "model's (model name = \"lubrication\"); "
-                                                    "the 2D model is submerged")
             if value not in self._numerics[key]:
                 raise InputError(f"numerics.{key}", f"one of {', '.join(self._numerics[key])}"
                                                     f", got {value!r}")
@@ -439,6 +440,22 @@ class FemModel(_Described):
                                    "and laminar; measured, rigid rolls converge up to Re = 3e3 "
                                    "and fail (or move by 3-5% between meshes) from 5e3, the "
                                    "coupled base case fails at 3e3")
+        if self._outlet(case) == "film-split":
+            if case.cover != "rigid":
+                raise InputError("numerics.outlet", "the 2D film-split outlet takes rigid rolls "
+                                                    "(--cover rigid); deformable covers split "
+                                                    "their films in the lubrication model "
+                                                    "(--model lubrication --cover spring|sls)")
+            if not math.isfinite(p.ca):
+                raise InputError("ca", "the 2D film split needs the capillary number mu V_B/"
+                                       "sigma (--ca, or surface_tension in SI); its Ca -> inf "
+                                       "limit is the lubrication model's film split")
+            if p.radius_ratio != 1.0:
+                raise InputError("radius_ratio", "the 2D film split has equal radii")
+        elif math.isfinite(p.ca):
+            raise InputError("ca", "the capillary number sets the film-splitting meniscus; "
+                                   "give --outlet film-split (a submerged nip has no free "
+                                   "surface)")
         if case.cover == "rigid":
             if p.h0 <= 0.0:
                 raise InputError("h0", f"rigid rolls cannot interfere: H0/R = {p.h0:g} must "
@@ -463,6 +480,10 @@ class FemModel(_Described):
     def _mesh(case: Case) -> str:
         return str(case.numerics.get("mesh", "default"))
 
+    @staticmethod
+    def _outlet(case: Case) -> str:
+        return str(case.numerics.get("outlet", "submerged"))
+
     def _kwargs(self, case: Case) -> dict[str, Any]:
         p = case.params
         out = {"cover": case.cover, "extent": p.extent, "re": p.re,
@@ -482,6 +503,23 @@ class FemModel(_Described):
         return 0.0 if case.law is not None else case.ratio
 
     def _result(self, case: Case, nip: Any, wall: float) -> Result:
+        if hasattr(nip, "film_a"):  # rigid rolls with the film-splitting meniscus
+            from .lubrication import rigid_gap
+            from .numerics.profiles import film_minimum
+
+            x = nip.x_wall
+            h = rigid_gap(x, nip.h0, 1.0)
+            x_hk, h_mn = film_minimum(x, h)
+            extras = {"outlet": "film-split", "p_min": nip.p_min, "x_p_min": nip.x_p_min,
+                      "film_a": nip.film_a, "film_b": nip.film_b,
+                      "x_meniscus": nip.x_meniscus, "n_unknowns": nip.n_unknowns}
+            return Result(case=_groups_of(case, h0=nip.h0, ca=nip.ca), q_star=nip.q_star,
+                          load=nip.load, p_max=nip.p_max, x_p_max=nip.x_p_max, h_min=h_mn,
+                          x_h_min=x_hk, converged=nip.converged,
+                          newton_iterations=nip.newton_iterations,
+                          residual_norm=nip.newton.residual_norm, x=x, p=nip.p_wall, h=h,
+                          deflection=np.zeros_like(x), extras=extras, state=nip.state,
+                          native=nip, wall_time=wall)
         if hasattr(nip, "p_wall"):  # Navier-Stokes alone (rigid rolls)
             from .lubrication import rigid_gap
 
@@ -519,6 +557,9 @@ class FemModel(_Described):
         if case.cover == "rigid":
             if load is not None:
                 raise InputError("load", "rigid rolls: the gap sets the load; give h0")
+            if self._outlet(case) == "film-split":
+                return self._result(case, self._film_split(case, start),
+                                    time.perf_counter() - t0)
             from .fem import solve_rigid_fem
 
             rigid = solve_rigid_fem(p.h0, p.extent, re=p.re, speed_ratio=p.speed_ratio,
@@ -535,10 +576,49 @@ class FemModel(_Described):
                                 guess=guess, **self._kwargs(case))
         return self._result(case, nip, time.perf_counter() - t0)
 
+    def _film_split(self, case: Case, start: Result | None) -> Any:
+        """The rigid rolls' film split at ``case``, from ``start``'s meniscus if given."""
+        from .fem import solve_film_split_fem
+
+        p = case.params
+        guess = getattr(start.native, "meniscus", None) if start is not None else None
+        try:
+            return solve_film_split_fem(p.h0, p.ca, speed_ratio=p.speed_ratio, re=p.re,
+                                        extent=p.extent, mesh=self._mesh(case), guess=guess)
+        except ConvergenceError:
+            if guess is None:
+                raise
+        # a meniscus too far from the start's: from the start of its own
+        return solve_film_split_fem(p.h0, p.ca, speed_ratio=p.speed_ratio, re=p.re,
+                                    extent=p.extent, mesh=self._mesh(case))
+
+    def _trace_film_split(self, case: Case, parameter: str, values: Sequence[float],
+                          start: Result | None, on_result: OnResult) -> Trace:
+        """The film split through ``values`` of H0 or Ca, each point's mesh built around
+        the previous point's meniscus."""
+        if parameter not in ("h0", "ca"):
+            raise InputError("parameter", "the 2D film split is traced in h0 or ca")
+        found, collect = _collector(lambda nip, wall: self._result(case, nip, wall), on_result)
+        previous = start
+        try:
+            for value in values:
+                point = case.replace(**{parameter: float(value)})
+                collect(self._film_split(point, previous))
+                previous = found[-1]
+        except RollnipError as exc:
+            return _partial(case, parameter, values, found, exc)
+        return Trace(case, parameter, tuple(values), tuple(found), True, "",
+                     _last_value(found, parameter))
+
     def trace(self, case: Case, parameter: str, values: Sequence[float],
               start: Result | None, on_result: OnResult) -> Trace:
         from . import ehl
 
+        if case.cover == "rigid" and self._outlet(case) == "film-split":
+            return self._trace_film_split(case, parameter, values, start, on_result)
+        if parameter == "ca":
+            raise InputError("parameter", "the capillary number is traced with the film-split "
+                                          "outlet (--cover rigid --outlet film-split)")
         p = case.params
         found, collect = _collector(lambda nip, wall: self._result(case, nip, wall), on_result)
 
@@ -559,6 +639,9 @@ class FemModel(_Described):
 
     def resume(self, case: Case, state: np.ndarray) -> Result | None:
         from .ehl import resume_nip
+
+        if self._outlet(case) == "film-split":  # its mesh is built around each meniscus
+            return None
 
         t0 = time.perf_counter()
         p = case.params

@@ -16,6 +16,8 @@ velocity V = V_B, liquid stress mu V / R. The groups:
 ``re``         Reynolds number rho V R / mu (used by the 2D model only)
 ``radius_ratio``  R_A / R_B
 ``extent``     the synthetic inlet and outlet sit at x = -extent R and +extent R
+``ca``         capillary number mu V / sigma of the film-splitting meniscus (``inf``: no
+               surface tension; used by the 2D model's film-split outlet)
 =============  =====================================================
 """
 
@@ -28,7 +30,7 @@ from typing import Any
 from ._errors import InputError
 
 GROUP_NAMES = ("h0", "es", "ratio", "de", "thickness", "speed_ratio", "re", "radius_ratio",
-               "extent")
+               "extent", "ca")
 
 #: Es above this is a liquid-soft cover: under mu V/R, the smallest pressure scale of any
 #: nip, a spring cover would deflect by Es R >= R (more than any cover is thick) and a
@@ -69,6 +71,7 @@ class NipParameters:
     re: float = 0.0
     radius_ratio: float = 1.0
     extent: float = 0.25
+    ca: float = math.inf
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -106,6 +109,9 @@ class NipParameters:
             raise InputError("radius_ratio", f"R_A/R_B must be > 0, got {self.radius_ratio}")
         if not 0.0 < self.extent < min(1.0, self.radius_ratio):
             raise InputError("extent", f"must be in (0, min(1, R_A/R_B)), got {self.extent}")
+        if not self.ca > 0.0:
+            raise InputError("ca", f"the capillary number mu V/sigma must be > 0 ('inf': no "
+                                   f"surface tension), got {self.ca}")
 
     def replace(self, **changes: float) -> NipParameters:
         """A copy with some groups changed (validated again)."""
@@ -121,7 +127,8 @@ class NipParameters:
 #: the SI input each group comes from (for messages)
 SI_SOURCE = {"h0": "gap", "es": "viscosity", "de": "relaxation_time",
              "thickness": "cover_thickness", "speed_ratio": "speed_a", "re": "density",
-             "radius_ratio": "radius_a", "extent": "extent", "ratio": "ratio"}
+             "radius_ratio": "radius_a", "extent": "extent", "ratio": "ratio",
+             "ca": "surface_tension"}
 
 
 @dataclass(frozen=True)
@@ -156,6 +163,7 @@ class DimensionalCase:
     relaxation_time: float | tuple[float, ...] = math.inf  # lambda [s]; several: a spectrum
     density: float | None = None            # rho [kg/m^3]; None: inertia neglected, Re = 0
     extent: float | None = None             # inlet/outlet at -/+ extent R_B (model default)
+    surface_tension: float | None = None    # sigma [N/m]; None: Ca -> inf
 
     def __post_init__(self) -> None:
         positive = ("viscosity", "speed_b", "radius_b", "cover_thickness", "density")
@@ -173,7 +181,8 @@ class DimensionalCase:
             object.__setattr__(self, f.name, v)
             if f.name in positive + ("relaxation_time",) and not v > 0.0:
                 raise InputError(f.name, f"must be > 0, got {v}")
-        for name in ("speed_a", "radius_a", "shear_modulus", "spring_stiffness", "extent"):
+        for name in ("speed_a", "radius_a", "shear_modulus", "spring_stiffness", "extent",
+                     "surface_tension"):
             v = getattr(self, name)
             if v is not None and not v > 0.0:
                 raise InputError(name, f"must be > 0, got {v}")
@@ -233,6 +242,7 @@ class DimensionalCase:
             "re": 0.0 if self.density is None else self.density * v * r / mu,
             "radius_ratio": (self.radius_a if self.radius_a is not None else r) / r,
             "extent": 0.25 if self.extent is None else self.extent,
+            "ca": math.inf if self.surface_tension is None else mu * v / self.surface_tension,
         }
         # 14 significant digits: 0.005 m / 0.1 m is L/R = 0.05, not 0.049999999999999996
         tidy = {k: float(f"{g:.14g}") for k, g in groups.items()}

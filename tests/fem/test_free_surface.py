@@ -151,3 +151,58 @@ def test_bad_inputs_name_the_parameter():
         solve_film_split_fem(-1e-3, 1.0)
     with pytest.raises(InputError, match="mesh"):
         solve_film_split_fem(H0, 1.0, mesh="huge")
+
+
+def test_the_case_interface_solves_traces_and_reports_si():
+    """rollnip.solve / trace of the 2D film split, the SI surface tension giving Ca."""
+    import rollnip
+
+    case = rollnip.Case.from_si(model="fem", cover="rigid", viscosity=0.1, speed_b=1.0,
+                                radius_b=0.1, gap=2e-4, cover_thickness=0.005,
+                                surface_tension=0.05,
+                                numerics={"outlet": "film-split", "mesh": "coarse"})
+    assert case.ca == pytest.approx(2.0)  # mu V / sigma
+    res = rollnip.solve(case)
+    s = res.summary()
+    assert s["outlet"] == "film-split" and s["p_min"] < 0.0 < s["x_meniscus"]
+    assert s["si"]["film_a"] == pytest.approx(res.extras["film_a"] * 0.1, rel=1e-12)
+    assert s["film_a"] + s["film_b"] == pytest.approx(2 * s["q_star"], rel=1e-10)
+    tr = rollnip.trace(case, "ca", [2.0, 1.0])
+    assert tr.completed and [r.case.ca for r in tr.results] == [2.0, 1.0]
+    films = [r.extras["film_a"] for r in tr.results]
+    assert films[1] > films[0]  # more surface tension, a thicker film
+
+
+@pytest.mark.parametrize(("kwargs", "parameter"), [
+    ({"model": "fem", "cover": "rigid", "h0": 1e-3, "numerics": {"outlet": "film-split"}},
+     "ca"),
+    ({"model": "fem", "cover": "rigid", "h0": 1e-3, "ca": 1.0}, "ca"),
+    ({"model": "fem", "cover": "elastic", "ca": 1.0, "numerics": {"outlet": "film-split"}},
+     "numerics.outlet"),
+    ({"model": "fem", "cover": "rigid", "h0": 1e-3, "ca": 1.0, "radius_ratio": 2.0,
+      "numerics": {"outlet": "film-split"}}, "radius_ratio"),
+    ({"cover": "rigid", "h0": 1e-3, "ca": 1.0, "numerics": {"outlet": "film-split"}}, "ca"),
+    ({"model": "fem", "cover": "rigid", "h0": 1e-3, "ca": 0.0}, "ca"),
+])
+def test_a_case_the_film_split_cannot_take_is_refused_naming_the_parameter(kwargs, parameter):
+    import rollnip
+
+    with pytest.raises(rollnip.InputError) as info:
+        rollnip.Case(**kwargs)
+    assert info.value.parameter == parameter
+
+
+def test_the_command_line_solves_the_2d_film_split(capsys):
+    import json
+
+    from cli_helpers import run
+
+    code, out, err = run(["solve", "--model", "fem", "--cover", "rigid", "--h0", "1e-3",
+                          "--outlet", "film-split", "--ca", "1", "--mesh", "coarse",
+                          "--json"], capsys)
+    assert code == 0, err
+    s = json.loads(out)
+    assert s["outlet"] == "film-split" and s["groups"]["ca"] == 1.0
+    code, out, err = run(["solve", "--model", "fem", "--cover", "rigid", "--h0", "1e-3",
+                          "--ca", "1"], capsys)
+    assert code == 2 and err.count("\n") == 1 and "ca" in err

@@ -30,6 +30,15 @@ from ._element import (
     shape_q2,
     shape_q2_grad,
 )
+from ._film_split import (
+    FILM_SPLIT_MESHES,
+    FilmSplitMesh,
+    FilmSplitProblem,
+    FilmSplitResult,
+    Meniscus,
+    film_split_mesh,
+    solve_film_split_fem,
+)
 from ._io import write_vtu
 from ._linear import SOLVERS, Factor, LinearSolver, factorizer, make_linear_solver
 from ._mesh import (
@@ -56,14 +65,16 @@ from ._navier_stokes import (
 from ._rigid import MESHES, FemResult, solve_flow, solve_rigid_fem
 
 __all__ = [
-    "CHUNK", "EDGE_NODES", "MESHES", "NODE_COORDS", "Q2", "SOLVERS", "VTK_QUAD9", "ElementKernel",
-    "Factor", "LinearSolver",
+    "CHUNK", "EDGE_NODES", "FILM_SPLIT_MESHES", "MESHES", "NODE_COORDS", "Q2", "SOLVERS",
+    "VTK_QUAD9", "ElementKernel", "Factor", "FilmSplitMesh", "FilmSplitProblem",
+    "FilmSplitResult", "LinearSolver", "Meniscus",
     "FemResult", "FlowOptions", "GapMesh", "NavierStokesProblem", "ReferenceElement", "ScatterMap",
     "assemble_vector", "build_scatter", "centre_frame", "channel_mesh", "check_mesh_quality",
-    "edge_element_residual", "element_connectivity", "factorizer", "gauss_2d", "gauss_legendre",
+    "edge_element_residual", "element_connectivity", "factorizer", "film_split_mesh",
+    "gauss_2d", "gauss_legendre",
     "lagrange_1d", "make_linear_solver", "map_to_physical", "mesh_is_valid", "nip_mesh",
     "nip_stations", "ns_element_residual", "ns_element_residual_and_jacobian", "padded_size",
     "pressure_basis_physical", "pressure_basis_reference", "rigid_roll_velocities",
     "rigid_rotation", "roll_a_surface", "roll_b_surface", "shape_q2", "shape_q2_grad",
-    "solve_flow", "solve_rigid_fem", "spine_positions", "write_vtu",
+    "solve_film_split_fem", "solve_flow", "solve_rigid_fem", "spine_positions", "write_vtu",
 ]

@@ -75,8 +75,8 @@ from ._element import Q2, gauss_legendre, lagrange_1d
 from ._mesh import nip_stations
 from ._navier_stokes import _VOLUME
 
-__all__ = ["FilmSplitMesh", "FilmSplitProblem", "FilmSplitResult", "film_split_mesh",
-           "solve_film_split_fem"]
+__all__ = ["FILM_SPLIT_MESHES", "FilmSplitMesh", "FilmSplitProblem", "FilmSplitResult",
+           "Meniscus", "film_split_mesh", "solve_film_split_fem"]
 
 #: named meshes: (nip block elements along x, across the gap, along each film, along
 #: the meniscus block's spines)
@@ -585,28 +585,29 @@ class FilmSplitProblem:
         yy = self.mesh.base[nodes][:, 1]
         return float(np.sum((yy[2::2] - yy[:-2:2]) / 6.0 * (v[:-2:2] + 4 * v[1::2] + v[2::2])))
 
-    def wall_pressure_a(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Pressure on roll A at its nodes from the inlet to film A's outflow (the P1-disc
-        pressure of the adjacent elements, averaged at shared nodes)."""
+    def nodal_pressure(self, y: np.ndarray) -> np.ndarray:
+        """The P1-disc pressure at every node, averaged over the elements that share it."""
         from ._element import pressure_basis_physical
 
         m = self.mesh
-        x = self.nodes(y)
-        p_e = np.asarray(y)[self.pressure_dofs]
-        path = m.roll_a_path
-        where = {int(n): k for k, n in enumerate(path)}
-        acc = np.zeros(path.size)
-        cnt = np.zeros(path.size)
-        for e, conn in enumerate(m.elements):
-            on = [a for a in range(9) if int(conn[a]) in where]
-            if len(on) < 2:
-                continue
-            xe = x[conn]
-            ps = pressure_basis_physical(x[conn[on]], xe) @ p_e[e]
-            for a, p in zip(on, ps, strict=True):
-                acc[where[int(conn[a])]] += p
-                cnt[where[int(conn[a])]] += 1
-        return x[path][:, 0], acc / np.maximum(cnt, 1)
+        xe = self.nodes(y)[m.elements]
+        p_e = np.einsum("eaj,ej->ea", pressure_basis_physical(xe, xe),
+                        np.asarray(y)[self.pressure_dofs])
+        total = np.bincount(m.elements.ravel(), weights=p_e.ravel(), minlength=m.n_nodes)
+        return total / np.bincount(m.elements.ravel(), minlength=m.n_nodes)
+
+    def wall_pressure_a(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``x`` and the pressure on roll A at its nodes, from the inlet to film A's outflow."""
+        path = self.mesh.roll_a_path
+        return self.nodes(y)[path][:, 0], self.nodal_pressure(y)[path]
+
+    def write_vtu(self, path: str, y: np.ndarray) -> None:
+        """The liquid's fields for ParaView (:func:`._io.write_liquid_vtu`)."""
+        from ._io import write_liquid_vtu
+
+        write_liquid_vtu(path, self.nodes(y), self.mesh.elements,
+                         np.asarray(y)[self.velocity_dofs], self.nodal_pressure(y),
+                         np.asarray(y)[self.pressure_dofs][:, 0])
 
 
 @dataclass(frozen=True)
@@ -641,6 +642,17 @@ class FilmSplitResult:
     timings: dict[str, float] = field(default_factory=dict)
     state: np.ndarray | None = field(default=None, repr=False)
     problem: FilmSplitProblem | None = field(default=None, repr=False)
+
+    def write_vtu(self, path: str) -> None:
+        """The liquid (velocity, pressure) on the mesh with its free surface, a VTU."""
+        if self.problem is None or self.state is None:
+            raise InputError("vtu", "this result carries no solution fields")
+        self.problem.write_vtu(path, self.state)
+
+    @property
+    def meniscus(self) -> Meniscus:
+        """This meniscus, to build the mesh of a nearby case around."""
+        return Meniscus(self.x_meniscus, self.thickness_a, self.thickness_b, self.surface)
 
     @property
     def mass_balance(self) -> float:

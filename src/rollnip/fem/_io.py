@@ -19,20 +19,27 @@ def write_vtu(path: str, problem: Any, u: np.ndarray, bottom: np.ndarray | None 
     Raises :class:`InputError` naming ``vtu`` without meshio or if ``path`` cannot be
     written.
     """
+    mesh = problem.mesh
+    nodes = mesh.nodes if bottom is None else mesh.nodes_for(np.asarray(bottom))
+    write_liquid_vtu(path, nodes, mesh.elements, problem.velocity(u),
+                     problem.nodal_pressure(u, bottom), problem.pressure_coefficients(u)[:, 0])
+
+
+def write_liquid_vtu(path: str, nodes: np.ndarray, elements: np.ndarray, velocity: np.ndarray,
+                     pressure: np.ndarray, pressure_centre: np.ndarray) -> None:
+    """A liquid's fields as a VTU: ``nodes (n, 2)``, Q2 ``elements (ne, 9)`` in the local
+    order of :mod:`._element`, nodal ``velocity (n, 2)`` and ``pressure (n,)``, the
+    elements' centre pressures (cell data ``pressure_centre``)."""
     try:
         import meshio
     except ImportError as exc:  # pragma: no cover - optional dependency
         raise InputError("vtu", "writing VTU needs meshio (pip install rollnip[fem])") from exc
-    mesh = problem.mesh
-    nodes = mesh.nodes if bottom is None else mesh.nodes_for(np.asarray(bottom))
-    pts = np.column_stack([nodes, np.zeros(mesh.n_nodes)])
-    vel = problem.velocity(u)
-    pc = problem.pressure_coefficients(u)
+    n = nodes.shape[0]
     out = meshio.Mesh(
-        pts, [("quad9", mesh.elements[:, VTK_QUAD9])],
-        point_data={"velocity": np.column_stack([vel, np.zeros(mesh.n_nodes)]),
-                    "pressure": problem.nodal_pressure(u, bottom)},
-        cell_data={"pressure_centre": [pc[:, 0]]})
+        np.column_stack([nodes, np.zeros(n)]), [("quad9", elements[:, VTK_QUAD9])],
+        point_data={"velocity": np.column_stack([velocity, np.zeros(n)]),
+                    "pressure": pressure},
+        cell_data={"pressure_centre": [pressure_centre]})
     try:
         out.write(path)
     except OSError as exc:

@@ -27,6 +27,7 @@ LABELS = {
     "re": r"$Re = \rho V R/\mu$",
     "extent": r"inlet, outlet at $x = \mp X$: $X/R$",
     "radius_ratio": r"$R_A/R_B$",
+    "ca": r"capillary number $Ca = \mu V_B/\sigma$",
 }
 # Es and the ratio by cover (docs/physics.md, section 1): K per unit area for spring and
 # sls, G for the thin layer, beta0 + beta1 for the 2D covers and the exact layer
@@ -42,7 +43,7 @@ RATIO_LABELS = {"sls": r"$K_1/(K_0+K_1)$"}
 # short names, for legends and titles
 SYMBOLS = {"h0": r"$H_0/R$", "es": r"$E_s$", "ratio": r"$\beta_1/(\beta_0+\beta_1)$",
            "de": r"$De$", "thickness": r"$L/R$", "speed_ratio": r"$S$", "re": r"$Re$",
-           "extent": r"$X/R$", "radius_ratio": r"$R_A/R_B$"}
+           "extent": r"$X/R$", "radius_ratio": r"$R_A/R_B$", "ca": r"$Ca$"}
 QUANTITIES = {"q_star": r"flow rate $q^* = Q/(2VR)$",
               "load": r"load $W/(\mu V)$",
               "p_max": r"peak pressure $p_{\max}/(\mu V/R)$"}

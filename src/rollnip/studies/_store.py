@@ -329,10 +329,8 @@ class StudySpec:
     def case(self, index: int) -> Case:
         """The :class:`rollnip.Case` of one grid point (validated)."""
         p = self.params(index)
-        return Case(model=self.model, cover=self.cover, numerics=self.numerics, h0=p.h0,
-                    es=p.es, ratio=p.ratio, de=p.de, thickness=p.thickness,
-                    speed_ratio=p.speed_ratio, re=p.re, extent=p.extent,
-                    radius_ratio=p.radius_ratio)
+        groups: dict[str, Any] = p.as_dict()
+        return Case(model=self.model, cover=self.cover, numerics=self.numerics, **groups)
 
     def branches(self) -> list[list[int]]:
         """Flat indices of each branch, in the order the axis values are given."""
@@ -540,6 +538,9 @@ class StudyStore:
                 or rec.get("status") not in ("done", "failed")):
             raise self.error(f"{path} does not hold point {index} of this study; it is left "
                              "as it is: move it away to recompute that point")
+        if isinstance(rec.get("params"), dict):  # JSON spells inf (De, Ca) as a string
+            rec["params"] = {k: float(v) if v in ("inf", "-inf", "nan") else v
+                             for k, v in rec["params"].items()}
         return rec
 
     def indices(self) -> list[int]:
