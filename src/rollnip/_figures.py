@@ -699,10 +699,12 @@ class _Figures:
     def _meniscus_traces(self) -> tuple[Trace, Trace]:
         v = self.v
         case = self.meniscus_case()
-        self.note(f"meniscus: Ca from {v.meniscus_ca[0]:g} to {v.meniscus_ca[-1]:g} at "
-                  f"H0/R = {v.meniscus_h0:g}")
-        by_ca = self.branch(case.replace(ca=v.meniscus_ca[0]), "ca", v.meniscus_ca,
-                            "meniscus: Ca")
+        self.note(f"meniscus: Ca from {max(v.meniscus_ca):g} down to {min(v.meniscus_ca):g} "
+                  f"at H0/R = {v.meniscus_h0:g}")
+        # from large Ca down: the meniscus then moves away from the nip at every step,
+        # and each point's mesh, built around the previous meniscus, holds the next one
+        down = sorted(v.meniscus_ca, reverse=True)
+        by_ca = self.branch(case.replace(ca=down[0]), "ca", down, "meniscus: Ca")
         self.note(f"meniscus: {len(v.meniscus_gaps)} gaps at Ca = {case.ca:g}")
         by_h0 = self.branch(case.replace(h0=v.meniscus_gaps[0]), "h0", v.meniscus_gaps,
                             "meniscus: H0/R")
@@ -723,8 +725,11 @@ class _Figures:
         fig = _figure(13.0, 4.2)
         ax_ca, ax_h, ax_s = fig.subplots(1, 3)
         h0 = v.meniscus_h0
-        cas = list(by_ca.column("ca"))
-        film_ca = [float(r.extras["film_a"]) / h0 for r in by_ca.results]
+        found = sorted(zip(by_ca.column("ca"), by_ca.results, strict=True),
+                       key=lambda pair: pair[0])
+        cas = [float(c) for c, _ in found]
+        ca_results = [r for _, r in found]
+        film_ca = [float(r.extras["film_a"]) / h0 for r in ca_results]
         ax_ca.semilogx(cas, film_ca, "o-", ms=3, label=reached_label("2D, free meniscus", by_ca))
         ax_ca.axhline(lub[_index(v.meniscus_gaps, h0) or 0] / h0, color="k", ls="--",
                       label="lubrication, Ca -> inf (Reynolds' separation)")
@@ -741,7 +746,7 @@ class _Figures:
         columns: dict[str, Sequence[float]] = {
             "ca": cas, "film_a_over_h0": film_ca,
             "x_meniscus_over_nip": [float(r.extras["x_meniscus"]) / math.sqrt(2 * h0)
-                                    for r in by_ca.results],
+                                    for r in ca_results],
             "h0": list(v.meniscus_gaps),
             "film_a_2d": _padded([float(r.extras["film_a"]) for r in by_h0.results],
                                  len(v.meniscus_gaps)),
@@ -751,7 +756,7 @@ class _Figures:
             k = _index(cas, ca)
             if k is None:
                 continue
-            surf = by_ca.results[k].native.surface
+            surf = ca_results[k].native.surface
             ax_s.plot(surf[:, 0] / scale, surf[:, 1] / h0, "-", label=f"Ca = {ca:g}")
             columns[f"x_surface_ca_{ca:g}"] = list(surf[:, 0])
             columns[f"y_surface_ca_{ca:g}"] = list(surf[:, 1])

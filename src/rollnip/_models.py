@@ -583,8 +583,11 @@ class FemModel(_Described):
         p = case.params
         guess = getattr(start.native, "meniscus", None) if start is not None else None
         try:
+            # from a nearby meniscus: its mesh, not rebuilt (a trace's points differ from
+            # a lone solve's by the mesh's error, 6e-5 in the film on the default mesh)
             return solve_film_split_fem(p.h0, p.ca, speed_ratio=p.speed_ratio, re=p.re,
-                                        extent=p.extent, mesh=self._mesh(case), guess=guess)
+                                        extent=p.extent, mesh=self._mesh(case), guess=guess,
+                                        remesh=0 if guess is not None else 1)
         except ConvergenceError:
             if guess is None:
                 raise

@@ -57,6 +57,7 @@ t / 2)`` (lengths in R).
 
 from __future__ import annotations
 
+import contextlib
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -91,12 +92,15 @@ START_MESH = (24, 3, 12, 2)
 class Meniscus:
     """A meniscus to build a mesh around: the tip's ``x``, the films' thicknesses ``t_a``,
     ``t_b`` (in R) and, from a solution, its free surface ``surface (n, 2)`` from film A's
-    outflow to film B's (None: the films' surfaces joined by a half circle at the tip)."""
+    outflow to film B's (None: the films' surfaces joined by a half circle at the tip), and
+    the Ca of that solution."""
 
     x_tip: float
     t_a: float
     t_b: float
     surface: np.ndarray | None = field(default=None, repr=False)
+    #: the capillary number it was computed at (None: a guess)
+    ca: float | None = None
 
 
 def _roll_point(phi: np.ndarray, centre: tuple[float, float], sign: float) -> np.ndarray:
@@ -652,7 +656,8 @@ class FilmSplitResult:
     @property
     def meniscus(self) -> Meniscus:
         """This meniscus, to build the mesh of a nearby case around."""
-        return Meniscus(self.x_meniscus, self.thickness_a, self.thickness_b, self.surface)
+        return Meniscus(self.x_meniscus, self.thickness_a, self.thickness_b, self.surface,
+                        self.ca)
 
     @property
     def mass_balance(self) -> float:
@@ -717,7 +722,7 @@ def _guess_from(prob: FilmSplitProblem, y: np.ndarray) -> Meniscus:
     """The meniscus of a solution (the next mesh's guess): its surface, tip and films."""
     h = prob.heights(y)
     surf = prob.nodes(y)[prob.mesh.surface_nodes]
-    return Meniscus(float(surf[:, 0].min()), float(h[0]), float(h[-1]), surf)
+    return Meniscus(float(surf[:, 0].min()), float(h[0]), float(h[-1]), surf, prob.ca)
 
 
 def _try(setup: _Setup, ca: float, guess: Meniscus
@@ -734,14 +739,19 @@ def _try(setup: _Setup, ca: float, guess: Meniscus
 START_CA = (1.0, 3.0)
 
 
-def start_guess(setup: _Setup, ca: float) -> Meniscus:
-    """The meniscus for ``ca`` on the start's mesh (:data:`START_MESH`): from
+def start_guess(setup: _Setup, ca: float, origin: Meniscus | None = None) -> Meniscus:
+    """The meniscus for ``ca`` on the start's mesh (:data:`START_MESH`): from ``origin``
+    (a computed meniscus of this nip at another Ca) if it converges there, else from
     :func:`reynolds_guess` at Ca in :data:`START_CA` (the one nearest ``ca`` first),
-    remeshed around its own solution, then continued in log Ca (factors of 2 at most,
+    remeshed around its own solution; then continued in log Ca (factors of 2 at most,
     halved on failure), remeshed at every step. Raises :class:`ConvergenceError` naming
     the Ca reached."""
     got = None
-    for ca0 in sorted(START_CA, key=lambda c: abs(np.log(c / ca))):
+    if origin is not None and origin.ca is not None:
+        got = _try(setup, origin.ca, origin)
+        if got is not None:
+            ca0, guess = origin.ca, _guess_from(got[0], got[1].x)
+    for ca0 in () if got is not None else sorted(START_CA, key=lambda c: abs(np.log(c / ca))):
         got = _try(setup, ca0, reynolds_guess(setup.h0, setup.speed_ratio))
         if got is None:
             continue
@@ -797,10 +807,17 @@ def solve_film_split_fem(h0: float, ca: float, *, speed_ratio: float = 1.0, re: 
     setup = _Setup(float(h0), float(speed_ratio), float(re), float(extent), film_length,
                    options or NewtonOptions())
     t0 = time.perf_counter()
+    given = guess
     if guess is None:
         guess = start_guess(setup, float(ca))
     t1 = time.perf_counter()
     prob, res = _solve_on(setup, float(ca), counts, guess)
+    if not res.converged and given is not None:
+        # the given meniscus too far from this one: continue to it on the start's mesh
+        with contextlib.suppress(ConvergenceError):
+            t1 = time.perf_counter()
+            prob, res = _solve_on(setup, float(ca), counts,
+                                  start_guess(setup, float(ca), origin=given))
     for _ in range(int(remesh)):
         if not res.converged:
             break
