@@ -810,6 +810,12 @@ def solve_film_split_fem(h0: float, ca: float, *, speed_ratio: float = 1.0, re: 
     given = guess
     if guess is None:
         guess = start_guess(setup, float(ca))
+    elif guess.ca is not None and abs(np.log(ca / guess.ca)) > np.log(2.0) + 1e-12:
+        # a meniscus at a Ca more than a factor 2 away: continued to ca on the start's
+        # mesh first (measured: a factor 3 down from Ca = 0.3 failed on the default mesh
+        # after 11 iterations, 1.2 s, where the continuation took 0.5 s)
+        with contextlib.suppress(ConvergenceError):
+            guess = start_guess(setup, float(ca), origin=guess)
     t1 = time.perf_counter()
     prob, res = _solve_on(setup, float(ca), counts, guess)
     if not res.converged and given is not None:
