@@ -50,7 +50,8 @@ def group_options(func: Callable[..., Any]) -> Callable[..., Any]:
                      "(lubrication models), 0.45 (--model fem)."),
         click.option("--radius-ratio", "radius_ratio", help="R_A/R_B. Default 1."),
         click.option("--ca", help="Capillary number mu V_B/sigma of the film-splitting "
-                                  "meniscus (--model fem --cover rigid --outlet film-split)."),
+                                  "meniscus (--model fem --cover rigid --outlet film-split; "
+                                  "needed there, >= 0.01). Default inf: no surface tension."),
     ]
     for opt in reversed(opts):
         func = opt(func)
@@ -359,7 +360,7 @@ def sweep(case: str | None, model: str | None, cover: str | None, n_cells: int |
     spec = StudySpec(cover=str(base.cover), grid=grid, base=base.params, model=base.model,
                      numerics=dict(base.numerics))
     if progress:
-        shown = min(processes, grid_shape(grid)[1])
+        shown = min(processes, grid_shape(grid, MODELS[base.model].continuable)[1])
         click.echo(f"rollnip: {cost}" + (f" on {shown} processes" if shown > 1 else ""),
                    err=True)
     try:
@@ -413,11 +414,11 @@ def demo(out: str) -> None:
 @click.option("--mesh", type=click.Choice(["coarse", "default", "fine"]), default="coarse",
               show_default=True, help="Mesh of the 2D model.")
 @click.option("--only", default=None,
-              help="Comma-separated subset of fig5,fig6,fig7,fig8,fig9,models,films (fig6: "
-                   "2D model only).")
+              help="Comma-separated subset of fig5,fig6,fig7,fig8,fig9,models,films,meniscus "
+                   "(fig6, meniscus: 2D model only).")
 def figures(out: str, model: str, mesh: str, only: str | None) -> None:
-    """Recompute the reference paper's Figs. 5-9, the cross-model view and the films of a
-    forward roll coater (PNG + CSV)."""
+    """Recompute the reference paper's Figs. 5-9, the cross-model view, the films of a
+    forward roll coater and (2D model) the free film-splitting meniscus (PNG + CSV)."""
     from ._figures import figure_case, make_figures, select_figures
 
     which = select_figures(model, only)

@@ -57,6 +57,7 @@ class Model(Protocol):
     def trace(self, case: Case, parameter: str, values: Sequence[float],
               start: Result | None, on_result: OnResult) -> Trace: ...
     def resume(self, case: Case, state: np.ndarray) -> Result | None: ...
+    def independent_points(self, case: Case) -> bool: ...
 
 
 def _check_load(load: float | None) -> None:
@@ -352,6 +353,9 @@ class LubricationModel(_Described):
             return None
         return self._result(case, problem.result(res.x, params, res), time.perf_counter() - t0)
 
+    def independent_points(self, case: Case) -> bool:
+        return False
+
 
 def _collector(wrap: Callable[[Any, float], Result], on_result: OnResult
                ) -> tuple[list[Result], Callable[[Any], None]]:
@@ -391,6 +395,9 @@ FEM_RE_MAX = 3e3
 #: default mesh: 7e-6 / 3e-7 at H0/R = 1e-6, 1.7e-4 / 1.1e-5 at 1e-7, 2% / 0.1% at 1e-8,
 #: no convergence or 4-10% off below (spread up to 0.3) while reported converged
 FEM_RIGID_H0_MIN = 1e-6
+#: the smallest capillary number of the 2D film split (measured at H0/R = 1e-3: 0.01
+#: solves in 8.5 s, 0.003 fails after 15 s of continuation)
+FILM_SPLIT_CA_MIN = 0.01
 
 
 class FemModel(_Described):
@@ -450,6 +457,11 @@ class FemModel(_Described):
                 raise InputError("ca", "the 2D film split needs the capillary number mu V_B/"
                                        "sigma (--ca, or surface_tension in SI); its Ca -> inf "
                                        "limit is the lubrication model's film split")
+            if p.ca < FILM_SPLIT_CA_MIN:
+                raise InputError("ca", f"Ca = {p.ca:g} < {FILM_SPLIT_CA_MIN:g}: measured, the "
+                                       "meniscus is followed down to Ca = 0.01 (H0/R = 1e-3; "
+                                       "at 0.003 the continuation stops: the meniscus runs far "
+                                       "from the nip)")
             if p.radius_ratio != 1.0:
                 raise InputError("radius_ratio", "the 2D film split has equal radii")
         elif math.isfinite(p.ca):
@@ -512,7 +524,8 @@ class FemModel(_Described):
             x_hk, h_mn = film_minimum(x, h)
             extras = {"outlet": "film-split", "p_min": nip.p_min, "x_p_min": nip.x_p_min,
                       "film_a": nip.film_a, "film_b": nip.film_b,
-                      "x_meniscus": nip.x_meniscus, "n_unknowns": nip.n_unknowns}
+                      "x_meniscus": nip.x_meniscus, "n_unknowns": nip.n_unknowns,
+                      "remesh_change": nip.remesh_change}
             return Result(case=_groups_of(case, h0=nip.h0, ca=nip.ca), q_star=nip.q_star,
                           load=nip.load, p_max=nip.p_max, x_p_max=nip.x_p_max, h_min=h_mn,
                           x_h_min=x_hk, converged=nip.converged,
@@ -583,11 +596,10 @@ class FemModel(_Described):
         p = case.params
         guess = getattr(start.native, "meniscus", None) if start is not None else None
         try:
-            # from a nearby meniscus: its mesh, not rebuilt (a trace's points differ from
-            # a lone solve's by the mesh's error, 6e-5 in the film on the default mesh)
+            # from a nearby meniscus; its mesh is rebuilt to the fixed point, so the result
+            # does not depend on the way there
             return solve_film_split_fem(p.h0, p.ca, speed_ratio=p.speed_ratio, re=p.re,
-                                        extent=p.extent, mesh=self._mesh(case), guess=guess,
-                                        remesh=0 if guess is not None else 1)
+                                        extent=p.extent, mesh=self._mesh(case), guess=guess)
         except ConvergenceError:
             if guess is None:
                 raise
@@ -652,6 +664,11 @@ class FemModel(_Described):
                          **self._kwargs(case))
         return None if nip is None else self._result(case, nip, time.perf_counter() - t0)
 
+
+    def independent_points(self, case: Case) -> bool:
+        """The film split's traces solve point by point (each from the previous
+        meniscus, or afresh), so a failed point does not end its branch."""
+        return case.cover == "rigid" and self._outlet(case) == "film-split"
 
 #: every model, by name (the one place a model is added)
 MODELS: dict[str, Model] = {"lubrication": LubricationModel(), "fem": FemModel()}
@@ -748,6 +765,12 @@ def _named(exc: ConvergenceError, parameter: str) -> ConvergenceError:
     if hasattr(exc, "trace"):
         err.trace = exc.trace  # type: ignore[attr-defined]
     return err
+
+
+def independent_points(case: Case) -> bool:
+    """Whether ``case``'s model solves the points of a trace one by one (a study then
+    goes on past a failed point) rather than by continuation."""
+    return get_model(case.model).independent_points(case)
 
 
 def resume(case: Case, state: np.ndarray) -> Result | None:

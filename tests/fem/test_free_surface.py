@@ -92,11 +92,14 @@ def test_jacobian_matches_central_differences():
 
 
 def test_newton_converges_quadratically(base):
-    norms = np.asarray(base.newton.residual_norms)
-    assert base.converged and norms[-1] < 1e-9
-    # the steps from r < 0.1 that end above round-off (~1e-12 here): r_{k+1} <= C r_k^2
-    # with one C for all of them (measured 0.28-0.32 at 1.3e-2 -> 5.2e-5 -> 7.6e-10)
-    k = [i for i in range(norms.size - 1) if norms[i] < 0.1 and norms[i + 1] > 1e-11]
+    # from the films-and-half-circle shape of the base case's meniscus, on its mesh
+    guess = Meniscus(base.x_meniscus, base.thickness_a, base.thickness_b)
+    res = solve_film_split_fem(H0, 1.0, guess=guess, remesh=0)
+    norms = np.asarray(res.newton.residual_norms)
+    assert res.converged and norms[-1] < 1e-9
+    # the steps from r < 1 that end above round-off (~1e-12 here): r_{k+1} <= C r_k^2
+    # with one C for all of them (measured 0.07-0.43 over 0.65 -> 0.14 -> 1.3e-3 -> 7.8e-7)
+    k = [i for i in range(norms.size - 1) if norms[i] < 1.0 and norms[i + 1] > 1e-11]
     assert len(k) >= 2, norms
     c = norms[1:][k] / norms[:-1][k] ** 2
     assert c.max() < 3.0 and c.max() / c.min() < 10.0, (norms, c)
@@ -206,3 +209,56 @@ def test_the_command_line_solves_the_2d_film_split(capsys):
     code, out, err = run(["solve", "--model", "fem", "--cover", "rigid", "--h0", "1e-3",
                           "--ca", "1"], capsys)
     assert code == 2 and err.count("\n") == 1 and "ca" in err
+
+
+def test_a_film_split_sweep_goes_on_past_a_failed_point(tmp_path, monkeypatch):
+    """The film split solves a branch point by point: a point that fails is stored as
+    failed and the next one is still solved; the result does not depend on the order."""
+    import rollnip
+    import rollnip.fem
+    from rollnip import ConvergenceError
+    from rollnip.studies import StudySpec, run_study
+
+    solve = rollnip.fem.solve_film_split_fem
+
+    def failing_at_2e_3(h0, ca, **kw):
+        if h0 == 2e-3:
+            raise ConvergenceError("a failure made by the test")
+        return solve(h0, ca, **kw)
+
+    monkeypatch.setattr(rollnip.fem, "solve_film_split_fem", failing_at_2e_3)
+    base = rollnip.Case(model="fem", cover="rigid", h0=1e-3, ca=1.0,
+                        numerics={"outlet": "film-split", "mesh": "coarse"})
+    spec = StudySpec(cover="rigid", grid={"h0": [4e-3, 2e-3, 1e-3]}, base=base.params,
+                     model="fem", numerics=dict(base.numerics))
+    from rollnip.studies import StudyStore
+
+    res = run_study(spec, tmp_path / "study", engine="serial", progress=False, plot=False)
+    assert res.done == 2 and list(res.failures) == [1], res.failures
+    assert "made by the test" in res.failures[1]
+    alone = rollnip.solve(base)
+    reached = StudyStore(tmp_path / "study").read_point(2, arrays=False)
+    assert reached["x_meniscus"] == pytest.approx(alone.extras["x_meniscus"], rel=1e-5)
+
+
+def test_the_result_does_not_depend_on_the_way_there():
+    """A trace up in H0 and a lone solve give the same meniscus: every mesh is rebuilt
+    around its own solution (measured: 1e-8 in x_meniscus, 4e-10 in q*)."""
+    import rollnip
+
+    case = rollnip.Case(model="fem", cover="rigid", h0=5e-4, ca=1.0,
+                        numerics={"outlet": "film-split", "mesh": "coarse"})
+    up = rollnip.trace(case, "h0", [5e-4, 1e-3]).results[-1]
+    alone = rollnip.solve(case.replace(h0=1e-3))
+    assert up.extras["x_meniscus"] == pytest.approx(alone.extras["x_meniscus"], rel=1e-5)
+    assert up.q_star == pytest.approx(alone.q_star, rel=1e-6)
+    assert alone.extras["remesh_change"] < 1e-5
+
+
+def test_a_wide_nip_keeps_radial_outflow_lines_and_its_mass_balance():
+    """H0/R = 5e-3, Ca = 0.1: the meniscus 0.24 R downstream; the films run beyond the
+    spines' focus, so the result does not depend on their length and mass is kept."""
+    a = solve_film_split_fem(5e-3, 0.1, mesh="coarse")
+    b = solve_film_split_fem(5e-3, 0.1, mesh="coarse", film_length=1.0)
+    assert abs(a.mass_balance) < 1e-12 * a.flux and abs(b.mass_balance) < 1e-12 * b.flux
+    assert a.film_a == pytest.approx(b.film_a, rel=1e-4)  # measured 1.5e-5 (coarse)

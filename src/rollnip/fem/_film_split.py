@@ -58,6 +58,8 @@ t / 2)`` (lengths in R).
 from __future__ import annotations
 
 import contextlib
+import dataclasses
+import math
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -83,8 +85,17 @@ __all__ = ["FILM_SPLIT_MESHES", "FilmSplitMesh", "FilmSplitProblem", "FilmSplitR
 #: the meniscus block's spines)
 FILM_SPLIT_MESHES: dict[str, tuple[int, int, int, int]] = {
     "coarse": (20, 3, 10, 3), "default": (40, 4, 20, 6), "fine": (80, 8, 40, 12)}
+#: the films' length along their rolls (15 gaps at the meniscus) at most this (in R),
+#: unless the spines' focus and their turn to the normals need more; the focus at most
+#: FOCUS_MAX (in R) behind the tip
+FILM_LENGTH_MAX, FOCUS_MAX = 0.5, 0.3
 #: the mesh of the start (:func:`start_guess`)
 START_MESH = (24, 3, 12, 2)
+#: a mesh is rebuilt around its solution until the films and the tip move by less than
+#: this (relative): measured, the changes fall 4e-3, 2e-5, 1e-6 over three rebuilds (then
+#: stay at 1e-7-2e-6), and the result reached from a start at another gap is the same to
+#: 1e-8 in x_meniscus and 4e-10 in q*
+REMESH_TOL = 1e-5
 
 
 # ----------------------------------------------------------------------------- mesh
@@ -103,10 +114,12 @@ class Meniscus:
     ca: float | None = None
 
 
-def _roll_point(phi: np.ndarray, centre: tuple[float, float], sign: float) -> np.ndarray:
-    """Points ``(n, 2)`` of a unit roll at the angle ``phi`` from the nip line (``sign``
-    -1: roll A, the nip below its centre; +1: roll B, above its centre)."""
-    return np.column_stack([centre[0] + np.sin(phi), centre[1] + sign * np.cos(phi)])
+def _roll_point(phi: np.ndarray, centre: tuple[float, float], sign: float,
+                radius: float = 1.0) -> np.ndarray:
+    """Points ``(n, 2)`` at ``radius`` from a roll's centre, at the angle ``phi`` from the
+    nip line (``sign`` -1: roll A, the nip below its centre; +1: roll B, above it)."""
+    return np.column_stack([centre[0] + radius * np.sin(phi),
+                            centre[1] + sign * radius * np.cos(phi)])
 
 
 @dataclass(frozen=True)
@@ -191,7 +204,9 @@ def film_split_mesh(h0: float, guess: Meniscus, *, extent: float = 0.25,
     ``mesh = (n_x, n_y, n_film, n_r)``: nip-block elements along x and across the gap,
     meniscus-block elements along each film and along the spines. The cut is ``cut``
     gaps (the gap g_t at ``x_tip``) upstream of the tip, the spines' focus ``focus`` gaps
-    downstream of it; the films run ``film_length`` (default 15 g_t) along their rolls.
+    downstream of it (at most :data:`FOCUS_MAX`); the films run ``film_length`` along their
+    rolls (default 15 g_t, at most :data:`FILM_LENGTH_MAX` unless the focus needs more:
+    the outflow lines are radial).
     Returns ``(mesh, h)``.
     """
     n_x, n_y, n_f, n_r = (int(v) for v in mesh)
@@ -215,7 +230,6 @@ def film_split_mesh(h0: float, guess: Meniscus, *, extent: float = 0.25,
     x_c = x_tip - cut * g_t
     if not -extent < x_c:
         raise InputError("extent", f"the inlet at -{extent} is downstream of the cut {x_c:.3g}")
-    length = 15.0 * g_t if film_length is None else float(film_length)
     # nip block: vertical spines, columns from the inlet to the cut
     if not x_c > 0.0:
         raise InputError("h0", f"the meniscus guess x = {x_tip:.3g} is too close to the nip "
@@ -235,8 +249,29 @@ def film_split_mesh(h0: float, guess: Meniscus, *, extent: float = 0.25,
     for ex in range(n_x):
         for ey in range(n_y):
             conn.append([nip_node(2 * ex + i, 2 * ey + j) for j in range(3) for i in range(3)])
-    # meniscus block: the base path (film A outflow -> cut top -> cut bottom -> film B)
+    # meniscus block: the spines' focus, behind the tip (at most FOCUS_MAX), and the
+    # films' length, beyond the focus's station and the turn to the rolls' normals, so
+    # that the outflow lines are radial
     phi_c = float(np.arcsin(x_c))
+    r_tip = 0.5 * (g_t - t_a - t_b)
+    y_mid = 0.5 * (t_b - t_a)
+    aim = np.array([x_tip + min(focus * g_t, FOCUS_MAX), y_mid])
+    sigma_f = max(float(np.arcsin(min(aim[0], 0.99))) - phi_c, 0.0)
+    blend_len = g_t
+    shortest = sigma_f + 2.0 * blend_len
+    if film_length is None:
+        length = max(min(15.0 * g_t, FILM_LENGTH_MAX), sigma_f + 3.0 * blend_len)
+    else:
+        length = float(film_length)
+        if not length > shortest:
+            raise InputError("film_length", f"the films must run beyond {shortest:.3g} R "
+                                            "(the spines' focus and their turn to the "
+                                            f"rolls' normals), got {length:g}")
+    if phi_c + length > 0.45 * np.pi:
+        raise InputError("h0", f"the films of a meniscus at x = {x_tip:.3g} R would run past "
+                               "the tops of the rolls: the nip is too wide for the 2D film "
+                               "split")
+    # the base path (film A outflow -> cut top -> cut bottom -> film B)
     arc = _graded(n_f, length, g_t / (2.0 * n_y))
     path_a = _roll_point(phi_c + arc[::-1], c_a, -1.0)  # towards the cut
     normal_a = np.column_stack([np.sin(phi_c + arc[::-1]), -np.cos(phi_c + arc[::-1])])
@@ -247,15 +282,10 @@ def film_split_mesh(h0: float, guess: Meniscus, *, extent: float = 0.25,
     n_a = 2 * n_f  # path nodes before the cut's top corner
     base = np.concatenate([path_a[:-1], nip_nodes[cut_nodes], path_b[1:]])
     n_sp = base.shape[0]
-    r_tip = 0.5 * (g_t - t_a - t_b)
-    y_mid = 0.5 * (t_b - t_a)
-    aim = np.array([x_tip + focus * g_t, y_mid])
     to_focus = aim - base
     to_focus /= np.linalg.norm(to_focus, axis=1, keepdims=True)
     # the spines aim at the focus up to its station, then turn to the rolls' normals
     # within a gap (they diverge there, so they never cross)
-    sigma_f = max(float(np.arcsin(min(aim[0], 0.99))) - phi_c, 0.0)
-    blend_len = g_t
     normal = np.zeros_like(base)
     sigma = np.zeros(n_sp)
     normal[:n_a] = normal_a[:-1]
@@ -270,9 +300,12 @@ def film_split_mesh(h0: float, guess: Meniscus, *, extent: float = 0.25,
     direction /= np.linalg.norm(direction, axis=1, keepdims=True)
     # the guessed free surface as a polyline: film A's surface (downstream -> tip),
     # the half circle, film B's surface (tip -> downstream)
-    xf = x_tip + r_tip + np.linspace(0.0, 1.0, 400) ** 2 * (np.sin(phi_c + length) + 0.1)
-    upper = np.column_stack([xf, y_a(np.minimum(xf, 0.99)) - t_a])
-    lower = np.column_stack([xf, -y_a(np.minimum(xf, 0.99)) + t_b])
+    # (the films' surfaces as arcs of their rolls, radius 1 + t, from the tip's station
+    # to beyond the outflow lines)
+    phi_t = float(np.arcsin(min(x_tip + r_tip, 0.99)))
+    phi = phi_t + np.linspace(0.0, 1.0, 400) ** 2 * (phi_c + length + 0.2 - phi_t)
+    upper = _roll_point(phi, c_a, -1.0, 1.0 + t_a)
+    lower = _roll_point(phi, c_b, 1.0, 1.0 + t_b)
     ang = np.linspace(0.5 * np.pi, 1.5 * np.pi, 121)
     centre = np.array([x_tip + r_tip, y_mid])
     circ = centre + r_tip * np.column_stack([np.cos(ang), np.sin(ang)])
@@ -281,8 +314,9 @@ def film_split_mesh(h0: float, guess: Meniscus, *, extent: float = 0.25,
         poly = np.concatenate([upper[::-1], circ, lower])
     else:  # a solution's surface, continued downstream along the films
         surf = np.asarray(guess.surface, dtype=float)
-        poly = np.concatenate([upper[upper[:, 0] > surf[0, 0]][::-1], surf,
-                               lower[lower[:, 0] > surf[-1, 0]]])
+        end_a = np.arctan2(surf[0, 0] - c_a[0], c_a[1] - surf[0, 1])
+        end_b = np.arctan2(surf[-1, 0] - c_b[0], surf[-1, 1] - c_b[1])
+        poly = np.concatenate([upper[phi > end_a][::-1], surf, lower[phi > end_b]])
     h = _ray_polyline(base, direction, poly)
     # nodes of the meniscus block: fractions along the spines (fraction 0 = the base)
     f = np.linspace(0.0, 1.0, 2 * n_r + 1)
@@ -646,6 +680,9 @@ class FilmSplitResult:
     timings: dict[str, float] = field(default_factory=dict)
     state: np.ndarray | None = field(default=None, repr=False)
     problem: FilmSplitProblem | None = field(default=None, repr=False)
+    #: the relative move of the films and the tip at the last rebuild of the mesh around
+    #: the solution (inf: not rebuilt)
+    remesh_change: float = math.inf
 
     def write_vtu(self, path: str) -> None:
         """The liquid (velocity, pressure) on the mesh with its free surface, a VTU."""
@@ -763,16 +800,16 @@ def start_guess(setup: _Setup, ca: float, origin: Meniscus | None = None) -> Men
             guess = _guess_from(again[0], again[1].x)
         break
     if got is None:
-        raise ConvergenceError(f"the film-split FEM found no meniscus at Ca = "
-                               f"{', '.join(f'{c:g}' for c in START_CA)}, H0/R = "
-                               f"{setup.h0:g}, S = {setup.speed_ratio:g} from the "
-                               "lubrication guess")
+        raise ConvergenceError(f"the 2D film split found no meniscus from the lubrication "
+                               f"guess at H0/R = {setup.h0:g}, S = {setup.speed_ratio:g} "
+                               f"(tried at Ca = {' and '.join(f'{c:g}' for c in START_CA)})")
     log_ca, target = np.log(ca0), np.log(ca)
     step = np.sign(target - log_ca) * np.log(2.0)
     while abs(target - log_ca) > 1e-12:
         if abs(step) < np.log(2.0) / 64:
-            raise ConvergenceError(f"the film-split FEM continuation in Ca stopped at Ca = "
-                                   f"{np.exp(log_ca):.4g} on the way to {ca:g} (ca)")
+            raise ConvergenceError(f"ca: the meniscus was followed from Ca = {ca0:g} to "
+                                   f"{np.exp(log_ca):.4g} only, not to {ca:g} (H0/R = "
+                                   f"{setup.h0:g}, S = {setup.speed_ratio:g})")
         nxt = log_ca + step if abs(target - log_ca) > abs(step) else target
         got = _try(setup, float(np.exp(nxt)), guess)
         if got is None:
@@ -786,18 +823,19 @@ def solve_film_split_fem(h0: float, ca: float, *, speed_ratio: float = 1.0, re: 
                          extent: float = 0.25,
                          mesh: str | tuple[int, int, int, int] = "default",
                          guess: Meniscus | None = None,
-                         film_length: float | None = None, remesh: int = 1,
-                         options: NewtonOptions | None = None,
-                         raise_on_failure: bool = True) -> FilmSplitResult:
+                         film_length: float | None = None, remesh: int = 6,
+                         options: NewtonOptions | None = None) -> FilmSplitResult:
     """Steady Navier-Stokes between rigid rolls with a free film-splitting meniscus.
 
     ``h0`` half the gap at the nip over R (> 0), ``ca`` = mu V_B / sigma, ``speed_ratio``
     S = V_A / V_B (> 0), ``re`` = rho V_B R / mu, ``extent`` the inlet at ``x = -extent``,
     ``mesh`` a name of :data:`FILM_SPLIT_MESHES` or ``(n_x, n_y, n_film, n_r)``.
     The mesh is built around a guessed :class:`Meniscus` ``guess`` (default
-    :func:`start_guess`, the coarse mesh's solution), then ``remesh`` times around the
-    solution on it. Raises :class:`rollnip.ConvergenceError` if Newton fails (unless
-    ``raise_on_failure=False``), :class:`InputError` naming a bad parameter.
+    :func:`start_guess`, the coarse mesh's solution), then rebuilt around the solution on
+    it, up to ``remesh`` times, until the films and the tip move by less than
+    :data:`REMESH_TOL` (relative; the last change is ``remesh_change``). Raises
+    :class:`rollnip.ConvergenceError` if no meniscus is found, :class:`InputError` naming a
+    bad parameter.
     """
     counts = _counts(mesh)
     if not (np.isfinite(h0) and h0 > 0.0):
@@ -817,26 +855,47 @@ def solve_film_split_fem(h0: float, ca: float, *, speed_ratio: float = 1.0, re: 
         with contextlib.suppress(ConvergenceError):
             guess = start_guess(setup, float(ca), origin=guess)
     t1 = time.perf_counter()
-    prob, res = _solve_on(setup, float(ca), counts, guess)
-    if not res.converged and given is not None:
+    got = _attempt(setup, float(ca), counts, guess)
+    if got is None and given is not None:
         # the given meniscus too far from this one: continue to it on the start's mesh
         with contextlib.suppress(ConvergenceError):
             t1 = time.perf_counter()
-            prob, res = _solve_on(setup, float(ca), counts,
-                                  start_guess(setup, float(ca), origin=given))
+            got = _attempt(setup, float(ca), counts,
+                           start_guess(setup, float(ca), origin=given))
+    if got is None:
+        raise ConvergenceError(f"the film-split FEM found no meniscus at H0/R = {h0:g}, Ca = "
+                               f"{ca:g}, S = {speed_ratio:g} on the {mesh} mesh, from the "
+                               "start's meniscus")
+    prob, res = got
+    change = math.inf
     for _ in range(int(remesh)):
-        if not res.converged:
-            break
-        # the mesh around the solution on it; kept only if Newton converges there
-        again = _solve_on(setup, float(ca), counts, _guess_from(prob, res.x))
-        if not again[1].converged:
+        # the mesh around the solution on it, until the meniscus stops moving (a fixed
+        # point: the result does not depend on the guess); a rebuilt mesh on which Newton
+        # fails is dropped, the last solution kept
+        before = _guess_from(prob, res.x)
+        again = _attempt(setup, float(ca), counts, before)
+        if again is None:
             break
         prob, res = again
+        after = _guess_from(prob, res.x)
+        change = max(abs(after.t_a / before.t_a - 1.0), abs(after.t_b / before.t_b - 1.0),
+                     abs(after.x_tip / before.x_tip - 1.0))
+        if change < REMESH_TOL:
+            break
     t2 = time.perf_counter()
-    if not res.converged and raise_on_failure:
-        raise ConvergenceError(f"the film-split FEM Newton did not converge at H0/R = "
-                               f"{h0:g}, Ca = {ca:g}, S = {speed_ratio:g}: {res.message}")
-    return _result(prob, res.x, res, {"start": t1 - t0, "solve": t2 - t1, "total": t2 - t0})
+    out = _result(prob, res.x, res, {"start": t1 - t0, "solve": t2 - t1, "total": t2 - t0})
+    return dataclasses.replace(out, remesh_change=change)
+
+
+def _attempt(setup: _Setup, ca: float, counts: tuple[int, int, int, int], guess: Meniscus
+             ) -> tuple[FilmSplitProblem, NewtonResult] | None:
+    """A solve on the mesh around ``guess``, or None if Newton fails or the guess does
+    not give a mesh (a spine that misses its surface)."""
+    try:
+        prob, res = _solve_on(setup, ca, counts, guess)
+    except InputError:
+        return None
+    return (prob, res) if res.converged else None
 
 
 def _result(prob: FilmSplitProblem, y: np.ndarray, res: NewtonResult,

@@ -2,7 +2,8 @@
 
 A study is a grid (the product of the values of each group) for one model and
 cover. Its points are solved in **branches**: all points that differ only in the
-branch axis (``h0`` when it is swept, else the first swept group), in order, by
+branch axis (``h0`` when it is swept, else the first swept group the model follows), in
+order, by
 continuation. Branches are independent, so they run in parallel: in this process
 (``serial``), in local worker processes (``processes``, the default), or on a Dask
 cluster (``dask``: a local cluster of N workers, or an existing scheduler).
@@ -56,7 +57,7 @@ from .._io import (
     write_inputs,
     write_netcdf_grid,
 )
-from .._models import available_memory, get_model, resume, trace
+from .._models import available_memory, get_model, independent_points, resume, trace
 from .._params import GROUP_NAMES, NipParameters
 from .._result import PROFILES, Result
 from .._version import __version__
@@ -130,12 +131,24 @@ FEM_MESH_COST = {"coarse": 1.0, "default": 2.5, "fine": 10.0}
 FEM_PROFILE_NODES = {"coarse": 161, "default": 321, "fine": 641}
 
 
-def grid_shape(grid: Mapping[str, Sequence[float]]) -> tuple[int, int, str]:
+def branch_axis(grid: Mapping[str, Sequence[float]],
+                continuable: Sequence[str] = ("h0",)) -> str:
+    """The branch axis of a grid: ``h0`` when it is swept, else the first swept group a
+    model can follow (``continuable``), else the first swept group (which the study
+    then refuses, naming it)."""
+    swept = [k for k, v in grid.items() if len(v) > 1]
+    if "h0" in swept:
+        return "h0"
+    followed = [k for k in swept if k in continuable]
+    return (followed or swept or list(grid) or ["h0"])[0]
+
+
+def grid_shape(grid: Mapping[str, Sequence[float]], continuable: Sequence[str] = ("h0",)
+               ) -> tuple[int, int, str]:
     """(points, branches, branch axis) of a grid, without building it."""
     sizes = {k: len(v) for k, v in grid.items()}
     points = math.prod(sizes.values())
-    swept = [k for k, n in sizes.items() if n > 1]
-    axis = "h0" if "h0" in swept else (swept[0] if swept else next(iter(sizes), "h0"))
+    axis = branch_axis(grid, continuable)
     return points, points // max(sizes.get(axis, 1), 1), axis
 
 
@@ -168,7 +181,7 @@ def check_grid(model: str, cover: str, numerics: Mapping[str, Any],
     (:data:`MAX_POINTS`, or ``max_points``) or whose tables would not fit in memory
     (InputError naming ``grid``); else the line that says what the study costs, e.g.
     ``51 points in 3 branches, about 2 s``."""
-    points, branches, _ = grid_shape(grid)
+    points, branches, _ = grid_shape(grid, get_model(model).continuable)
     limit = MAX_POINTS.get(model, min(MAX_POINTS.values())) if max_points is None \
         else max_points
     seconds = estimate_seconds(model, cover, numerics, points, branches, processes)
@@ -312,10 +325,7 @@ class StudySpec:
 
     @property
     def axis(self) -> str:
-        swept = [n for n, v in self.grid.items() if len(v) > 1]
-        if "h0" in swept:
-            return "h0"
-        return swept[0] if swept else (self.dims[0] if self.dims else "h0")
+        return branch_axis(self.grid, get_model(self.model).continuable)
 
     def coords(self, index: int) -> dict[str, float]:
         if not self.grid:
@@ -593,21 +603,31 @@ def solve_branch(spec_dict: dict[str, Any], indices: Sequence[int],
     def on_result(res: Result) -> None:
         emit(_record(spec, todo[len(records)], res, run_id))
 
-    message = ""
-    try:
-        first, guess = spec.case(todo[0]), None
-        if start is not None:
-            resumed = resume(spec.case(start[0]), start[1])
-            if resumed is not None:
-                first, guess = resumed.case, resumed
-        values = [getattr(spec.params(i), spec.axis) for i in todo]
-        branch = trace(first, spec.axis, values, start=guess, on_result=on_result,
-                       raise_on_failure=False)
-        message = "" if branch.completed else branch.message
-    except RollnipError as exc:
-        message = str(exc)
-    for index in todo[len(records):]:
-        emit(_failed_record(spec, index, message, run_id))
+    pending = list(todo)
+    while pending:
+        message, before = "", len(records)
+        try:
+            first, guess = spec.case(pending[0]), None
+            if start is not None and before == 0:
+                resumed = resume(spec.case(start[0]), start[1])
+                if resumed is not None:
+                    first, guess = resumed.case, resumed
+            values = [getattr(spec.params(i), spec.axis) for i in pending]
+            branch = trace(first, spec.axis, values, start=guess, on_result=on_result,
+                           raise_on_failure=False)
+            message = "" if branch.completed else branch.message
+        except RollnipError as exc:
+            message = str(exc)
+        pending = pending[len(records) - before:]
+        if not pending:
+            break
+        if not independent_points(spec.case(pending[0])):
+            for index in pending:  # a continuation: the points beyond were not reached
+                emit(_failed_record(spec, index, message, run_id))
+            break
+        # points solved one by one: this one failed, the branch goes on from the next
+        emit(_failed_record(spec, pending[0], message, run_id))
+        pending = pending[1:]
     return records
 
 
