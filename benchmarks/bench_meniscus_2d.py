@@ -35,7 +35,7 @@ def _step(name: str, res: rollnip.Result) -> float:
     """One Newton step at the solution [s]."""
     native = res.native
     prob, y = native.problem, native.state
-    lin = make_linear_solver("superlu-colamd" if name == "film-split" else "superlu")
+    lin = prob.linear_solver() if name == "film-split" else make_linear_solver("superlu")
     t = time.perf_counter()
     r, jac = prob.residual_and_jacobian(y)
     lin(jac, -r)

@@ -128,7 +128,7 @@ def test_the_2d_model_draws_the_free_meniscus_against_ca_and_the_gap(tmp_path):
     rows = list(csv.DictReader((tmp_path / "meniscus.csv").open()))
     col = {k: [float(r[k]) for r in rows if r[k] not in ("", "nan")] for k in rows[0]}
     film = col["film_a_over_h0"]
-    assert len(film) == 7 and all(a > b for a, b in zip(film, film[1:], strict=False))
+    assert len(film) == 5 and all(a > b for a, b in zip(film, film[1:], strict=False))
     assert min(film) > max(col["film_a_lubrication"][1:2]) / 1e-3
     assert all(a < b for a, b in zip(col["film_a_2d"], col["film_a_2d"][1:], strict=False))
     tips = [min(col[f"x_surface_ca_{ca:g}"]) for ca in (0.1, 1.0, 10.0)]

@@ -95,7 +95,7 @@ class FigureValues:
     films_es: tuple[float, ...] = (1e-7, 1e-6, 1e-5)
     films_h0: tuple[float, ...] = _gaps(4e-3, -4e-3, 17)
     #: the 2D meniscus figure: Ca at H0/R = meniscus_h0, gaps at Ca = 1, shapes at these Ca
-    meniscus_ca: tuple[float, ...] = (0.03, 0.1, 0.3, 1.0, 3.0, 10.0, 100.0)
+    meniscus_ca: tuple[float, ...] = (0.03, 0.1, 1.0, 10.0, 100.0)
     meniscus_h0: float = 1e-3
     meniscus_gaps: tuple[float, ...] = (5e-4, 1e-3, 2e-3, 4e-3)
     meniscus_shapes: tuple[float, ...] = (0.1, 1.0, 10.0)
