@@ -9,8 +9,11 @@
    the sub-ambient pressure p_min H0^1.5 (mu V/R units).
 4. The Ca -> inf, H0/R -> 0 limit against the lubrication film split (Reynolds'
    separation): lambda at Ca = 100 and H0/R = 1e-2, 1e-3, 1e-4.
+5. The lubrication meniscus at finite Ca (Ruschak's meniscus, Landau-Levich films)
+   against the 2D free surface, both through rollnip.solve at extent 0.45 (the 2D
+   default mesh): lambda, x_m, p_min.
 
-Run: ``python benchmarks/study_meniscus_2d.py`` (~3 min on 2 cores).
+Run: ``python benchmarks/study_meniscus_2d.py [PART ...]`` (all five ~4 min on 2 cores).
 """
 
 from __future__ import annotations
@@ -88,8 +91,27 @@ def lubrication_limit() -> None:
         print(f"| {h0:g} | {lam:.4f} | {lam_l:.4f} | {lam / lam_l - 1:+.2%} |")
 
 
+def lubrication_meniscus() -> None:
+    print("\n5. the lubrication meniscus at finite Ca against the 2D free surface, H0/R = "
+          "1e-3, S = 1, extent 0.45\n")
+    print("| Ca | lambda 2D | lambda lubrication | difference | x_m/sqrt(2 H0 R) 2D | "
+          "lubrication | p_min H0^1.5 2D | lubrication |")
+    print("|---|---|---|---|---|---|---|---|")
+    scale = np.sqrt(2 * H0)
+    for ca in (0.01, 0.03, 0.1, 0.3, 1.0, 3.0, 10.0):
+        kw = {"cover": "rigid", "h0": H0, "ca": ca, "numerics": {"outlet": "film-split"}}
+        fem = rollnip.solve(rollnip.Case(model="fem", **kw))
+        lub = rollnip.solve(rollnip.Case(extent=0.45, **kw))
+        lf, ll = fem.q_star / H0, lub.q_star / H0
+        print(f"| {ca:g} | {lf:.4f} | {ll:.4f} | {ll / lf - 1:+.2%} | "
+              f"{fem.extras['x_meniscus'] / scale:.3f} | {lub.extras['x_meniscus'] / scale:.3f} "
+              f"| {fem.extras['p_min'] * H0**1.5:.4f} | {lub.extras['p_min'] * H0**1.5:.4f} |")
+
+
 if __name__ == "__main__":
-    mesh_convergence()
-    speed_ratios()
-    capillary_numbers()
-    lubrication_limit()
+    import sys
+
+    parts = {"1": mesh_convergence, "2": speed_ratios, "3": capillary_numbers,
+             "4": lubrication_limit, "5": lubrication_meniscus}
+    for key in sys.argv[1:] or sorted(parts):
+        parts[key]()

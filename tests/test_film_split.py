@@ -214,3 +214,89 @@ def test_no_sub_ambient_loop_is_reported_and_a_meniscus_at_the_domain_end_names_
         rollnip.solve(rollnip.Case(cover="spring", h0=1e-3, extent=0.1,
                                    numerics={"outlet": "film-split"}))
     assert info.value.parameter == "extent"
+
+
+# ------------------------------------------------------------- the meniscus at finite Ca
+def _meniscus_quadrature(h0: float, ca: float, extent: float = 0.25) -> tuple[float, float]:
+    """(q, x_m) of rigid rolls (parabolic gap, S = 1) with Ruschak's meniscus and the
+    Landau-Levich films, by quadrature: q = K h(x_m), p(x_m) = -P / h(x_m)."""
+    from rollnip.lubrication._outlet import meniscus_model
+
+    k, pp, _, _ = meniscus_model(ca, 1.0)
+
+    def h(x: float) -> float:
+        return 2.0 * h0 + x * x
+
+    def residual(x_m: float) -> float:
+        q = k * h(x_m)
+        p = 12.0 * quad(lambda x: 1.0 / h(x) ** 2 - q / h(x) ** 3, -extent, x_m,
+                        epsabs=0.0, epsrel=1e-13, limit=200)[0]
+        return p + pp / h(x_m)
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", IntegrationWarning)
+        x_m = brentq(residual, 0.3 * math.sqrt(h0), 8.0 * math.sqrt(h0), xtol=1e-16)
+    return k * h(x_m), x_m
+
+
+@pytest.mark.parametrize("ca", [0.03, 0.3])
+def test_a_finite_ca_meniscus_matches_its_quadrature(ca):
+    """Rigid rolls with the capillary meniscus: q and x_m as one quadrature gives them;
+    the profile is ambient beyond the meniscus and p_min is the meniscus' -P/h_m."""
+    opts = LubricationOptions(n_cells=800, outlet="film-split", gap_shape="parabola")
+    prm = NipParameters(h0=1e-3, es=0.0, ca=ca)
+    r = solve_lubrication(prm, "rigid", opts)
+    q, x_m = _meniscus_quadrature(1e-3, ca)
+    assert 2.0 * r.q_star == pytest.approx(q, rel=1e-6)
+    assert r.x_meniscus == pytest.approx(x_m, rel=1e-5)
+    assert np.all(r.p[r.x > r.x_meniscus] == 0.0) and r.p_min < 0.0
+    assert r.film_a + r.film_b == pytest.approx(2.0 * r.q_star, rel=1e-13)
+
+
+def test_finite_ca_jacobian_matches_central_differences():
+    opts = LubricationOptions(n_cells=60, outlet="film-split")
+    prm = NipParameters(h0=1e-3, es=0.0, ca=0.2, speed_ratio=1.5)
+    r = solve_lubrication(prm, "rigid", opts)
+    prob = LubricationProblem.for_nip(prm, "rigid", opts)
+    y = r.state * (1.0 + 1e-3 * np.sin(np.arange(r.state.size)))
+    J = prob.jacobian(y, prm).toarray()
+    Jfd = central_difference_jacobian(lambda v: prob.residual(v, prm), y, rel_step=1e-7)
+    assert np.abs(J - Jfd).max() < 1e-6 * np.abs(J).max()
+    eps = 1e-9
+    dfd = (prob.residual(y, prm.replace(h0=1e-3 + eps))
+           - prob.residual(y, prm.replace(h0=1e-3 - eps))) / (2 * eps)
+    assert np.abs(prob.d_residual_d_h0(y, prm) - dfd).max() < 1e-6 * np.abs(dfd).max()
+
+
+def test_the_finite_ca_meniscus_approaches_the_2d_free_surface_at_small_ca():
+    """The lubrication meniscus against the 2D free surface (rigid rolls, H0/R = 1e-3,
+    S = 1): the flux within 0.5% at Ca = 0.03 and 0.1 and 3% at Ca = 1 (measured 0.19%,
+    0.05%, 2.1%), the sub-ambient pressure within 5% at Ca <= 0.1."""
+    for ca, tol in ((0.03, 5e-3), (0.1, 5e-3), (1.0, 3e-2)):
+        lub = rollnip.solve(rollnip.Case(cover="rigid", h0=1e-3, ca=ca, extent=0.45,
+                                         numerics={"outlet": "film-split"}))
+        fem = rollnip.solve(rollnip.Case(model="fem", cover="rigid", h0=1e-3, ca=ca,
+                                         numerics={"outlet": "film-split",
+                                                   "mesh": "coarse"}))
+        assert lub.q_star == pytest.approx(fem.q_star, rel=tol), ca
+        if ca <= 0.1:
+            assert lub.extras["p_min"] == pytest.approx(fem.extras["p_min"], rel=5e-2)
+
+
+def test_a_finite_ca_is_refused_where_the_lubrication_meniscus_does_not_apply():
+    for kwargs in ({"cover": "sls", "ca": 0.1, "numerics": {"outlet": "film-split"}},
+                   {"cover": "rigid", "h0": 1e-3, "ca": 0.1}):
+        with pytest.raises(InputError) as info:
+            rollnip.Case(**kwargs)
+        assert info.value.parameter == "ca"
+
+
+def test_a_trace_in_ca_lands_on_the_lone_solves():
+    case = rollnip.Case(cover="rigid", h0=1e-3, ca=1.0, numerics={"outlet": "film-split"})
+    tr = rollnip.trace(case, "ca", [1.0, 0.1, 0.01])
+    assert tr.completed
+    for r in tr.results:
+        alone = rollnip.solve(case.replace(ca=r.case.ca))
+        assert r.q_star == pytest.approx(alone.q_star, rel=1e-10)
+    q = [r.q_star for r in tr.results]
+    assert q[0] < q[1] < q[2]  # more surface tension, more flux

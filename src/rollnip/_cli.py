@@ -50,8 +50,10 @@ def group_options(func: Callable[..., Any]) -> Callable[..., Any]:
                      "(lubrication models), 0.45 (--model fem)."),
         click.option("--radius-ratio", "radius_ratio", help="R_A/R_B. Default 1."),
         click.option("--ca", help="Capillary number mu V_B/sigma of the film-splitting "
-                                  "meniscus (--model fem --cover rigid --outlet film-split; "
-                                  "needed there, >= 0.01). Default inf: no surface tension."),
+                                  "meniscus, rigid rolls with --outlet film-split: the 2D "
+                                  "free surface (--model fem: needed, >= 0.01) or the "
+                                  "lubrication meniscus (best at Ca <= 0.3). Default inf: "
+                                  "no surface tension."),
     ]
     for opt in reversed(opts):
         func = opt(func)

@@ -225,13 +225,14 @@ class LubricationModel(_Described):
     covers: tuple[str, ...] = ("rigid", "spring", "sls", "thin-layer", "layer")
     default_cover = "sls"
     default_extent = 0.25
-    continuable: tuple[str, ...] = ("h0", "es", "ratio", "de", "thickness", "speed_ratio")
+    continuable: tuple[str, ...] = ("h0", "es", "ratio", "de", "thickness", "speed_ratio",
+                                    "ca")
     #: numerics options; memory .. geometry are the layer cover's (docs/physics.md 2.3.1)
     _numerics = {"n_cells": int, "grading": float, "gap_shape": str, "memory": str,
                  "shear_traction": bool, "surface_stretch": bool, "geometry": str,
                  "outlet": str}
     _uses = {
-        "rigid": ("h0", "speed_ratio", "radius_ratio", "extent"),
+        "rigid": ("h0", "speed_ratio", "radius_ratio", "extent", "ca"),
         "spring": ("h0", "es", "thickness", "speed_ratio", "radius_ratio", "extent"),
         "sls": ("h0", "es", "ratio", "de", "thickness", "speed_ratio", "radius_ratio",
                 "extent"),
@@ -280,10 +281,16 @@ class LubricationModel(_Described):
         check_outlet(str(case.numerics.get("outlet", "submerged")), str(case.cover))
         p = case.params
         if math.isfinite(p.ca):
-            raise InputError("ca", "the lubrication film split is the Ca -> inf limit "
-                                   "(Reynolds' separation condition); a finite capillary "
-                                   "number needs the 2D meniscus: --model fem --cover rigid "
-                                   "--outlet film-split")
+            from .lubrication._outlet import FINITE_CA_COVERS
+
+            if case.numerics.get("outlet", "submerged") != "film-split":
+                raise InputError("ca", "the capillary number sets the film-splitting "
+                                       "meniscus; give --outlet film-split (a submerged nip "
+                                       "has no free surface)")
+            if case.cover not in FINITE_CA_COVERS:
+                raise InputError("ca", f"the lubrication meniscus at finite Ca takes "
+                                       f"{', '.join(FINITE_CA_COVERS)} rolls; the {case.cover} "
+                                       "cover splits its films at Ca -> inf (leave ca out)")
         if p.h0 > LUBRICATION_H0_MAX:
             raise InputError("h0", f"H0/R = {p.h0:g} > {LUBRICATION_H0_MAX:g}: the lubrication "
                                    "models need a film thin against the roll (measured: the 2D "

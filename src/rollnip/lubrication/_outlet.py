@@ -13,8 +13,13 @@ parabolic gap h = 2 H0 + x^2 far from the inlet this gives the classical q = 1.2
 H0) U, x_m = 0.4751 sqrt(2 H0 R). The two films, far downstream, carry the flux at
 their rolls' speeds, S film_a + film_b = q (lengths in R, speeds in V_B); their ratio is
 the asymptotic result film_a / film_b = S^0.65 of Coyle, Macosko & Scriven (J. Fluid
-Mech. 171, 1986; H0/R < 1e-3, Ca > 0.1), so S = 1 gives equal films. Capillary pressure
-at finite Ca is not modelled (Ca -> inf; docs/physics.md 2.7).
+Mech. 171, 1986; H0/R < 1e-3, Ca > 0.1), so S = 1 gives equal films.
+
+At a finite capillary number (rigid rolls) the meniscus is Ruschak's (J. Fluid Mech. 119,
+1982): a circle of radius r between the two films, each of the Landau-Levich thickness t
+= 1.3375 Ca_roll^(2/3) r, the liquid there at -1/(Ca r) (:func:`meniscus_model`), so ``q
+= K h(x_m)`` and ``p(x_m) = -P / h(x_m)``; every node beyond the meniscus holds that
+pressure (the last cell's equation ends at p(+X) = p_m, docs/physics.md 2.7).
 
 Discretisation, on the model's fixed grid: x_m lies in cell k, at the fraction
 ``sigma = (x_m - x_k)/dx_k``. Every cell keeps its equation ``p_{i+1} - p_i = int 12 (U
@@ -30,6 +35,7 @@ under the films.
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -47,6 +53,34 @@ OUTLETS: tuple[str, ...] = ("submerged", "film-split")
 FILM_SPLIT_COVERS: tuple[str, ...] = ("rigid", "spring", "sls")
 #: Coyle, Macosko & Scriven (1986): film_a / film_b = S^SPLIT_EXPONENT
 SPLIT_EXPONENT = 0.65
+#: Landau & Levich (1942), Bretherton (1961): the film a meniscus of radius r leaves on a
+#: wall withdrawn at capillary number Ca is t = LANDAU_LEVICH Ca^(2/3) r (0.643 3^(2/3))
+LANDAU_LEVICH = 1.3375
+#: the covers the finite-Ca meniscus takes (the cover under the films would need the
+#: pressure's jump at the meniscus in its load)
+FINITE_CA_COVERS: tuple[str, ...] = ("rigid",)
+
+
+def meniscus_model(ca: float, speed_ratio: float) -> tuple[float, float, float, float]:
+    """The meniscus at capillary number ``ca`` = mu V_B / sigma, speed ratio S: ``(K, P,
+    c_a, c_b)`` with ``q = K h_m`` (the flux through a meniscus across the gap h_m),
+    ``p_m = -P / h_m`` its pressure, ``c`` the films' t / r on roll A and roll B.
+
+    Ruschak's meniscus (1982) with the Landau-Levich film: a circular meniscus of radius r
+    spans the gap between the two films, ``h_m = 2 r + t_a + t_b``, each film ``t =
+    LANDAU_LEVICH Ca_roll^(2/3) r`` (``Ca_roll`` on that roll's speed), the liquid at
+    ``-sigma / r``. Reynolds' separation (``Ca = inf``): ``K = (1 + S)/2``, ``P = 0``.
+
+    >>> k, p, c_a, c_b = meniscus_model(0.1, 1.0)
+    >>> round(k, 4), round(p, 2)  # q = 0.2237 h_m, p_m = -25.76 / h_m (mu V_B / R)
+    (0.2237, 25.76)
+    """
+    if math.isinf(ca):
+        return 0.5 * (1.0 + speed_ratio), 0.0, math.inf, math.inf
+    c_a = LANDAU_LEVICH * (speed_ratio * ca) ** (2.0 / 3.0)
+    c_b = LANDAU_LEVICH * ca ** (2.0 / 3.0)
+    span = 2.0 + c_a + c_b  # h_m / r
+    return (speed_ratio * c_a + c_b) / span, span / ca, c_a, c_b
 
 
 def check_outlet(outlet: str, cover: str) -> None:
@@ -57,11 +91,16 @@ def check_outlet(outlet: str, cover: str) -> None:
                                    f"{', '.join(FILM_SPLIT_COVERS)} covers, not {cover!r}")
 
 
-def films(q: float, speed_ratio: float) -> tuple[float, float]:
-    """(film_a, film_b) far downstream: S film_a + film_b = q, film_a/film_b = S^0.65."""
+def films(q: float, speed_ratio: float, ca: float = math.inf) -> tuple[float, float]:
+    """(film_a, film_b) far downstream, S film_a + film_b = q: split S^0.65 at Ca = inf,
+    else as the meniscus model's Landau-Levich films (:func:`meniscus_model`)."""
     s = speed_ratio
-    film_b = q / (1.0 + s ** (1.0 + SPLIT_EXPONENT))
-    return s**SPLIT_EXPONENT * film_b, film_b
+    if math.isinf(ca):
+        film_b = q / (1.0 + s ** (1.0 + SPLIT_EXPONENT))
+        return s**SPLIT_EXPONENT * film_b, film_b
+    _, _, c_a, c_b = meniscus_model(ca, s)
+    r = q / (s * c_a + c_b)
+    return c_a * r, c_b * r
 
 
 class FilmSplitRows:
@@ -76,6 +115,8 @@ class FilmSplitRows:
         self.n = n
         self.base_size = problem.size - 1
         self.DdP = sp.csr_matrix(problem.Dd @ problem.P)
+        #: the last cell's row scale (its p(+X) coefficient)
+        self.last_scale = float(problem.hs2[n - 1] / (12.0 * problem.dx[n - 1]))
         # the separation row's fixed scale: the reference film of the grid's nip
         self.h_ref = float(np.sqrt(problem.hs2.min()))
 
@@ -109,9 +150,10 @@ class FilmSplitRows:
         g, dg = self.gap(np.concatenate([xg, [x_m]]), params)
         h = g + dk * (1.0 - np.concatenate([t, [sigma]])) + dk1 * np.concatenate([t, [sigma]])
         slope = dg + (dk1 - dk) / dx  # dh/dx at the points (d linear over the cell)
+        kk, pp, _, _ = meniscus_model(params.ca, params.speed_ratio)
         return {"k": k, "sigma": sigma, "dx": dx, "t": t, "h": h[:3], "h_m": h[3],
                 "slope": slope[:3], "slope_m": slope[3], "q": float(yb[self.n - 1]),
-                "u": 0.5 * (1.0 + params.speed_ratio), "yb": yb}
+                "u": 0.5 * (1.0 + params.speed_ratio), "yb": yb, "K": kk, "P": pp}
 
     # ------------------------------------------------------------ equations
     def residual(self, base_flux: np.ndarray, rest: np.ndarray, y: np.ndarray,
@@ -125,7 +167,10 @@ class FilmSplitRows:
         flux[k + 1:] = p_diff[k + 1:]
         integral = prob.hs2[k] * c["sigma"] * float(np.sum(self.w * (u / h**2 - q / h**3)))
         flux[k] = p_diff[k] - integral
-        separation = (q - u * c["h_m"]) / self.h_ref
+        # beyond the meniscus every node holds its pressure p_m (the ambient line of a
+        # finite Ca, so the profile is continuous as x_m crosses a node): p(+X) = p_m
+        flux[self.n - 1] += self.last_scale * (-c["P"] / c["h_m"])
+        separation = (q - c["K"] * c["h_m"]) / self.h_ref
         return np.concatenate([flux, rest, [separation]])
 
     def jacobian(self, base: Any, y: np.ndarray, params: NipParameters) -> Any:
@@ -150,14 +195,15 @@ class FilmSplitRows:
         row_k = sp.lil_matrix(self.DdP[k] - dI_ddk * dd_dy[k] - dI_ddk1 * dd_dy[k + 1])
         row_k[0, n - 1] += -dI_dq
         # separation row
-        hr = self.h_ref
-        row_m = (-u * (1.0 - sigma) / hr) * dd_dy[k] + (-u * sigma / hr) * dd_dy[k + 1]
+        hr, kk = self.h_ref, c["K"]
+        row_m = (-kk * (1.0 - sigma) / hr) * dd_dy[k] + (-kk * sigma / hr) * dd_dy[k + 1]
         row_m = sp.lil_matrix(row_m)
         row_m[0, n - 1] += 1.0 / hr
         body = sp.vstack([head, sp.csr_matrix(row_k), tail, cover_rows, sp.csr_matrix(row_m)])
         col = np.zeros(body.shape[0])
         col[k] = -dI_dxm
-        col[-1] = -u * c["slope_m"] / hr
+        col[n - 1] += self.last_scale * c["P"] / c["h_m"] ** 2 * c["slope_m"]  # p_m's
+        col[-1] = -kk * c["slope_m"] / hr
         return sp.hstack([body, sp.csr_matrix(col[:, None])]).tocsc()
 
     def d_residual_d_h0(self, base_col: np.ndarray, y: np.ndarray,
@@ -169,20 +215,21 @@ class FilmSplitRows:
         col[k + 1:self.n] = 0.0
         f_h = -2.0 * u / h**3 + 3.0 * q / h**4
         col[k] = -self.problem.hs2[k] * c["sigma"] * float(np.sum(self.w * f_h)) * 2.0
-        return np.concatenate([col, [-2.0 * u / self.h_ref]])
+        col[self.n - 1] += self.last_scale * c["P"] / c["h_m"] ** 2 * 2.0
+        return np.concatenate([col, [-2.0 * c["K"] / self.h_ref]])
 
     def admissible(self, y: np.ndarray) -> bool:
         x = self.problem.x
         return bool(x[1] < y[-1] < x[-2])
 
     def meniscus_guess(self, yb: np.ndarray, params: NipParameters) -> float:
-        """Where the film of state ``yb`` (without x_m) first equals q / U downstream of
+        """Where the film of state ``yb`` (without x_m) first equals q / K downstream of
         its thinnest point: the separation point of that film (for rigid rolls at a
         positive gap, 0.4751 sqrt(2 H0) there for the rigid solution's q)."""
         prob = self.problem
         h_nodes, _ = prob.film(yb, params)
         q = float(yb[self.n - 1])
-        u = 0.5 * (1.0 + params.speed_ratio)
+        u = meniscus_model(params.ca, params.speed_ratio)[0]  # q = u h_m
         x = prob.x
         i0 = int(np.argmin(h_nodes))
         above = np.nonzero(h_nodes[i0:] >= q / u)[0]

@@ -999,6 +999,12 @@ class LubricationProblem:
                ) -> LubricationResult:
         ops = self.cover_operators(params)
         p, q, _ = self.split(y)
+        p_meniscus = 0.0
+        if self.outlet is not None and math.isfinite(params.ca):
+            # the nodes beyond the meniscus hold its pressure p_m (:mod:`._outlet`); the
+            # liquid there is the films at ambient pressure
+            p_meniscus = float(p[-2]) if p.size > 2 else 0.0
+            p = np.where(self.x > y[-1], 0.0, p)
         d = self.deflection(y, params, ops)
         h_nodes, h_gauss = self.film(y, params, ops)
         k = int(np.argmax(p))
@@ -1013,12 +1019,14 @@ class LubricationProblem:
         x_pm, p_pm = parabolic_peak(self.x, -p, int(np.argmin(p)))
         outlet: dict[str, float | None] = {"film_a": None, "film_b": None, "x_meniscus": None}
         if self.outlet is not None:
-            film_a, film_b = films(q, params.speed_ratio)
+            film_a, film_b = films(q, params.speed_ratio, params.ca)
             outlet = {"film_a": film_a, "film_b": film_b, "x_meniscus": float(y[-1])}
             # Reynolds' condition has no sub-ambient loop: p >= 0 up to the meniscus (the
             # parabola through the nodes around it dips below; round-off at 1e-12 p_max)
             if float(p.min()) >= -1e-12 * float(np.abs(p).max()):
                 x_pm, p_pm = float(y[-1]), 0.0
+            if -p_meniscus > p_pm:  # a finite Ca: the smallest pressure at the meniscus
+                x_pm, p_pm = float(y[-1]), -p_meniscus
         return LubricationResult(params=params, cover=self.cover, x=self.x.copy(), p=p, h=h_nodes,
                                  d=d, q_star=0.5 * q, load=load, p_max=p_pk, x_p_max=x_pk,
                                  h_min=h_min, x_h_min=x_h_min, newton=newton_result,

@@ -152,9 +152,10 @@ def trace_lubrication(
             start = problem.result(res.x, params, res)
     y0 = start.state
 
-    # es and de are followed in log(value) when they span decades (uniform steps per decade)
+    # es, de and ca are followed in log(value) (uniform steps per decade)
     v0 = float(getattr(params, parameter))
-    use_log = parameter in ("es", "de") and v0 > 0.0 and all(0.0 < v < np.inf for v in values)
+    use_log = (parameter in ("es", "de", "ca") and 0.0 < v0 < np.inf
+               and all(0.0 < v < np.inf for v in values))
     to_value = (lambda lam: float(np.exp(lam))) if use_log else float
     from_value = (lambda v: float(np.log(v))) if use_log else float
 
