@@ -385,31 +385,40 @@ _S3, _W3 = gauss_legendre(3)
 _N1, _DN1 = (np.asarray(a) for a in lagrange_1d(_S3))  # (3 points, 3 nodes)
 
 
-def _surface_edge(ue: Any, he: Any, be: Any, de: Any, inv_ca: Any) -> tuple[Any, Any]:
-    """One surface edge: capillary rows ``(3, 2)`` at its nodes' velocities and the
-    kinematic rows ``(3,)``; ``ue (3, 2)`` velocities, ``he (3,)`` spine lengths, ``be, de
-    (3, 2)`` the spines' bases and directions."""
-    x = be + he[:, None] * de
-    t = jnp.asarray(_DN1) @ x  # (3 points, 2) dx/dxi
+def _capillary(he: Any, be: Any, de: Any, inv_ca: Any) -> Any:
+    """The capillary rows ``(3, 2)`` of one surface edge at its nodes' velocities: ``(1/Ca)
+    int t . dN_a/ds ds``; ``he (3,)`` spine lengths, ``be, de (3, 2)`` the spines' bases
+    and directions."""
+    t = jnp.asarray(_DN1) @ (be + he[:, None] * de)  # (3 points, 2) dx/dxi
     ds = jnp.sqrt(t[:, 0] ** 2 + t[:, 1] ** 2)
-    cap = inv_ca * jnp.einsum("q,qa,qi->ai", jnp.asarray(_W3) / ds, jnp.asarray(_DN1), t)
+    return inv_ca * jnp.einsum("q,qa,qi->ai", jnp.asarray(_W3) / ds, jnp.asarray(_DN1), t)
+
+
+def _kinematic(ue: Any, he: Any, be: Any, de: Any) -> Any:
+    """The kinematic rows ``(3,)`` of one surface edge: ``int N_a v . rot(dx/dxi) dxi``
+    (exact by 3-point Gauss); ``ue (3, 2)`` the edge nodes' velocities."""
+    t = jnp.asarray(_DN1) @ (be + he[:, None] * de)
     v = jnp.asarray(_N1) @ ue
-    vn = v[:, 0] * t[:, 1] - v[:, 1] * t[:, 0]
-    kin = jnp.einsum("q,qa,q->a", jnp.asarray(_W3), jnp.asarray(_N1), vn)
-    return cap, kin
+    return jnp.einsum("q,qa,q->a", jnp.asarray(_W3), jnp.asarray(_N1),
+                      v[:, 0] * t[:, 1] - v[:, 1] * t[:, 0])
 
 
-def _surface_all(u_s: Any, h_s: Any, b_s: Any, d_s: Any, inv_ca: Any) -> Any:
-    return jax.vmap(_surface_edge, in_axes=(0, 0, 0, 0, None))(u_s, h_s, b_s, d_s, inv_ca)
+def _surface_edge(ue: Any, he: Any, be: Any, de: Any, inv_ca: Any) -> tuple[Any, Any]:
+    """One surface edge's capillary and kinematic rows (:func:`_capillary`,
+    :func:`_kinematic`)."""
+    return _capillary(he, be, de, inv_ca), _kinematic(ue, he, be, de)
 
 
 @jax.jit
 def _surface_jac(u_s: Any, h_s: Any, b_s: Any, d_s: Any, inv_ca: Any) -> Any:
+    """Every surface edge's rows and their exact derivatives: ``cap, dcap/dh, kin,
+    dkin/du, dkin/dh`` (the capillary rows do not depend on the velocity)."""
     def one(ue: Any, he: Any, be: Any, de: Any) -> Any:
-        def f(uu: Any, hh: Any) -> Any:
-            return _surface_edge(uu, hh, be, de, inv_ca)
-        # ((dcap/du, dcap/dh), (dkin/du, dkin/dh))
-        return f(ue, he), *jax.jacfwd(f, argnums=(0, 1))(ue, he)
+        cap = _capillary(he, be, de, inv_ca)
+        dcap_dh = jax.jacfwd(_capillary)(he, be, de, inv_ca)
+        kin = _kinematic(ue, he, be, de)
+        dkin_du, dkin_dh = jax.jacfwd(_kinematic, argnums=(0, 1))(ue, he, be, de)
+        return cap, dcap_dh, kin, dkin_du, dkin_dh
     return jax.vmap(one)(u_s, h_s, b_s, d_s)
 
 
@@ -455,6 +464,15 @@ class FilmSplitProblem:
         es = (em - mesh.n_nip) // n_r
         self._moving = em
         self._moving_spines = 2 * es[:, None] + np.arange(3)[None, :]
+        # d(nodes)/d(spine length) of each moving element, along its 3 spines (local node
+        # 3 b + a lies on spine a): fraction x direction, fixed by the mesh
+        loc_a = np.tile(np.arange(3), 3)
+        nodes_m = mesh.elements[em]
+        self._tangents = np.zeros((em.size, 3, 9, 2))
+        for a in range(3):
+            sel = loc_a == a
+            self._tangents[:, a, sel, :] = (mesh.fraction[nodes_m[:, sel]][..., None]
+                                            * mesh.direction[nodes_m[:, sel]])
         # surface edges: local nodes 6, 7, 8 of the outer elements, spines 2 es + a
         se = mesh.surface_elements
         self._surf_spines = 2 * ((se - mesh.n_nip) // n_r)[:, None] + np.arange(3)[None, :]
@@ -565,16 +583,10 @@ class FilmSplitProblem:
         r_e, k_e = _VOLUME.residual_and_jacobian(y, self.dofs, data, self._params)
         # shape derivatives of the meniscus block's elements along their 3 spines
         em = self._moving
-        loc_a = np.tile(np.arange(3), 3)  # local node -> its xi index (the spine)
-        tang = np.zeros((em.size, 3, 9, 2))
-        nodes_m = m.elements[em]
-        for a in range(3):
-            sel = loc_a == a
-            tang[:, a, sel, :] = (m.fraction[nodes_m[:, sel]][..., None]
-                                  * m.direction[nodes_m[:, sel]])
         data_m = {k: v[em] for k, v in data.items()}
-        k_h = _VOLUME.data_directional("x", tang, y, self.dofs[em], data_m, self._params)
-        cap, kin, dcap_du, dcap_dh, dkin_du, dkin_dh = self._surface(y)
+        k_h = _VOLUME.data_directional("x", self._tangents, y, self.dofs[em], data_m,
+                                       self._params)
+        cap, kin, dcap_dh, dkin_du, dkin_dh = self._surface(y)
         n = self.n_dofs
         r = np.bincount(self._rows[self._rows >= 0].reshape(-1),
                         weights=r_e[self._rows >= 0].reshape(-1), minlength=n)
@@ -594,14 +606,11 @@ class FilmSplitProblem:
                 self.kinematic_scale * dkin_dh.reshape(-1),
                 np.ones(self.prescribed.size), -dg.reshape(-1)]
         jac = self._scatter.assemble([np.concatenate(vals)[:, None, None]])
-        del dcap_du  # the capillary rows do not depend on the velocity
         return r, jac
 
     def _surface(self, y: np.ndarray) -> tuple[np.ndarray, ...]:
-        (cap, kin), (dcap_du, dcap_dh), (dkin_du, dkin_dh) = _surface_jac(
-            *self._surface_data(y))
-        return tuple(np.asarray(a) for a in (cap, kin, dcap_du.reshape(-1, 6, 6),
-                                             dcap_dh.reshape(-1, 6, 3),
+        cap, dcap_dh, kin, dkin_du, dkin_dh = _surface_jac(*self._surface_data(y))
+        return tuple(np.asarray(a) for a in (cap, kin, dcap_dh.reshape(-1, 6, 3),
                                              dkin_du.reshape(-1, 3, 6), dkin_dh))
 
     def residual(self, y: np.ndarray) -> np.ndarray:
