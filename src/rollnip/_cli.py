@@ -73,8 +73,8 @@ def model_options(func: Callable[..., Any]) -> Callable[..., Any]:
         click.option("--outlet", type=click.Choice(OUTLET_CHOICES), default=None,
                      help="submerged (default: p = 0 at x = +X) or film-split: the liquid "
                           "leaves at a meniscus as a film on each roll (lubrication: Reynolds' "
-                          "separation, Ca -> inf; --model fem --cover rigid: the free surface "
-                          "at --ca)."),
+                          "separation, Ca -> inf, or for rigid rolls with --ca Ruschak's "
+                          "meniscus; --model fem --cover rigid: the free surface at --ca)."),
     ]
     for opt in reversed(opts):
         func = opt(func)

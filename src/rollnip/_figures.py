@@ -145,7 +145,8 @@ def _check_names(model: str, names: Sequence[str], parameter: str) -> tuple[str,
         if name not in FIGURES:
             raise InputError(parameter, f"unknown figure {name!r}; choose from {available}")
         if name in FEM_ONLY and model != "fem":
-            raise InputError(parameter, f"{name} (the deformed domains) needs the 2D model's "
+            what = {"fig6": "the deformed domains", "meniscus": "the free meniscus"}[name]
+            raise InputError(parameter, f"{name} ({what}) needs the 2D model's "
                                         "fields: --model fem")
     return tuple(f for f in FIGURES if f in names)
 

@@ -89,8 +89,12 @@ FILM_SPLIT_MESHES: dict[str, tuple[int, int, int, int]] = {
 #: unless the spines' focus and their turn to the normals need more; the focus at most
 #: FOCUS_MAX (in R) behind the tip
 FILM_LENGTH_MAX, FOCUS_MAX = 0.5, 0.3
+#: where the film split was measured to solve (S = 1, extent 0.45, default mesh; the
+#: failures say so, docs/fem.md has the grid)
+MEASURED_RANGE = ("measured to solve: H0/R = 1e-3 to 3e-3 for Ca = 0.01-100, 3e-4 and 1e-2 "
+                  "for Ca >= 0.1, 1e-4 for Ca = 1-10 only")
 #: the mesh of the start (:func:`start_guess`)
-START_MESH = (24, 3, 12, 2)
+START_MESH = (24, 3, 12, 3)
 #: a mesh is rebuilt around its solution until the films and the tip move by less than
 #: this (relative): measured, the changes fall 4e-3, 2e-5, 1e-6 over three rebuilds (then
 #: stay at 1e-7-2e-6), and the result reached from a start at another gap is the same to
@@ -829,14 +833,16 @@ def start_guess(setup: _Setup, ca: float, origin: Meniscus | None = None) -> Men
     if got is None:
         raise ConvergenceError(f"the 2D film split found no meniscus from the lubrication "
                                f"guess at H0/R = {setup.h0:g}, S = {setup.speed_ratio:g} "
-                               f"(tried at Ca = {' and '.join(f'{c:g}' for c in START_CA)})")
+                               f"(tried at Ca = {' and '.join(f'{c:g}' for c in START_CA)}; "
+                               f"{MEASURED_RANGE})")
     log_ca, target = np.log(ca0), np.log(ca)
     step = np.sign(target - log_ca) * np.log(2.0)
     while abs(target - log_ca) > 1e-12:
         if abs(step) < np.log(2.0) / 64:
             raise ConvergenceError(f"ca: the meniscus was followed from Ca = {ca0:g} to "
                                    f"{np.exp(log_ca):.4g} only, not to {ca:g} (H0/R = "
-                                   f"{setup.h0:g}, S = {setup.speed_ratio:g})")
+                                   f"{setup.h0:g}, S = {setup.speed_ratio:g}; "
+                                   f"{MEASURED_RANGE})")
         nxt = log_ca + step if abs(target - log_ca) > abs(step) else target
         got = _try(setup, float(np.exp(nxt)), guess)
         if got is None:
@@ -892,7 +898,7 @@ def solve_film_split_fem(h0: float, ca: float, *, speed_ratio: float = 1.0, re: 
     if got is None:
         raise ConvergenceError(f"the film-split FEM found no meniscus at H0/R = {h0:g}, Ca = "
                                f"{ca:g}, S = {speed_ratio:g} on the {mesh} mesh, from the "
-                               "start's meniscus")
+                               f"start's meniscus ({MEASURED_RANGE})")
     prob, res = got
     change = math.inf
     for _ in range(int(remesh)):
