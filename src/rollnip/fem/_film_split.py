@@ -793,12 +793,15 @@ def _guess_from(prob: FilmSplitProblem, y: np.ndarray) -> Meniscus:
     return Meniscus(float(surf[:, 0].min()), float(h[0]), float(h[-1]), surf, prob.ca)
 
 
-def _try(setup: _Setup, ca: float, guess: Meniscus
+def _try(setup: _Setup, ca: float, guess: Meniscus, why: list[str] | None = None
          ) -> tuple[FilmSplitProblem, NewtonResult] | None:
-    """A solve on the start's mesh, or None if it fails."""
+    """A solve on the start's mesh, or None if it fails (``why`` gets the reason when the
+    meniscus does not give a mesh)."""
     try:
         prob, res = _solve_on(setup, ca, START_MESH, guess)
-    except InputError:  # the guess does not fit a mesh (a spine misses it)
+    except InputError as exc:  # the guess does not fit a mesh (a spine misses it, ...)
+        if why is not None:
+            why.append(str(exc).split(": ", 1)[-1])
         return None
     return (prob, res) if res.converged else None
 
@@ -837,14 +840,16 @@ def start_guess(setup: _Setup, ca: float, origin: Meniscus | None = None) -> Men
                                f"{MEASURED_RANGE})")
     log_ca, target = np.log(ca0), np.log(ca)
     step = np.sign(target - log_ca) * np.log(2.0)
+    why: list[str] = []
     while abs(target - log_ca) > 1e-12:
         if abs(step) < np.log(2.0) / 64:
+            reason = f"{why[-1]}; " if why else ""
             raise ConvergenceError(f"ca: the meniscus was followed from Ca = {ca0:g} to "
                                    f"{np.exp(log_ca):.4g} only, not to {ca:g} (H0/R = "
-                                   f"{setup.h0:g}, S = {setup.speed_ratio:g}; "
+                                   f"{setup.h0:g}, S = {setup.speed_ratio:g}: {reason}"
                                    f"{MEASURED_RANGE})")
         nxt = log_ca + step if abs(target - log_ca) > abs(step) else target
-        got = _try(setup, float(np.exp(nxt)), guess)
+        got = _try(setup, float(np.exp(nxt)), guess, why)
         if got is None:
             step *= 0.5
             continue
