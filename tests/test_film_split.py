@@ -253,19 +253,38 @@ def test_a_finite_ca_meniscus_matches_its_quadrature(ca):
     assert r.film_a + r.film_b == pytest.approx(2.0 * r.q_star, rel=1e-13)
 
 
-def test_finite_ca_jacobian_matches_central_differences():
+@pytest.mark.parametrize("cover, h0, es", [("rigid", 1e-3, 0.0), ("spring", 1e-3, 1e-6),
+                                           ("sls", -2e-3, 1e-6)])
+def test_finite_ca_jacobian_matches_central_differences(cover, h0, es):
     opts = LubricationOptions(n_cells=60, outlet="film-split")
-    prm = NipParameters(h0=1e-3, es=0.0, ca=0.2, speed_ratio=1.5)
-    r = solve_lubrication(prm, "rigid", opts)
-    prob = LubricationProblem.for_nip(prm, "rigid", opts)
+    prm = NipParameters(h0=h0, es=es, ca=0.2, speed_ratio=1.5)
+    r = solve_lubrication(prm, cover, opts)
+    prob = LubricationProblem.for_nip(prm, cover, opts)
     y = r.state * (1.0 + 1e-3 * np.sin(np.arange(r.state.size)))
     J = prob.jacobian(y, prm).toarray()
     Jfd = central_difference_jacobian(lambda v: prob.residual(v, prm), y, rel_step=1e-7)
     assert np.abs(J - Jfd).max() < 1e-6 * np.abs(J).max()
     eps = 1e-9
-    dfd = (prob.residual(y, prm.replace(h0=1e-3 + eps))
-           - prob.residual(y, prm.replace(h0=1e-3 - eps))) / (2 * eps)
+    dfd = (prob.residual(y, prm.replace(h0=h0 + eps))
+           - prob.residual(y, prm.replace(h0=h0 - eps))) / (2 * eps)
     assert np.abs(prob.d_residual_d_h0(y, prm) - dfd).max() < 1e-6 * np.abs(dfd).max()
+
+
+def test_a_stiff_spring_at_finite_ca_is_rigid_and_a_soft_cover_is_inlet_metered():
+    """Es -> 0: the spring cover's finite-Ca film split tends to the rigid rolls'; the
+    cover carries ambient pressure beyond the meniscus; a soft sls cover at an
+    interference hardly feels Ca (its inlet meters the film)."""
+    split = {"outlet": "film-split"}
+    rigid = rollnip.solve(rollnip.Case(cover="rigid", h0=1e-3, ca=0.1, numerics=split))
+    stiff = rollnip.solve(rollnip.Case(cover="spring", h0=1e-3, es=1e-12, ca=0.1,
+                                       numerics=split))
+    assert stiff.q_star == pytest.approx(rigid.q_star, rel=1e-6)
+    beyond = stiff.x > stiff.extras["x_meniscus"]
+    assert np.all(stiff.p[beyond] == 0.0) and np.all(stiff.deflection[beyond] == 0.0)
+    soft = [rollnip.solve(rollnip.Case(cover="sls", h0=-2e-3, es=1e-6, ca=ca,
+                                       numerics=split)).q_star for ca in (0.1, 10.0)]
+    inf = rollnip.solve(rollnip.Case(cover="sls", h0=-2e-3, es=1e-6, numerics=split)).q_star
+    assert soft[0] == pytest.approx(inf, rel=1e-3) and soft[1] == pytest.approx(inf, rel=1e-3)
 
 
 def test_the_finite_ca_meniscus_approaches_the_2d_free_surface_at_small_ca():
@@ -284,7 +303,7 @@ def test_the_finite_ca_meniscus_approaches_the_2d_free_surface_at_small_ca():
 
 
 def test_a_finite_ca_is_refused_where_the_lubrication_meniscus_does_not_apply():
-    for kwargs in ({"cover": "sls", "ca": 0.1, "numerics": {"outlet": "film-split"}},
+    for kwargs in ({"cover": "sls", "ca": 0.1},
                    {"cover": "rigid", "h0": 1e-3, "ca": 0.1}):
         with pytest.raises(InputError) as info:
             rollnip.Case(**kwargs)

@@ -50,9 +50,10 @@ def group_options(func: Callable[..., Any]) -> Callable[..., Any]:
                      "(lubrication models), 0.45 (--model fem)."),
         click.option("--radius-ratio", "radius_ratio", help="R_A/R_B. Default 1."),
         click.option("--ca", help="Capillary number mu V_B/sigma of the film-splitting "
-                                  "meniscus, rigid rolls with --outlet film-split: the 2D "
+                                  "meniscus with --outlet film-split: for rigid rolls the 2D "
                                   "free surface (--model fem: needed, >= 0.01) or the "
-                                  "lubrication meniscus (best at Ca <= 0.3). Default inf: "
+                                  "lubrication meniscus (rigid, spring, sls; best at Ca <= "
+                                  "0.3). Default inf: "
                                   "no surface tension."),
     ]
     for opt in reversed(opts):
@@ -73,8 +74,8 @@ def model_options(func: Callable[..., Any]) -> Callable[..., Any]:
         click.option("--outlet", type=click.Choice(OUTLET_CHOICES), default=None,
                      help="submerged (default: p = 0 at x = +X) or film-split: the liquid "
                           "leaves at a meniscus as a film on each roll (lubrication: Reynolds' "
-                          "separation, Ca -> inf, or for rigid rolls with --ca Ruschak's "
-                          "meniscus; --model fem --cover rigid: the free surface at --ca)."),
+                          "separation, Ca -> inf, or with --ca Ruschak's meniscus; --model "
+                          "fem --cover rigid: the free surface at --ca)."),
     ]
     for opt in reversed(opts):
         func = opt(func)

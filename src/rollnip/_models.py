@@ -288,9 +288,10 @@ class LubricationModel(_Described):
                                        "meniscus; give --outlet film-split (a submerged nip "
                                        "has no free surface)")
             if case.cover not in FINITE_CA_COVERS:
-                raise InputError("ca", f"the lubrication meniscus at finite Ca takes "
-                                       f"{', '.join(FINITE_CA_COVERS)} rolls; the {case.cover} "
-                                       "cover splits its films at Ca -> inf (leave ca out)")
+                raise InputError("ca", f"the lubrication meniscus at finite Ca takes the "
+                                       f"{', '.join(FINITE_CA_COVERS)} covers; the "
+                                       f"{case.cover} cover splits its films at Ca -> inf "
+                                       "(leave ca out)")
         if p.h0 > LUBRICATION_H0_MAX:
             raise InputError("h0", f"H0/R = {p.h0:g} > {LUBRICATION_H0_MAX:g}: the lubrication "
                                    "models need a film thin against the roll (measured: the 2D "

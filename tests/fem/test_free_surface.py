@@ -184,7 +184,7 @@ def test_the_case_interface_solves_traces_and_reports_si():
      "numerics.outlet"),
     ({"model": "fem", "cover": "rigid", "h0": 1e-3, "ca": 1.0, "radius_ratio": 2.0,
       "numerics": {"outlet": "film-split"}}, "radius_ratio"),
-    ({"cover": "spring", "ca": 1.0, "numerics": {"outlet": "film-split"}}, "ca"),
+    ({"cover": "spring", "ca": 1.0}, "ca"),
     ({"model": "fem", "cover": "rigid", "h0": 1e-3, "ca": 0.0}, "ca"),
 ])
 def test_a_case_the_film_split_cannot_take_is_refused_naming_the_parameter(kwargs, parameter):

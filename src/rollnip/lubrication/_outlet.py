@@ -15,7 +15,7 @@ their rolls' speeds, S film_a + film_b = q (lengths in R, speeds in V_B); their 
 the asymptotic result film_a / film_b = S^0.65 of Coyle, Macosko & Scriven (J. Fluid
 Mech. 171, 1986; H0/R < 1e-3, Ca > 0.1), so S = 1 gives equal films.
 
-At a finite capillary number (rigid rolls) the meniscus is Ruschak's (J. Fluid Mech. 119,
+At a finite capillary number the meniscus is Ruschak's (J. Fluid Mech. 119,
 1982): a circle of radius r between the two films, each of the Landau-Levich thickness t
 = 1.3375 Ca_roll^(2/3) r, the liquid there at -1/(Ca r) (:func:`meniscus_model`), so ``q
 = K h(x_m)`` and ``p(x_m) = -P / h(x_m)``; every node beyond the meniscus holds that
@@ -56,9 +56,10 @@ SPLIT_EXPONENT = 0.65
 #: Landau & Levich (1942), Bretherton (1961): the film a meniscus of radius r leaves on a
 #: wall withdrawn at capillary number Ca is t = LANDAU_LEVICH Ca^(2/3) r (0.643 3^(2/3))
 LANDAU_LEVICH = 1.3375
-#: the covers the finite-Ca meniscus takes (the cover under the films would need the
-#: pressure's jump at the meniscus in its load)
-FINITE_CA_COVERS: tuple[str, ...] = ("rigid",)
+#: the covers the finite-Ca meniscus takes (the nodes beyond the meniscus hold its
+#: pressure; the local covers' equations march downstream, so that load changes nothing
+#: upstream, and the reported deflection is recomputed with the ambient pressure there)
+FINITE_CA_COVERS: tuple[str, ...] = ("rigid", "spring", "sls")
 
 
 def meniscus_model(ca: float, speed_ratio: float) -> tuple[float, float, float, float]:
@@ -200,6 +201,16 @@ class FilmSplitRows:
         row_m = sp.lil_matrix(row_m)
         row_m[0, n - 1] += 1.0 / hr
         body = sp.vstack([head, sp.csr_matrix(row_k), tail, cover_rows, sp.csr_matrix(row_m)])
+        if c["P"] and self.problem.cover != "rigid":
+            # p(+X) = p_m = -P/h_m, h_m through the deflection at the cut cell's nodes
+            coef = self.last_scale * c["P"] / c["h_m"] ** 2
+            d_hm = (1.0 - sigma) * dd_dy[k] + sigma * dd_dy[k + 1]
+            last = sp.csr_matrix(coef * d_hm)
+            body = sp.csr_matrix(body) + sp.csr_matrix(
+                (last.data, last.indices, np.concatenate([np.zeros(n, dtype=np.int64),
+                                                          np.full(body.shape[0] - n + 1,
+                                                                  last.nnz)])),
+                shape=body.shape)
         col = np.zeros(body.shape[0])
         col[k] = -dI_dxm
         col[n - 1] += self.last_scale * c["P"] / c["h_m"] ** 2 * c["slope_m"]  # p_m's

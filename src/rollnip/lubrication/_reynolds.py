@@ -995,18 +995,35 @@ class LubricationProblem:
         return self._with_meniscus(y, params)
 
     # -------------------------------------------------------------- results
+    def _ambient_beyond_meniscus(self, y: np.ndarray, p: np.ndarray,
+                                 ops: tuple[Any, Any, Any, Any]) -> np.ndarray:
+        """The state with the pressures ``p`` (ambient beyond the meniscus) and, for sls,
+        the dashpot's state under that load (``Gz z + Gd (Dp p + Dz z) = 0``): the cover's
+        deflection to report (upstream of the meniscus it is the solved one: the covers'
+        equations march downstream)."""
+        n = self.n
+        out = np.array(y, dtype=float)
+        out[: n - 1] = p[1:n]
+        if self.cover == "sls":
+            dp, dz, gz, gd = ops
+            out[n:self.base_size] = np.asarray(sp.linalg.spsolve(
+                sp.csc_matrix(gz + gd @ dz), -(gd @ (dp @ p))))
+        return out
+
     def result(self, y: np.ndarray, params: NipParameters, newton_result: NewtonResult
                ) -> LubricationResult:
         ops = self.cover_operators(params)
         p, q, _ = self.split(y)
         p_meniscus = 0.0
+        shown = y
         if self.outlet is not None and math.isfinite(params.ca):
             # the nodes beyond the meniscus hold its pressure p_m (:mod:`._outlet`); the
-            # liquid there is the films at ambient pressure
+            # liquid there is the films at ambient pressure, which the cover then carries
             p_meniscus = float(p[-2]) if p.size > 2 else 0.0
             p = np.where(self.x > y[-1], 0.0, p)
-        d = self.deflection(y, params, ops)
-        h_nodes, h_gauss = self.film(y, params, ops)
+            shown = self._ambient_beyond_meniscus(y, p, ops)
+        d = self.deflection(shown, params, ops)
+        h_nodes, h_gauss = self.film(shown, params, ops)
         k = int(np.argmax(p))
         x_pk, p_pk = parabolic_peak(self.x, p, k)
         kg = np.unravel_index(int(np.argmin(h_gauss)), h_gauss.shape)
