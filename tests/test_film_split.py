@@ -91,11 +91,15 @@ def test_the_equations_are_continuous_as_the_meniscus_crosses_a_node():
         assert jump < 1e-9 * np.abs(prob.residual(y + 1e-3 * np.abs(y), prm)).max()
 
 
-@pytest.mark.parametrize("cover, h0, es", [("rigid", 1e-3, 0.0), ("spring", 1e-3, 1e-6),
-                                           ("sls", -2e-3, 1e-6), ("spring", -2e-3, 1e-5)])
-def test_jacobian_matches_central_differences(cover, h0, es):
+@pytest.mark.parametrize("cover, h0, es, ca, speed_ratio", [
+    ("rigid", 1e-3, 0.0, math.inf, 1.0), ("spring", 1e-3, 1e-6, math.inf, 1.0),
+    ("sls", -2e-3, 1e-6, math.inf, 1.0), ("spring", -2e-3, 1e-5, math.inf, 1.0),
+    # the meniscus at finite Ca (Ruschak's, with the Landau-Levich films)
+    ("rigid", 1e-3, 0.0, 0.2, 1.5), ("spring", 1e-3, 1e-6, 0.2, 1.5),
+    ("sls", -2e-3, 1e-6, 0.2, 1.5)])
+def test_jacobian_matches_central_differences(cover, h0, es, ca, speed_ratio):
     opts = LubricationOptions(n_cells=60, outlet="film-split")
-    prm = NipParameters(h0=h0, es=es)
+    prm = NipParameters(h0=h0, es=es, ca=ca, speed_ratio=speed_ratio)
     r = solve_lubrication(prm, cover, opts)
     prob = LubricationProblem.for_nip(prm, cover, opts)
     y = r.state * (1.0 + 1e-3 * np.sin(np.arange(r.state.size)))  # off the solution
@@ -251,23 +255,6 @@ def test_a_finite_ca_meniscus_matches_its_quadrature(ca):
     assert r.x_meniscus == pytest.approx(x_m, rel=1e-5)
     assert np.all(r.p[r.x > r.x_meniscus] == 0.0) and r.p_min < 0.0
     assert r.film_a + r.film_b == pytest.approx(2.0 * r.q_star, rel=1e-13)
-
-
-@pytest.mark.parametrize("cover, h0, es", [("rigid", 1e-3, 0.0), ("spring", 1e-3, 1e-6),
-                                           ("sls", -2e-3, 1e-6)])
-def test_finite_ca_jacobian_matches_central_differences(cover, h0, es):
-    opts = LubricationOptions(n_cells=60, outlet="film-split")
-    prm = NipParameters(h0=h0, es=es, ca=0.2, speed_ratio=1.5)
-    r = solve_lubrication(prm, cover, opts)
-    prob = LubricationProblem.for_nip(prm, cover, opts)
-    y = r.state * (1.0 + 1e-3 * np.sin(np.arange(r.state.size)))
-    J = prob.jacobian(y, prm).toarray()
-    Jfd = central_difference_jacobian(lambda v: prob.residual(v, prm), y, rel_step=1e-7)
-    assert np.abs(J - Jfd).max() < 1e-6 * np.abs(J).max()
-    eps = 1e-9
-    dfd = (prob.residual(y, prm.replace(h0=h0 + eps))
-           - prob.residual(y, prm.replace(h0=h0 - eps))) / (2 * eps)
-    assert np.abs(prob.d_residual_d_h0(y, prm) - dfd).max() < 1e-6 * np.abs(dfd).max()
 
 
 def test_a_stiff_spring_at_finite_ca_is_rigid_and_a_soft_cover_is_inlet_metered():
