@@ -603,17 +603,10 @@ class FemModel(_Described):
 
         p = case.params
         guess = getattr(start.native, "meniscus", None) if start is not None else None
-        try:
-            # from a nearby meniscus; its mesh is rebuilt to the fixed point, so the result
-            # does not depend on the way there
-            return solve_film_split_fem(p.h0, p.ca, speed_ratio=p.speed_ratio, re=p.re,
-                                        extent=p.extent, mesh=self._mesh(case), guess=guess)
-        except ConvergenceError:
-            if guess is None:
-                raise
-        # a meniscus too far from the start's: from the start of its own
+        # from a nearby meniscus (or afresh, if Newton fails from it); the mesh is rebuilt
+        # to the fixed point, so the result does not depend on the way there
         return solve_film_split_fem(p.h0, p.ca, speed_ratio=p.speed_ratio, re=p.re,
-                                    extent=p.extent, mesh=self._mesh(case))
+                                    extent=p.extent, mesh=self._mesh(case), guess=guess)
 
     def _trace_film_split(self, case: Case, parameter: str, values: Sequence[float],
                           start: Result | None, on_result: OnResult) -> Trace:

@@ -18,7 +18,7 @@ from fd_helpers import central_difference_jacobian
 from rollnip.fem._film_split import (
     FilmSplitProblem,
     Meniscus,
-    _surface_edge,
+    _capillary,
     film_split_mesh,
     reynolds_guess,
     solve_film_split_fem,
@@ -53,7 +53,7 @@ def test_capillary_load_on_a_circle_is_the_laplace_pressure():
         caps = []
         loads = []
         for xe in edges:
-            cap, _ = _surface_edge(np.zeros((3, 2)), np.ones(3), np.zeros((3, 2)), xe, inv_ca)
+            cap = _capillary(np.ones(3), np.zeros((3, 2)), xe, inv_ca)
             caps.append(np.asarray(cap))
             # the pressure's load: int N_a n ds, n the outward normal (5-point Gauss)
             s, w = np.polynomial.legendre.leggauss(5)

@@ -75,7 +75,7 @@ from ..numerics.newton import NewtonOptions, NewtonResult, newton
 from . import _jax  # noqa: F401
 from ._assembly import build_scatter
 from ._element import Q2, gauss_legendre, lagrange_1d
-from ._mesh import nip_stations
+from ._mesh import nip_stations, roll_a_surface, roll_b_surface
 from ._navier_stokes import _VOLUME
 
 __all__ = ["FILM_SPLIT_MESHES", "FilmSplitMesh", "FilmSplitProblem", "FilmSplitResult",
@@ -219,15 +219,8 @@ def film_split_mesh(h0: float, guess: Meniscus, *, extent: float = 0.25,
     if not h0 > 0.0:
         raise InputError("h0", f"rigid rolls need a positive gap h0 > 0, got {h0}")
     c_a, c_b = (0.0, 1.0 + h0), (0.0, -1.0 - h0)
-
-    def y_a(x: np.ndarray) -> np.ndarray:
-        return h0 + x * x / (1.0 + np.sqrt(1.0 - x * x))
-
-    def gap(x: float) -> float:
-        return float(2.0 * y_a(np.array(x)))
-
     x_tip, t_a, t_b = guess.x_tip, guess.t_a, guess.t_b
-    g_t = gap(x_tip)
+    g_t = 2.0 * float(roll_a_surface(np.array([x_tip]), h0)[0, 1])  # the gap at the tip
     if not (t_a > 0.0 and t_b > 0.0 and t_a + t_b < g_t):
         raise InputError("films", f"guessed films {t_a:.3g}, {t_b:.3g} must be positive "
                                   f"and fit the gap {g_t:.3g} at the meniscus")
@@ -241,8 +234,7 @@ def film_split_mesh(h0: float, guess: Meniscus, *, extent: float = 0.25,
     xs = nip_stations(n_x, (extent, x_c), np.sqrt(2.0 * h0))
     s = np.linspace(0.0, 1.0, 2 * n_y + 1)
     ncol, nrow = 2 * n_x + 1, 2 * n_y + 1
-    top = np.column_stack([xs, y_a(xs)])
-    bot = np.column_stack([xs, -y_a(xs)])
+    top, bot = roll_a_surface(xs, h0), roll_b_surface(xs, h0)
     nip_nodes = ((1.0 - s)[None, :, None] * bot[:, None, :]
                  + s[None, :, None] * top[:, None, :]).reshape(-1, 2)
 
@@ -407,12 +399,6 @@ def _kinematic(ue: Any, he: Any, be: Any, de: Any) -> Any:
                       v[:, 0] * t[:, 1] - v[:, 1] * t[:, 0])
 
 
-def _surface_edge(ue: Any, he: Any, be: Any, de: Any, inv_ca: Any) -> tuple[Any, Any]:
-    """One surface edge's capillary and kinematic rows (:func:`_capillary`,
-    :func:`_kinematic`)."""
-    return _capillary(he, be, de, inv_ca), _kinematic(ue, he, be, de)
-
-
 @jax.jit
 def _surface_jac(u_s: Any, h_s: Any, b_s: Any, d_s: Any, inv_ca: Any) -> Any:
     """Every surface edge's rows and their exact derivatives: ``cap, dcap/dh, kin,
@@ -549,17 +535,22 @@ class FilmSplitProblem:
         moving = nodes[m.fraction[nodes] > 0]
         rows = self.velocity_dofs[moving].reshape(-1)
         cols = np.repeat(self.height_dofs[m.spine[moving]], 2)
-        self._moving_prescribed = moving
+        # their values -dg/dx . dx/dh, fixed by the mesh: g = omega e_z x (x - c), dx/dh =
+        # fraction x direction
+        omega = np.where(np.isin(moving, self.nodes_a), self.speed_ratio, -1.0)
+        t = m.fraction[moving][:, None] * m.direction[moving]
+        self._prescribed_shape = -(omega[:, None] * np.column_stack([-t[:, 1], t[:, 0]])
+                                   ).reshape(-1)
         return rows, cols
 
     def wall_velocity(self, x: np.ndarray) -> np.ndarray:
         """Rigid-rotation velocities of the prescribed nodes at positions ``x (nn, 2)``,
         in the order of :attr:`prescribed`."""
-        m = self.mesh
-        ca, cb = (0.0, 1.0 + m.h0), (0.0, -1.0 - m.h0)
-        xa, xb = x[self.nodes_a], x[self.nodes_b]
-        va = self.speed_ratio * np.column_stack([-(xa[:, 1] - ca[1]), xa[:, 0] - ca[0]])
-        vb = -np.column_stack([-(xb[:, 1] - cb[1]), xb[:, 0] - cb[0]])
+        from ._navier_stokes import rigid_rotation
+
+        h0 = self.mesh.h0
+        va = rigid_rotation(x[self.nodes_a], (0.0, 1.0 + h0), self.speed_ratio)
+        vb = rigid_rotation(x[self.nodes_b], (0.0, -1.0 - h0), -1.0)
         return np.concatenate([va.reshape(-1), vb.reshape(-1)])
 
     def admissible(self, y: np.ndarray) -> bool:
@@ -598,17 +589,11 @@ class FilmSplitProblem:
         r += np.bincount(self._surf_rows[keep], weights=cap.reshape(-1, 6)[keep], minlength=n)
         r += np.bincount(self._kin_rows.reshape(-1), weights=self.kinematic_scale * kin.reshape(-1),
                          minlength=n)
-        g = self.wall_velocity(x)
-        r[self.prescribed] = y[self.prescribed] - g
-        # the prescribed rows' shape columns: -dg/dx . dx/dh
-        mv = self._moving_prescribed
-        omega = np.where(np.isin(mv, self.nodes_a), self.speed_ratio, -1.0)
-        t = m.fraction[mv][:, None] * m.direction[mv]  # dx/dh
-        dg = omega[:, None] * np.column_stack([-t[:, 1], t[:, 0]])
+        r[self.prescribed] = y[self.prescribed] - self.wall_velocity(x)
         vals = [k_e.reshape(-1), k_h.reshape(-1), dcap_dh.reshape(-1),
                 self.kinematic_scale * dkin_du.reshape(-1),
                 self.kinematic_scale * dkin_dh.reshape(-1),
-                np.ones(self.prescribed.size), -dg.reshape(-1)]
+                np.ones(self.prescribed.size), self._prescribed_shape]
         jac = self._scatter.assemble([np.concatenate(vals)[:, None, None]])
         return r, jac
 
@@ -656,14 +641,11 @@ class FilmSplitProblem:
 
     def nodal_pressure(self, y: np.ndarray) -> np.ndarray:
         """The P1-disc pressure at every node, averaged over the elements that share it."""
-        from ._element import pressure_basis_physical
+        from ._outputs import averaged_nodal_pressure
 
         m = self.mesh
-        xe = self.nodes(y)[m.elements]
-        p_e = np.einsum("eaj,ej->ea", pressure_basis_physical(xe, xe),
-                        np.asarray(y)[self.pressure_dofs])
-        total = np.bincount(m.elements.ravel(), weights=p_e.ravel(), minlength=m.n_nodes)
-        return total / np.bincount(m.elements.ravel(), minlength=m.n_nodes)
+        return averaged_nodal_pressure(self.nodes(y)[m.elements], m.elements,
+                                       np.asarray(y)[self.pressure_dofs], m.n_nodes)
 
     def wall_pressure_a(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``x`` and the pressure on roll A at its nodes, from the inlet to film A's outflow."""
@@ -795,15 +777,8 @@ def _guess_from(prob: FilmSplitProblem, y: np.ndarray) -> Meniscus:
 
 def _try(setup: _Setup, ca: float, guess: Meniscus, why: list[str] | None = None
          ) -> tuple[FilmSplitProblem, NewtonResult] | None:
-    """A solve on the start's mesh, or None if it fails (``why`` gets the reason when the
-    meniscus does not give a mesh)."""
-    try:
-        prob, res = _solve_on(setup, ca, START_MESH, guess)
-    except InputError as exc:  # the guess does not fit a mesh (a spine misses it, ...)
-        if why is not None:
-            why.append(str(exc).split(": ", 1)[-1])
-        return None
-    return (prob, res) if res.converged else None
+    """A solve on the start's mesh (:func:`_attempt`)."""
+    return _attempt(setup, ca, START_MESH, guess, why)
 
 
 #: the capillary numbers the start is solved at from Reynolds' guess (then continued)
@@ -868,9 +843,9 @@ def solve_film_split_fem(h0: float, ca: float, *, speed_ratio: float = 1.0, re: 
     ``h0`` half the gap at the nip over R (> 0), ``ca`` = mu V_B / sigma, ``speed_ratio``
     S = V_A / V_B (> 0), ``re`` = rho V_B R / mu, ``extent`` the inlet at ``x = -extent``,
     ``mesh`` a name of :data:`FILM_SPLIT_MESHES` or ``(n_x, n_y, n_film, n_r)``.
-    The mesh is built around a guessed :class:`Meniscus` ``guess`` (default
-    :func:`start_guess`, the coarse mesh's solution), then rebuilt around the solution on
-    it, up to ``remesh`` times, until the films and the tip move by less than
+    The mesh is built around a guessed :class:`Meniscus` ``guess`` (default, or if Newton
+    fails from it: :func:`start_guess`, the start mesh's solution), then rebuilt around
+    the solution on it, up to ``remesh`` times, until the films and the tip move by less than
     :data:`REMESH_TOL` (relative; the last change is ``remesh_change``). Raises
     :class:`rollnip.ConvergenceError` if no meniscus is found, :class:`InputError` naming a
     bad parameter.
@@ -895,11 +870,15 @@ def solve_film_split_fem(h0: float, ca: float, *, speed_ratio: float = 1.0, re: 
     t1 = time.perf_counter()
     got = _attempt(setup, float(ca), counts, guess)
     if got is None and given is not None:
-        # the given meniscus too far from this one: continue to it on the start's mesh
-        with contextlib.suppress(ConvergenceError):
-            t1 = time.perf_counter()
-            got = _attempt(setup, float(ca), counts,
-                           start_guess(setup, float(ca), origin=given))
+        # the given meniscus too far from this one: continue to it on the start's mesh,
+        # else start afresh from the lubrication guess
+        for origin in (given, None):
+            with contextlib.suppress(ConvergenceError):
+                t1 = time.perf_counter()
+                got = _attempt(setup, float(ca), counts,
+                               start_guess(setup, float(ca), origin=origin))
+            if got is not None:
+                break
     if got is None:
         raise ConvergenceError(f"the film-split FEM found no meniscus at H0/R = {h0:g}, Ca = "
                                f"{ca:g}, S = {speed_ratio:g} on the {mesh} mesh, from the "
@@ -925,13 +904,15 @@ def solve_film_split_fem(h0: float, ca: float, *, speed_ratio: float = 1.0, re: 
     return dataclasses.replace(out, remesh_change=change)
 
 
-def _attempt(setup: _Setup, ca: float, counts: tuple[int, int, int, int], guess: Meniscus
-             ) -> tuple[FilmSplitProblem, NewtonResult] | None:
+def _attempt(setup: _Setup, ca: float, counts: tuple[int, int, int, int], guess: Meniscus,
+             why: list[str] | None = None) -> tuple[FilmSplitProblem, NewtonResult] | None:
     """A solve on the mesh around ``guess``, or None if Newton fails or the guess does
-    not give a mesh (a spine that misses its surface)."""
+    not give a mesh (a spine that misses its surface, ...: ``why`` gets the reason)."""
     try:
         prob, res = _solve_on(setup, ca, counts, guess)
-    except InputError:
+    except InputError as exc:
+        if why is not None:
+            why.append(str(exc).split(": ", 1)[-1])
         return None
     return (prob, res) if res.converged else None
 

@@ -137,9 +137,15 @@ def roll_b_traction(problem: NavierStokesProblem, u: np.ndarray,
 def nodal_pressure(problem: NavierStokesProblem, u: np.ndarray,
                    bottom: np.ndarray | None = None) -> np.ndarray:
     """P1-disc pressure evaluated at the nodes and averaged over elements (for plots/VTU)."""
-    xe = problem.element_nodes(bottom)
-    pe = np.einsum("eak,ek->ea", np.asarray(pressure_basis_physical(xe, xe)),
-                   problem.pressure_coefficients(u))
-    p = np.bincount(problem.mesh.elements.ravel(), pe.ravel(), minlength=problem.mesh.n_nodes)
-    c = np.bincount(problem.mesh.elements.ravel(), minlength=problem.mesh.n_nodes)
-    return p / c
+    return averaged_nodal_pressure(problem.element_nodes(bottom), problem.mesh.elements,
+                                   problem.pressure_coefficients(u), problem.mesh.n_nodes)
+
+
+def averaged_nodal_pressure(x_elements: np.ndarray, elements: np.ndarray,
+                            coefficients: np.ndarray, n_nodes: int) -> np.ndarray:
+    """The P1-disc pressure ``coefficients (ne, 3)`` at every node of ``elements (ne, 9)``
+    (nodes ``x_elements (ne, 9, 2)``), averaged over the elements that share the node."""
+    pe = np.einsum("eak,ek->ea", np.asarray(pressure_basis_physical(x_elements, x_elements)),
+                   coefficients)
+    p = np.bincount(elements.ravel(), pe.ravel(), minlength=n_nodes)
+    return p / np.bincount(elements.ravel(), minlength=n_nodes)
