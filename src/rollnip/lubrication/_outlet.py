@@ -204,13 +204,9 @@ class FilmSplitRows:
         if c["P"] and self.problem.cover != "rigid":
             # p(+X) = p_m = -P/h_m, h_m through the deflection at the cut cell's nodes
             coef = self.last_scale * c["P"] / c["h_m"] ** 2
-            d_hm = (1.0 - sigma) * dd_dy[k] + sigma * dd_dy[k + 1]
-            last = sp.csr_matrix(coef * d_hm)
+            last = sp.coo_matrix(coef * ((1.0 - sigma) * dd_dy[k] + sigma * dd_dy[k + 1]))
             body = sp.csr_matrix(body) + sp.csr_matrix(
-                (last.data, last.indices, np.concatenate([np.zeros(n, dtype=np.int64),
-                                                          np.full(body.shape[0] - n + 1,
-                                                                  last.nnz)])),
-                shape=body.shape)
+                (last.data, (np.full(last.nnz, n - 1), last.col)), shape=body.shape)
         col = np.zeros(body.shape[0])
         col[k] = -dI_dxm
         col[n - 1] += self.last_scale * c["P"] / c["h_m"] ** 2 * c["slope_m"]  # p_m's
