@@ -50,11 +50,10 @@ def group_options(func: Callable[..., Any]) -> Callable[..., Any]:
                      "(lubrication models), 0.45 (--model fem)."),
         click.option("--radius-ratio", "radius_ratio", help="R_A/R_B. Default 1."),
         click.option("--ca", help="Capillary number mu V_B/sigma of the film-splitting "
-                                  "meniscus with --outlet film-split: for rigid rolls the 2D "
-                                  "free surface (--model fem: needed, >= 0.01) or the "
-                                  "lubrication meniscus (rigid, spring, sls; best at Ca <= "
-                                  "0.3). Default inf: "
-                                  "no surface tension."),
+                                  "meniscus with --outlet film-split: the 2D free surface "
+                                  "(--model fem: needed, >= 0.01) or the lubrication "
+                                  "meniscus (rigid, spring, sls; best at Ca <= 0.3). "
+                                  "Default inf: no surface tension."),
     ]
     for opt in reversed(opts):
         func = opt(func)
@@ -75,7 +74,8 @@ def model_options(func: Callable[..., Any]) -> Callable[..., Any]:
                      help="submerged (default: p = 0 at x = +X) or film-split: the liquid "
                           "leaves at a meniscus as a film on each roll (lubrication: Reynolds' "
                           "separation, Ca -> inf, or with --ca Ruschak's meniscus; --model "
-                          "fem --cover rigid: the free surface at --ca)."),
+                          "fem: the free surface at --ca, rigid rolls or a cover at H0 > "
+                          "0)."),
     ]
     for opt in reversed(opts):
         func = opt(func)

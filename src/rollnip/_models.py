@@ -419,9 +419,9 @@ class FemModel(_Described):
     continuable: tuple[str, ...] = ("h0", "es", "ratio", "de", "ca")
     _uses = {
         "rigid": ("h0", "re", "speed_ratio", "radius_ratio", "extent", "ca"),
-        "elastic": ("h0", "es", "ratio", "thickness", "re", "speed_ratio", "extent"),
+        "elastic": ("h0", "es", "ratio", "thickness", "re", "speed_ratio", "extent", "ca"),
         "viscoelastic": ("h0", "es", "ratio", "de", "thickness", "re", "speed_ratio",
-                         "extent"),
+                         "extent", "ca"),
     }
     _modes_covers = ("viscoelastic",)
 
@@ -456,11 +456,12 @@ class FemModel(_Described):
                                    "and fail (or move by 3-5% between meshes) from 5e3, the "
                                    "coupled base case fails at 3e3")
         if self._outlet(case) == "film-split":
-            if case.cover != "rigid":
-                raise InputError("numerics.outlet", "the 2D film-split outlet takes rigid rolls "
-                                                    "(--cover rigid); deformable covers split "
-                                                    "their films in the lubrication model "
-                                                    "(--model lubrication --cover spring|sls)")
+            if case.cover != "rigid" and not p.h0 > 0.0:
+                raise InputError("h0", f"the 2D film split on a deformable cover starts from "
+                                       f"the rigid rolls' meniscus at the same gap: H0/R = "
+                                       f"{p.h0:g} must be > 0 (interfering covers split their "
+                                       "films in the lubrication model: --model lubrication "
+                                       "--cover spring|sls)")
             if not math.isfinite(p.ca):
                 raise InputError("ca", "the 2D film split needs the capillary number mu V_B/"
                                        "sigma (--ca, or surface_tension in SI); its Ca -> inf "
@@ -523,6 +524,23 @@ class FemModel(_Described):
         return 0.0 if case.law is not None else case.ratio
 
     def _result(self, case: Case, nip: Any, wall: float) -> Result:
+        if hasattr(nip, "film_a") and hasattr(nip, "es"):  # the film split on a cover
+            from .numerics.profiles import film_minimum
+
+            x_hk, h_mn = film_minimum(nip.x_wall, nip.gap)
+            extras = {"outlet": "film-split", "p_min": nip.p_min, "x_p_min": nip.x_p_min,
+                      "film_a": nip.film_a, "film_b": nip.film_b,
+                      "x_meniscus": nip.x_meniscus, "n_unknowns": nip.problem.n,
+                      "remesh_change": nip.remesh_change,
+                      "max_deflection": nip.max_deflection}
+            return Result(case=_groups_of(case, h0=nip.h0, es=nip.es, ca=nip.ca),
+                          q_star=nip.q_star, load=nip.load, p_max=nip.p_max,
+                          x_p_max=nip.x_p_max, h_min=h_mn, x_h_min=x_hk,
+                          converged=nip.converged, newton_iterations=nip.newton_iterations,
+                          residual_norm=nip.newton.residual_norm, x=nip.x_wall, p=nip.p_wall,
+                          h=nip.gap,
+                          deflection=np.interp(nip.x_wall, nip.x_cover, nip.deflection),
+                          extras=extras, state=nip.state, native=nip, wall_time=wall)
         if hasattr(nip, "film_a"):  # rigid rolls with the film-splitting meniscus
             from .lubrication import rigid_gap
             from .numerics.profiles import film_minimum
@@ -575,12 +593,13 @@ class FemModel(_Described):
     def solve(self, case: Case, load: float | None, start: Result | None) -> Result:
         t0 = time.perf_counter()
         p = case.params
+        if self._outlet(case) == "film-split":
+            if load is not None:
+                raise InputError("load", "the 2D film split is solved at a given gap; give h0")
+            return self._result(case, self._film_split(case, start), time.perf_counter() - t0)
         if case.cover == "rigid":
             if load is not None:
                 raise InputError("load", "rigid rolls: the gap sets the load; give h0")
-            if self._outlet(case) == "film-split":
-                return self._result(case, self._film_split(case, start),
-                                    time.perf_counter() - t0)
             from .fem import solve_rigid_fem
 
             rigid = solve_rigid_fem(p.h0, p.extent, re=p.re, speed_ratio=p.speed_ratio,
@@ -598,10 +617,20 @@ class FemModel(_Described):
         return self._result(case, nip, time.perf_counter() - t0)
 
     def _film_split(self, case: Case, start: Result | None) -> Any:
-        """The rigid rolls' film split at ``case``, from ``start``'s meniscus if given."""
+        """The film split at ``case``: rigid rolls from ``start``'s meniscus if given; a
+        deformable cover from the rigid rolls' meniscus at the same gap and Ca."""
         from .fem import solve_film_split_fem
 
         p = case.params
+        if case.cover != "rigid":
+            from . import ehl
+
+            law = ehl.make_law("elastic" if case.cover == "elastic" else "viscoelastic",
+                               self._ratio(case), self._de(case), case.modes, case.law)
+            return ehl.solve_film_split_nip(
+                p.h0, p.ca, p.es, thickness=p.thickness, material=law,
+                speed_ratio=p.speed_ratio, re=p.re, extent=p.extent, mesh=self._mesh(case),
+                cover_ends=str(case.numerics.get("cover_ends", self.default_cover_ends)))
         guess = getattr(start.native, "meniscus", None) if start is not None else None
         # from a nearby meniscus (or afresh, if Newton fails from it); the mesh is rebuilt
         # to the fixed point, so the result does not depend on the way there
@@ -612,8 +641,10 @@ class FemModel(_Described):
                           start: Result | None, on_result: OnResult) -> Trace:
         """The film split through ``values`` of H0 or Ca, each point's mesh built around
         the previous point's meniscus."""
-        if parameter not in ("h0", "ca"):
-            raise InputError("parameter", "the 2D film split is traced in h0 or ca")
+        allowed = ("h0", "ca") if case.cover == "rigid" else ("h0", "ca", "es")
+        if parameter not in allowed:
+            raise InputError("parameter", f"the 2D film split is traced in "
+                                          f"{' or '.join(allowed)}")
         found, collect = _collector(lambda nip, wall: self._result(case, nip, wall), on_result)
         previous = start
         try:
@@ -630,7 +661,7 @@ class FemModel(_Described):
               start: Result | None, on_result: OnResult) -> Trace:
         from . import ehl
 
-        if case.cover == "rigid" and self._outlet(case) == "film-split":
+        if self._outlet(case) == "film-split":
             return self._trace_film_split(case, parameter, values, start, on_result)
         if parameter == "ca":
             raise InputError("parameter", "the capillary number is traced with the film-split "
@@ -669,7 +700,7 @@ class FemModel(_Described):
     def independent_points(self, case: Case) -> bool:
         """The film split's traces solve point by point (each from the previous
         meniscus, or afresh), so a failed point does not end its branch."""
-        return case.cover == "rigid" and self._outlet(case) == "film-split"
+        return self._outlet(case) == "film-split"
 
 #: every model, by name (the one place a model is added)
 MODELS: dict[str, Model] = {"lubrication": LubricationModel(), "fem": FemModel()}

@@ -11,6 +11,8 @@
   :class:`rollnip.cover.CoverLaw` through ``law=``), the frozen
   :class:`NipResult` / :class:`NipTrace`.
 * :mod:`._load`: :func:`solve_for_load` (prescribed load, H0 an extra unknown).
+* :mod:`._film_split`: :func:`solve_film_split_nip`, the film-splitting meniscus on a
+  deformable cover (:class:`DeformableFilmSplitProblem`, :class:`DeformableFilmSplitResult`).
 
 Importing this package imports JAX (through :mod:`rollnip.fem` and
 :mod:`rollnip.cover`); the package root never imports it eagerly.
@@ -29,6 +31,11 @@ from ._coupled import (
     NipMesh,
     nip_mesh_spec,
 )
+from ._film_split import (
+    DeformableFilmSplitProblem,
+    DeformableFilmSplitResult,
+    solve_film_split_nip,
+)
 from ._load import LoadedNip, load_and_gradient, solve_for_load
 from ._solve import (
     DEFAULT_NEWTON,
@@ -46,7 +53,9 @@ from ._solve import (
 )
 
 __all__ = ["DEFAULT_COVER_ENDS", "DEFAULT_EXTENT", "DEFAULT_NEWTON", "MESH_PRESETS",
-           "THICK_PRESETS", "CoupledNipProblem", "LoadedNip", "NipGroups",
+           "THICK_PRESETS", "CoupledNipProblem", "DeformableFilmSplitProblem",
+           "DeformableFilmSplitResult", "LoadedNip", "NipGroups",
            "NipMesh", "NipResult", "NipTrace", "groups_of", "load_and_gradient", "make_law",
            "make_material", "newton_at", "nip_mesh_spec", "resume_nip", "solve_for_load",
-           "solve_nip", "trace_nip", "trace_parameter", "PARAMETER_GROUPS"]
+           "solve_film_split_nip", "solve_nip", "trace_nip", "trace_parameter",
+           "PARAMETER_GROUPS"]

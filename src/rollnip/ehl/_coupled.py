@@ -77,7 +77,7 @@ from ..fem import FlowOptions, GapMesh, gauss_legendre, lagrange_1d, nip_station
 from ..fem._assembly import ScatterMap, build_scatter
 from ..fem._dofs import DofMap
 from ..numerics.linear import LinearSolver
-from ._interface import EdgeFluxConstraint
+from ._interface import EdgeFluxConstraint, interface_matrices
 from ._liquid import SlidingGapProblem
 
 __all__ = ["CoupledNipProblem", "NipGroups", "NipMesh", "MESH_PRESETS", "nip_mesh_spec",
@@ -394,20 +394,7 @@ class CoupledNipProblem:
 
     def _interface_matrices(self) -> tuple[sp.csr_matrix, sp.csr_matrix]:
         """``M_ab = int N_a N_b dS`` (reference arc length), ``D_ab = int N_a dN_b/dxi dxi``."""
-        g, w = gauss_legendre(3)
-        N, dN = lagrange_1d(g)  # (3 gauss, 3 nodes)
-        s = self.cover.mesh.stations
-        n_edges = (s.size - 1) // 2
-        idx = 2 * np.arange(n_edges)[:, None] + np.arange(3)  # (n_edges, 3) columns
-        dsdxi = s[idx] @ dN.T  # (n_edges, 3 gauss)
-        mass_e = np.einsum("g,eg,ga,gb->eab", w, dsdxi, N, N)
-        tangent_e = np.broadcast_to(np.einsum("g,ga,gb->ab", w, N, dN), mass_e.shape)
-        rows = np.broadcast_to(idx[:, :, None], mass_e.shape).reshape(-1)
-        cols = np.broadcast_to(idx[:, None, :], mass_e.shape).reshape(-1)
-        shape = (s.size, s.size)
-        mass = sp.csr_matrix((mass_e.reshape(-1), (rows, cols)), shape=shape)
-        tangent = sp.csr_matrix((np.asarray(tangent_e).reshape(-1), (rows, cols)), shape=shape)
-        return mass, tangent
+        return interface_matrices(self.cover.mesh.stations)
 
     # ------------------------------------------------------------------ state
     def initial_state(self) -> np.ndarray:

@@ -39,10 +39,11 @@ derivatives match finite differences:
 from __future__ import annotations
 
 import numpy as np
+import scipy.sparse as sp
 
 from ..fem import gauss_legendre, lagrange_1d
 
-__all__ = ["EdgeFluxConstraint"]
+__all__ = ["EdgeFluxConstraint", "interface_matrices"]
 
 _R = np.array([[0.0, 1.0], [-1.0, 0.0]])  # R x = (x_y, -x_x)
 
@@ -116,3 +117,23 @@ class EdgeFluxConstraint:
         flux_x = -np.einsum("ab,eai,ki->ebk", self.T, np.asarray(v)[self.edges], _R)
         return {"v_x": v_x.reshape(-1), "v_mu": c.reshape(-1), "flux_v": c.reshape(-1),
                 "flux_x": flux_x.reshape(-1)}
+
+
+def interface_matrices(stations: np.ndarray) -> tuple[sp.csr_matrix, sp.csr_matrix]:
+    """The weak no-slip's matrices on a Q2 surface whose nodes sit at the reference arc
+    lengths ``stations``: ``M_ab = int N_a N_b dS``, ``D_ab = int N_a dN_b/dxi dxi``
+    (scalar, ``(n, n)``; ``M v = D x`` is the projection of the material velocity)."""
+    g, w = gauss_legendre(3)
+    N, dN = lagrange_1d(g)  # (3 gauss, 3 nodes)
+    s = np.asarray(stations, dtype=float)
+    n_edges = (s.size - 1) // 2
+    idx = 2 * np.arange(n_edges)[:, None] + np.arange(3)  # (n_edges, 3) columns
+    dsdxi = s[idx] @ dN.T  # (n_edges, 3 gauss)
+    mass_e = np.einsum("g,eg,ga,gb->eab", w, dsdxi, N, N)
+    tangent_e = np.broadcast_to(np.einsum("g,ga,gb->ab", w, N, dN), mass_e.shape)
+    rows = np.broadcast_to(idx[:, :, None], mass_e.shape).reshape(-1)
+    cols = np.broadcast_to(idx[:, None, :], mass_e.shape).reshape(-1)
+    shape = (s.size, s.size)
+    mass = sp.csr_matrix((mass_e.reshape(-1), (rows, cols)), shape=shape)
+    tangent = sp.csr_matrix((np.asarray(tangent_e).reshape(-1), (rows, cols)), shape=shape)
+    return mass, tangent

@@ -228,7 +228,6 @@ class NipResult:
         Es times the liquid traction).
         """
         from ..fem import VTK_QUAD9
-        from ._fields import cell_data, cover_fields
 
         if self.problem is None or self.state is None:
             raise InputError("vtu", "this result carries no solution fields")
@@ -246,16 +245,29 @@ class NipResult:
                                 "pressure": liquid.nodal_pressure(u_liquid, b)},
                     cell_data={"pressure_centre": [liquid.pressure_coefficients(u_liquid)[:, 0]]},
                     ).write(f_l)
-        sector = problem.cover.mesh
-        u = problem.cover.displacement(x_cover)
-        pts = sector.nodes + u + np.array([0.0, -1.0 - 2.0 * self.h0])
-        cells = cell_data(cover_fields(problem.cover, x_cover, self.law or self.material))
-        meshio.Mesh(np.column_stack([pts, np.zeros(sector.n_nodes)]),
-                    [("quad9", sector.elements[:, VTK_QUAD9])],
-                    point_data={"displacement": np.column_stack([u, np.zeros(sector.n_nodes)])},
-                    cell_data={k: [v] for k, v in cells.items()},
-                    ).write(f_c)
+        write_cover_vtu(f_c, problem.cover, x_cover, (0.0, -1.0 - 2.0 * self.h0),
+                        self.law or self.material)
         return f_l, f_c
+
+
+def write_cover_vtu(path: str, cover: Any, x_cover: np.ndarray, offset: tuple[float, float],
+                    law: Any) -> None:
+    """A rolling cover's state as a VTU (the fields of :meth:`NipResult.write_vtu`), its
+    reference sector shifted by ``offset`` into the liquid's frame."""
+    import meshio
+
+    from ..fem import VTK_QUAD9
+    from ._fields import cell_data, cover_fields
+
+    sector = cover.mesh
+    u = cover.displacement(x_cover)
+    pts = sector.nodes + u + np.asarray(offset)
+    cells = cell_data(cover_fields(cover, x_cover, law))
+    meshio.Mesh(np.column_stack([pts, np.zeros(sector.n_nodes)]),
+                [("quad9", sector.elements[:, VTK_QUAD9])],
+                point_data={"displacement": np.column_stack([u, np.zeros(sector.n_nodes)])},
+                cell_data={k: [v] for k, v in cells.items()},
+                ).write(path)
 
 
 @dataclass(frozen=True)

@@ -201,7 +201,8 @@ def _graded(n: int, length: float, first: float) -> np.ndarray:
 def film_split_mesh(h0: float, guess: Meniscus, *, extent: float = 0.25,
                     mesh: tuple[int, int, int, int] = (40, 4, 20, 4),
                     film_length: float | None = None, cut: float = 1.5,
-                    focus: float = 6.0) -> tuple[FilmSplitMesh, np.ndarray]:
+                    focus: float = 6.0, spine_bases: np.ndarray | None = None
+                    ) -> tuple[FilmSplitMesh, np.ndarray]:
     """The mesh for the meniscus ``guess`` (:class:`Meniscus`) and the spine lengths of
     its surface.
 
@@ -211,6 +212,8 @@ def film_split_mesh(h0: float, guess: Meniscus, *, extent: float = 0.25,
     downstream of it (at most :data:`FOCUS_MAX`); the films run ``film_length`` along their
     rolls (default 15 g_t, at most :data:`FILM_LENGTH_MAX` unless the focus needs more:
     the outflow lines are radial).
+    ``spine_bases`` are the spines' bases to measure ``h`` from (a deformed roll B's,
+    in the order of this mesh's spines; default the rigid rolls').
     Returns ``(mesh, h)``.
     """
     n_x, n_y, n_f, n_r = (int(v) for v in mesh)
@@ -308,12 +311,18 @@ def film_split_mesh(h0: float, guess: Meniscus, *, extent: float = 0.25,
     circ[:, 1] = y_mid + (circ[:, 1] - y_mid) * (upper[0, 1] - lower[0, 1]) / (2 * r_tip)
     if guess.surface is None:
         poly = np.concatenate([upper[::-1], circ, lower])
-    else:  # a solution's surface, continued downstream along the films
+    else:  # a solution's surface, continued downstream along the films (arcs about the
+        # rolls' centres through its ends: a deformed roll B's film need not end at 1 + t)
         surf = np.asarray(guess.surface, dtype=float)
         end_a = np.arctan2(surf[0, 0] - c_a[0], c_a[1] - surf[0, 1])
         end_b = np.arctan2(surf[-1, 0] - c_b[0], surf[-1, 1] - c_b[1])
+        upper = _roll_point(phi, c_a, -1.0, float(np.hypot(*(surf[0] - c_a))))
+        lower = _roll_point(phi, c_b, 1.0, float(np.hypot(*(surf[-1] - c_b))))
         poly = np.concatenate([upper[phi > end_a][::-1], surf, lower[phi > end_b]])
-    h = _ray_polyline(base, direction, poly)
+    ends = base if spine_bases is None else np.asarray(spine_bases, dtype=float)
+    if ends.shape != base.shape:
+        raise InputError("spine_bases", f"need {base.shape} bases, got {ends.shape}")
+    h = _ray_polyline(ends, direction, poly)
     # nodes of the meniscus block: fractions along the spines (fraction 0 = the base)
     f = np.linspace(0.0, 1.0, 2 * n_r + 1)
     nn_nip = nip_nodes.shape[0]
@@ -412,6 +421,16 @@ def _surface_jac(u_s: Any, h_s: Any, b_s: Any, d_s: Any, inv_ca: Any) -> Any:
     return jax.vmap(one)(u_s, h_s, b_s, d_s)
 
 
+@jax.jit
+def _surface_base_jac(u_s: Any, h_s: Any, b_s: Any, d_s: Any, inv_ca: Any) -> Any:
+    """The surface rows' derivatives along their spines' bases ``(3, 2)``: ``dcap/db``
+    ``(ns, 3, 2, 3, 2)``, ``dkin/db`` ``(ns, 3, 3, 2)`` (a deforming roll B moves them)."""
+    def one(ue: Any, he: Any, be: Any, de: Any) -> Any:
+        return (jax.jacfwd(_capillary, argnums=1)(he, be, de, inv_ca),
+                jax.jacfwd(_kinematic, argnums=2)(ue, he, be, de))
+    return jax.vmap(one)(u_s, h_s, b_s, d_s)
+
+
 # ----------------------------------------------------------------------------- problem
 class FilmSplitProblem:
     """Residual and exact Jacobian of the film-splitting nip (module docstring).
@@ -421,7 +440,7 @@ class FilmSplitProblem:
     """
 
     def __init__(self, mesh: FilmSplitMesh, speed_ratio: float, ca: float,
-                 re: float = 0.0) -> None:
+                 re: float = 0.0, *, impose_roll_b: bool = True) -> None:
         if not (np.isfinite(ca) and ca > 0.0):
             raise InputError("ca", f"the capillary number must be > 0 and finite, got {ca}")
         if not (np.isfinite(speed_ratio) and speed_ratio > 0.0):
@@ -441,7 +460,13 @@ class FilmSplitProblem:
                                     self.pressure_dofs], axis=1)
         # prescribed velocities: roll A (walls, film A's outflow line), roll B
         self.nodes_a = np.unique(np.concatenate([mesh.wall_a, mesh.outflow_a]))
-        self.nodes_b = np.unique(np.concatenate([mesh.wall_b, mesh.outflow_b]))
+        #: roll B's wall velocities prescribed (rigid roll B); False leaves them to a
+        #: coupled cover (:mod:`rollnip.ehl._film_split`), film B's outflow line stays
+        #: prescribed
+        self.impose_roll_b = bool(impose_roll_b)
+        self.nodes_b = (np.unique(np.concatenate([mesh.wall_b, mesh.outflow_b]))
+                        if impose_roll_b else np.asarray(mesh.outflow_b))
+        self._bottom_map(mesh)
         self.prescribed = np.concatenate([self.velocity_dofs[self.nodes_a].reshape(-1),
                                           self.velocity_dofs[self.nodes_b].reshape(-1)])
         is_p = np.zeros(self.n_dofs, dtype=bool)
@@ -521,11 +546,71 @@ class FilmSplitProblem:
         return self._solver
 
     # geometry -------------------------------------------------------------------
+    def _bottom_map(self, mesh: FilmSplitMesh) -> None:
+        """How every node follows roll B's wall nodes ``bottom (n_b, 2)`` (``mesh.wall_b``
+        order) when roll B deforms: a node on the sliding spine of wall node ``k`` sits at
+        ``(1 - s) b_k + s a(b_kx) + f h d`` (``a(x)`` roll A above x: the nip block's
+        vertical spines and the cut's; ``s = 0`` on film B's spines), the others at their
+        fixed base ``+ f h d``. ``_node_b`` (-1: fixed) and ``_node_s`` per node, the same
+        per spine base."""
+        n_y = mesh.path_elements[1]
+        nrow, ncol = 2 * n_y + 1, 2 * (mesh.n_nip // n_y) + 1
+        s_rows = np.linspace(0.0, 1.0, nrow)
+        nn, nsp, n_a = mesh.n_nodes, mesh.n_spines, 2 * mesh.path_elements[0]
+        spine_b = np.full(nsp, -1, dtype=np.int64)
+        spine_s = np.zeros(nsp)
+        spine_b[n_a:n_a + nrow] = ncol - 1  # the cut, top to bottom, on its bottom node
+        spine_s[n_a:n_a + nrow] = s_rows[::-1]
+        spine_b[n_a + nrow:] = ncol + np.arange(nsp - n_a - nrow)  # film B's spines
+        node_b = np.full(nn, -1, dtype=np.int64)
+        node_s = np.zeros(nn)
+        nip = np.arange(ncol * nrow)
+        node_b[nip], node_s[nip] = nip // nrow, s_rows[nip % nrow]
+        node_b[mesh.wall_b] = np.arange(mesh.wall_b.size)
+        inner = mesh.fraction > 0.0
+        node_b[inner], node_s[inner] = spine_b[mesh.spine[inner]], spine_s[mesh.spine[inner]]
+        self._node_b, self._node_s = node_b, node_s
+        self._spine_b, self._spine_s = spine_b, spine_s
+        #: roll B's undeformed wall nodes (``mesh.wall_b`` order: the cover's stations)
+        self.bottom0 = mesh.base[mesh.wall_b].copy()
+        # element slots (local column / spine a = 0, 1, 2) and the wall node each follows
+        self._slot_b = node_b[mesh.elements[:, :3]]  # local nodes 0, 1, 2 lie on slots 0-2
+
+    def _moved(self, bottom: np.ndarray, which: np.ndarray, frac: np.ndarray,
+               fixed: np.ndarray) -> np.ndarray:
+        b = np.asarray(bottom, dtype=float)[np.maximum(which, 0)]
+        s = frac[:, None]
+        moved = (1.0 - s) * b + s * roll_a_surface(b[:, 0], self.mesh.h0)
+        return np.where((which >= 0)[:, None], moved, fixed)
+
+    def _chain(self, bottom: np.ndarray, which: np.ndarray, frac: np.ndarray) -> np.ndarray:
+        """``d position / d b (n, 2, 2)`` of points on sliding spines (zero if fixed)."""
+        bx = np.asarray(bottom, dtype=float)[np.maximum(which, 0), 0]
+        out = np.zeros((which.size, 2, 2))
+        out[:, 0, 0] = 1.0
+        out[:, 1, 0] = frac * bx / np.sqrt(1.0 - bx * bx)  # roll A's slope
+        out[:, 1, 1] = 1.0 - frac
+        out[which < 0] = 0.0
+        return out
+
+    def spine_bases(self, bottom: np.ndarray | None = None) -> np.ndarray:
+        m = self.mesh
+        if bottom is None:
+            return m.spine_base
+        return self._moved(bottom, self._spine_b, self._spine_s, m.spine_base)
+
     def heights(self, y: np.ndarray) -> np.ndarray:
         return np.asarray(y)[self.height_dofs]
 
-    def nodes(self, y: np.ndarray) -> np.ndarray:
-        return self.mesh.nodes(self.heights(y))
+    def nodes(self, y: np.ndarray, bottom: np.ndarray | None = None) -> np.ndarray:
+        """Node positions; ``bottom`` roll B's wall nodes when roll B deforms (None: the
+        mesh's rigid roll B)."""
+        h = self.heights(y)
+        if bottom is None:
+            return self.mesh.nodes(h)
+        m = self.mesh
+        base = self._moved(bottom, self._node_b, self._node_s, m.base)
+        return base + (m.fraction * h[m.spine])[:, None] * m.direction
 
     def _prescribed_shape_pattern(self) -> tuple[np.ndarray, np.ndarray]:
         """Rows ``v - g(x(h))`` of prescribed nodes that move with a spine (the outflow
@@ -553,26 +638,43 @@ class FilmSplitProblem:
         vb = rigid_rotation(x[self.nodes_b], (0.0, -1.0 - h0), -1.0)
         return np.concatenate([va.reshape(-1), vb.reshape(-1)])
 
-    def admissible(self, y: np.ndarray) -> bool:
+    def admissible(self, y: np.ndarray, bottom: np.ndarray | None = None) -> bool:
         from ._mesh import mesh_is_valid
 
         h = self.heights(y)
         if not (np.all(np.isfinite(h)) and np.all(h > 0.0)):
             return False
-        return mesh_is_valid(self.mesh.nodes(h), self.mesh.elements)
+        return mesh_is_valid(self.nodes(y, bottom), self.mesh.elements)
 
     # equations ------------------------------------------------------------------
-    def _surface_data(self, y: np.ndarray) -> tuple[Any, ...]:
+    def _surface_data(self, y: np.ndarray, bottom: np.ndarray | None = None
+                      ) -> tuple[Any, ...]:
         m = self.mesh
         u_s = np.asarray(y)[self.velocity_dofs[self._surf_nodes]]  # (ns, 3, 2)
         h_s = self.heights(y)[self._surf_spines]
-        return (u_s, h_s, m.spine_base[self._surf_spines], m.spine_direction[self._surf_spines],
-                1.0 / self.ca)
+        return (u_s, h_s, self.spine_bases(bottom)[self._surf_spines],
+                m.spine_direction[self._surf_spines], 1.0 / self.ca)
 
-    def residual_and_jacobian(self, y: np.ndarray) -> tuple[np.ndarray, sp.csr_matrix]:
+    def residual_and_jacobian(self, y: np.ndarray, bottom: np.ndarray | None = None
+                              ) -> tuple[np.ndarray, sp.csr_matrix]:
+        """Residual and exact Jacobian (the liquid's unknowns); ``bottom`` roll B's wall
+        nodes when roll B deforms (:meth:`nodes`)."""
+        r, jac, _ = self._assembled(y, bottom, with_bottom=False)
+        return r, jac
+
+    def residual_and_jacobians(self, y: np.ndarray, bottom: np.ndarray
+                               ) -> tuple[np.ndarray, sp.csr_matrix, sp.csr_matrix]:
+        """Residual, Jacobian and the shape Jacobian ``d F / d bottom (n_dofs, 2 n_b)``
+        with roll B's wall nodes ``bottom`` (``mesh.wall_b`` order, node-major)."""
+        r, jac, jac_b = self._assembled(y, bottom, with_bottom=True)
+        assert jac_b is not None
+        return r, jac, jac_b
+
+    def _assembled(self, y: np.ndarray, bottom: np.ndarray | None, with_bottom: bool
+                   ) -> tuple[np.ndarray, sp.csr_matrix, sp.csr_matrix | None]:
         y = np.asarray(y, dtype=float)
         m = self.mesh
-        x = self.nodes(y)
+        x = self.nodes(y, bottom)
         xe = x[m.elements]
         data = {"x": xe, "force": np.zeros((xe.shape[0], Q2.n_points, 2))}
         r_e, k_e = _VOLUME.residual_and_jacobian(y, self.dofs, data, self._params)
@@ -581,7 +683,7 @@ class FilmSplitProblem:
         data_m = {k: v[em] for k, v in data.items()}
         k_h = _VOLUME.data_directional("x", self._tangents, y, self.dofs[em], data_m,
                                        self._params)
-        cap, kin, dcap_dh, dkin_du, dkin_dh = self._surface(y)
+        cap, kin, dcap_dh, dkin_du, dkin_dh = self._surface(y, bottom)
         n = self.n_dofs
         r = np.bincount(self._rows[self._rows >= 0].reshape(-1),
                         weights=r_e[self._rows >= 0].reshape(-1), minlength=n)
@@ -595,10 +697,71 @@ class FilmSplitProblem:
                 self.kinematic_scale * dkin_dh.reshape(-1),
                 np.ones(self.prescribed.size), self._prescribed_shape]
         jac = self._scatter.assemble([np.concatenate(vals)[:, None, None]])
-        return r, jac
+        if not with_bottom:
+            return r, jac, None
+        assert bottom is not None
+        return r, jac, self._bottom_jacobian(y, np.asarray(bottom, dtype=float), data)
 
-    def _surface(self, y: np.ndarray) -> tuple[np.ndarray, ...]:
-        cap, dcap_dh, kin, dkin_du, dkin_dh = _surface_jac(*self._surface_data(y))
+    def _bottom_jacobian(self, y: np.ndarray, bottom: np.ndarray,
+                         data: dict[str, np.ndarray]) -> sp.csr_matrix:
+        """``d F / d bottom``: the elements' shape terms along their 3 slots' wall nodes x 2
+        components (6 JVPs), the free surface's through its spines' bases, and the
+        prescribed rows' ``-dg/dx dx/db``."""
+        m = self.mesh
+        n_b = bottom.shape[0]
+        chain = self._chain(bottom, self._node_b, self._node_s)  # (nn, 2, 2)
+        loc_a = np.tile(np.arange(3), 3)
+        ne = m.n_elements
+        tang = np.zeros((ne, 6, 9, 2))
+        for a in range(3):
+            sel = loc_a == a
+            for c in range(2):
+                tang[:, 2 * a + c, sel, :] = chain[m.elements[:, sel], :, c]
+        k_b = _VOLUME.data_directional("x", tang, y, self.dofs, data, self._params)
+        cols_e = 2 * self._slot_b[:, :, None] + np.arange(2)  # (ne, 3, 2)
+        cols_e = np.where(self._slot_b[:, :, None] >= 0, cols_e, -1).reshape(ne, 6)
+        rr = [np.broadcast_to(self._rows[:, :, None], k_b.shape)]
+        cc = [np.broadcast_to(cols_e[:, None, :], k_b.shape)]
+        vv = [k_b]
+        # the free surface: its rows' derivatives along the spines' bases
+        dcap_db, dkin_db = (np.asarray(a) for a in _surface_base_jac(
+            *self._surface_data(y, bottom)))  # (ns, 3, 2, 3, 2), (ns, 3, 3, 2)
+        sb = self._spine_b[self._surf_spines]  # (ns, 3)
+        cs = self._chain(bottom, sb.reshape(-1), self._spine_s[self._surf_spines].reshape(-1)
+                         ).reshape(sb.shape + (2, 2))
+        cap_b = np.einsum("eaikm,ekmc->eaikc", dcap_db, cs).reshape(-1, 6, 6)
+        kin_b = self.kinematic_scale * np.einsum("eakm,ekmc->eakc", dkin_db, cs
+                                                 ).reshape(-1, 3, 6)
+        cols_s = np.where(sb[:, :, None] >= 0, 2 * sb[:, :, None] + np.arange(2), -1
+                          ).reshape(-1, 6)
+        rr += [np.broadcast_to(self._surf_rows[:, :, None], cap_b.shape),
+               np.broadcast_to(self._kin_rows[:, :, None], kin_b.shape)]
+        cc += [np.broadcast_to(cols_s[:, None, :], cap_b.shape),
+               np.broadcast_to(cols_s[:, None, :], kin_b.shape)]
+        vv += [cap_b, kin_b]
+        # prescribed rows v - g(x): -omega rot(dx/db)
+        nodes = np.concatenate([self.nodes_a, self.nodes_b])
+        omega = np.concatenate([np.full(self.nodes_a.size, self.speed_ratio),
+                                np.full(self.nodes_b.size, -1.0)])
+        nb = self._node_b[nodes]
+        ch = chain[nodes]  # (np, 2, 2): [position comp, b comp]
+        val = -omega[:, None, None] * np.stack([-ch[:, 1, :], ch[:, 0, :]], axis=1)
+        rows_p = np.broadcast_to(self.velocity_dofs[nodes][:, :, None], val.shape)
+        cols_p = np.where(nb[:, None, None] >= 0, 2 * nb[:, None, None] + np.arange(2),
+                          -1)
+        rr.append(rows_p)
+        cc.append(np.broadcast_to(cols_p, val.shape))
+        vv.append(val)
+        r_all = np.concatenate([a.reshape(-1) for a in rr])
+        c_all = np.concatenate([a.reshape(-1) for a in cc])
+        v_all = np.concatenate([a.reshape(-1) for a in vv])
+        keep = (r_all >= 0) & (c_all >= 0)
+        return sp.csr_matrix((v_all[keep], (r_all[keep], c_all[keep])),
+                             shape=(self.n_dofs, 2 * n_b))
+
+    def _surface(self, y: np.ndarray, bottom: np.ndarray | None = None
+                 ) -> tuple[np.ndarray, ...]:
+        cap, dcap_dh, kin, dkin_du, dkin_dh = _surface_jac(*self._surface_data(y, bottom))
         return tuple(np.asarray(a) for a in (cap, kin, dcap_dh.reshape(-1, 6, 3),
                                              dkin_du.reshape(-1, 3, 6), dkin_dh))
 
@@ -639,12 +802,12 @@ class FilmSplitProblem:
         yy = self.mesh.base[nodes][:, 1]
         return float(np.sum((yy[2::2] - yy[:-2:2]) / 6.0 * (v[:-2:2] + 4 * v[1::2] + v[2::2])))
 
-    def nodal_pressure(self, y: np.ndarray) -> np.ndarray:
+    def nodal_pressure(self, y: np.ndarray, bottom: np.ndarray | None = None) -> np.ndarray:
         """The P1-disc pressure at every node, averaged over the elements that share it."""
         from ._outputs import averaged_nodal_pressure
 
         m = self.mesh
-        return averaged_nodal_pressure(self.nodes(y)[m.elements], m.elements,
+        return averaged_nodal_pressure(self.nodes(y, bottom)[m.elements], m.elements,
                                        np.asarray(y)[self.pressure_dofs], m.n_nodes)
 
     def wall_pressure_a(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -652,12 +815,12 @@ class FilmSplitProblem:
         path = self.mesh.roll_a_path
         return self.nodes(y)[path][:, 0], self.nodal_pressure(y)[path]
 
-    def write_vtu(self, path: str, y: np.ndarray) -> None:
+    def write_vtu(self, path: str, y: np.ndarray, bottom: np.ndarray | None = None) -> None:
         """The liquid's fields for ParaView (:func:`._io.write_liquid_vtu`)."""
         from ._io import write_liquid_vtu
 
-        write_liquid_vtu(path, self.nodes(y), self.mesh.elements,
-                         np.asarray(y)[self.velocity_dofs], self.nodal_pressure(y),
+        write_liquid_vtu(path, self.nodes(y, bottom), self.mesh.elements,
+                         np.asarray(y)[self.velocity_dofs], self.nodal_pressure(y, bottom),
                          np.asarray(y)[self.pressure_dofs][:, 0])
 
 

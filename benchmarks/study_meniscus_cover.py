@@ -1,0 +1,138 @@
+"""Study: the 2D film-splitting meniscus on a deformable cover, the tables of docs/ehl.md.
+
+1. Es -> 0 against the rigid rolls' film split (H0/R = 1e-3, Ca = 1, S = 1.3): the
+   cover's projected material velocity against the rigid rotation.
+2. Mesh convergence at H0/R = 1e-3, Ca = 1, S = 1, Es = 3e-6 (elastic, L/R = 0.05):
+   film_a, film_b, x_m, q* on the named meshes (each to its own fixed point), the
+   observed order and the Richardson estimate.
+3. The films against H0/R at several Es (elastic, default mesh, Ca = 1, S = 1):
+   lambda = Q / (2 H0 V), film / H0, x_m, the largest deflection.
+4. The viscoelastic cover at several De (ratio 0.3, Es = 3e-6, H0/R = 1e-3).
+5. The Newton step against the submerged coupled nip's (default meshes).
+
+Run: ``python benchmarks/study_meniscus_cover.py [PART ...]``.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import numpy as np
+
+from rollnip.ehl import solve_film_split_nip
+from rollnip.fem import solve_film_split_fem
+from rollnip.materials import PronySeries
+
+H0 = 1e-3
+ELASTIC = PronySeries.from_ratio(0.0, np.inf)
+
+
+def rigid_limit() -> None:
+    print("\n1. Es = 0 against the rigid rolls (H0/R = 1e-3, Ca = 1, S = 1.3)\n")
+    print("| mesh | q* rigid | q* cover, Es = 0 | rel. | film_a rel. | film_b rel. | "
+          "x_m rel. |")
+    print("|---|---|---|---|---|---|---|")
+    for mesh in ("coarse", "default"):
+        rig = solve_film_split_fem(H0, 1.0, speed_ratio=1.3, mesh=mesh, extent=0.45)
+        cov = solve_film_split_nip(H0, 1.0, 0.0, speed_ratio=1.3, mesh=mesh, extent=0.45,
+                                   remesh=0)
+        print(f"| {mesh} | {rig.q_star:.8f} | {cov.q_star:.8f} | "
+              f"{cov.q_star / rig.q_star - 1:.1e} | {cov.film_a / rig.film_a - 1:.1e} | "
+              f"{cov.film_b / rig.film_b - 1:.1e} | {cov.x_meniscus / rig.x_meniscus - 1:.1e} |")
+
+
+def mesh_convergence() -> None:
+    print("\n2. mesh convergence, H0/R = 1e-3, Ca = 1, S = 1, Es = 3e-6 (elastic)\n")
+    print("| mesh | unknowns | q* | film_a / H0 | film_b / H0 | x_m | max deflection / H0 | "
+          "time [s] |")
+    print("|---|---|---|---|---|---|---|---|")
+    rows = []
+    for mesh in ("coarse", "default", "fine"):
+        t = time.perf_counter()
+        r = solve_film_split_nip(H0, 1.0, 3e-6, mesh=mesh, extent=0.45, material=ELASTIC)
+        rows.append((mesh, r))
+        print(f"| {mesh} | {r.problem.n} | {r.q_star:.8f} | {r.film_a / H0:.6f} | "
+              f"{r.film_b / H0:.6f} | {r.x_meniscus:.6f} | {r.max_deflection / H0:.5f} | "
+              f"{time.perf_counter() - t:.1f} |", flush=True)
+    for key in ("q_star", "film_a", "film_b", "x_meniscus"):
+        v = np.array([getattr(r, key) for _, r in rows])
+        d = np.diff(v)
+        p = float(np.log2(abs(d[0] / d[1])))
+        limit = v[-1] + d[-1] / (2**p - 1)
+        errs = ", ".join(f"{n} {abs(x / limit - 1):.1e}" for (n, _), x in zip(rows, v,
+                                                                             strict=True))
+        print(f"{key}: observed order {p:.2f}; Richardson errors: {errs}")
+
+
+def films_against_gap() -> None:
+    print("\n3. films against H0/R at several Es (elastic, L/R = 0.05, Ca = 1, S = 1, "
+          "default mesh)\n")
+    print("| Es | H0/R | lambda | film / H0 | x_m / sqrt(2 H0 R) | max deflection / H0 | "
+          "time [s] |")
+    print("|---|---|---|---|---|---|---|")
+    for es in (0.0, 1e-6, 3e-6, 1e-5):
+        for h0 in (5e-4, 1e-3, 2e-3, 4e-3):
+            t = time.perf_counter()
+            try:
+                r = solve_film_split_nip(h0, 1.0, es, extent=0.45, material=ELASTIC)
+            except Exception as exc:  # noqa: BLE001 - a study row says what failed
+                print(f"| {es:g} | {h0:g} | failed: {str(exc)[:80]} | | | | "
+                      f"{time.perf_counter() - t:.1f} |", flush=True)
+                continue
+            print(f"| {es:g} | {h0:g} | {r.flux / (2 * h0):.5f} | {r.film_a / h0:.5f} | "
+                  f"{r.x_meniscus / np.sqrt(2 * h0):.4f} | {r.max_deflection / h0:.4f} | "
+                  f"{time.perf_counter() - t:.1f} |", flush=True)
+
+
+def deborah() -> None:
+    print("\n4. the viscoelastic cover at several De (ratio 0.3, Es = 3e-6, H0/R = 1e-3, "
+          "Ca = 1, S = 1, default mesh)\n")
+    print("| De | q* | film_a / H0 | film_b / H0 | x_m | p_min H0^1.5 | max deflection / H0 |")
+    print("|---|---|---|---|---|---|---|")
+    for de in (1e-3, 1e-2, 1e-1, 1.0, np.inf):
+        r = solve_film_split_nip(H0, 1.0, 3e-6, extent=0.45,
+                                 material=PronySeries.from_ratio(0.3, de))
+        print(f"| {de:g} | {r.q_star:.7f} | {r.film_a / H0:.5f} | {r.film_b / H0:.5f} | "
+              f"{r.x_meniscus:.5f} | {r.p_min * H0**1.5:.4f} | {r.max_deflection / H0:.4f} |",
+              flush=True)
+
+
+def newton_step() -> None:
+    from rollnip.ehl import solve_nip
+
+    print("\n5. a Newton step: film split on the cover against the submerged nip "
+          "(default meshes, best of 5)\n")
+    fs = solve_film_split_nip(H0, 1.0, 3e-6, extent=0.45, material=ELASTIC)
+    prob, y = fs.problem, fs.state
+    both, _ = prob.scaled(3e-6)
+    lin = prob.linear_solver()
+    best = np.inf
+    for _ in range(5):
+        t = time.perf_counter()
+        r, jac = both(y)
+        lin.factor(jac)(-r)
+        best = min(best, time.perf_counter() - t)
+    sub = solve_nip(H0, 3e-6, 0.0, None, 0.05)
+    sp_, ys = sub.problem, sub.state
+    at = sp_.groups(H0)
+    slin = sp_.linear_solver()
+    best_s = np.inf
+    for _ in range(5):
+        t = time.perf_counter()
+        r, jac = sp_.residual_and_jacobian(ys, at)
+        slin.factor(jac)(-r)
+        best_s = min(best_s, time.perf_counter() - t)
+    print("| case | unknowns | Newton step [ms] |")
+    print("|---|---|---|")
+    print(f"| film split, elastic cover | {prob.n} | {1e3 * best:.1f} |")
+    print(f"| submerged, elastic cover | {sp_.n} | {1e3 * best_s:.1f} |")
+    print(f"ratio {best / best_s:.2f}")
+
+
+PARTS = {"1": rigid_limit, "2": mesh_convergence, "3": films_against_gap, "4": deborah,
+         "5": newton_step}
+
+if __name__ == "__main__":
+    for key in sys.argv[1:] or list(PARTS):
+        PARTS[key]()

@@ -1,0 +1,580 @@
+r"""The film-splitting nip on a deformable cover: liquid, free meniscus and cover, one Newton.
+
+docs/physics.md, sections 3 and 3.7. The liquid and its free surface are the rigid
+film split's (:mod:`rollnip.fem._film_split`: the two-block spine mesh, the capillary and
+kinematic rows) with roll B's wall nodes on the cover's deformed surface, and the cover
+is the submerged nip's (:mod:`._coupled`: the rolling cover of any law, the weak no-slip
+on its material velocity, every cover edge without net flux, the cover loaded by ``Es``
+times the liquid's consistent nodal reaction). One unknown vector::
+
+    y = [u_L (velocity, pressure, spine lengths) | x_c (the cover's state) | mu (edges)]
+
+Frame (liquid): roll A's centre at ``(0, 1 + H0)``, roll B's at ``(0, -1 - H0)``; the
+cover's reference sector (centre at the origin, its surface stations the x of roll B's
+wall nodes in the liquid mesh: the nip block's stations, then film B's base path) is
+shifted by ``(0, -1 - H0)``, so roll B's wall node k sits at ``b_k = B_k + u_k`` with
+``B_k`` the rigid film split's node and ``u_k`` the cover's surface displacement there.
+
+The liquid's nodes follow ``b``: the nip block's and the cut's spines slide with their
+wall node (roll A's node above the same x, as the submerged nip's sliding gap), film B's
+spines start at their wall node in their fixed directions. The shape terms of every
+element, of the free surface and of the prescribed rows along ``b`` are exact
+(:meth:`FilmSplitProblem.residual_and_jacobians`); film B's outflow line keeps the rigid
+rotation of roll B (the cover has recovered 15 gaps downstream; the surface
+displacement there is reported as ``outflow_displacement``).
+
+Scales: lengths R, velocity V_B, liquid stress mu V_B / R, cover stress in the law's
+stress scale; ``Es = mu V_B / (G_scale R)`` as in :mod:`._coupled`.
+
+The mesh is the rigid film split's, built around the rigid meniscus at the same gap and
+Ca, kept while the cover softens (continuation in Es from the rigid solution); the
+spines follow the meniscus.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+
+from .._errors import ConvergenceError, InputError
+from ..cover import CoverLaw, PronySeries, RollingCoverProblem, as_law, cover_mesh
+from ..fem import gauss_legendre, lagrange_1d
+from ..fem._film_split import (
+    REMESH_TOL,
+    FilmSplitMesh,
+    FilmSplitProblem,
+    Meniscus,
+    film_split_mesh,
+    solve_film_split_fem,
+)
+from ..numerics.linear import LinearSolver, vector_norm
+from ..numerics.newton import NewtonOptions, NewtonResult, newton
+from ._coupled import DEFAULT_COVER_ENDS
+from ._interface import EdgeFluxConstraint, interface_matrices
+
+__all__ = ["DeformableFilmSplitProblem", "DeformableFilmSplitResult",
+           "solve_film_split_nip"]
+
+_G3, _W3 = gauss_legendre(3)
+_N3, _DN3 = (np.asarray(a) for a in lagrange_1d(_G3))
+
+
+def line_flux(x: np.ndarray, v: np.ndarray) -> float:
+    """Flux ``int v x dx/dxi dxi`` of the Q2 velocities ``v (n, 2)`` through the Q2 line
+    ``x (n, 2)`` (n odd; exact by 3-point Gauss)."""
+    n_e = (x.shape[0] - 1) // 2
+    idx = 2 * np.arange(n_e)[:, None] + np.arange(3)
+    t = np.einsum("ga,eai->egi", _DN3, x[idx])
+    vq = np.einsum("ga,eai->egi", _N3, v[idx])
+    return float(np.sum(_W3 * (vq[..., 0] * t[..., 1] - vq[..., 1] * t[..., 0])))
+
+
+class DeformableFilmSplitProblem:
+    """Residual and exact Jacobian of the film-splitting nip on a rolling cover.
+
+    ``mesh`` the liquid's :class:`~rollnip.fem._film_split.FilmSplitMesh`, ``thickness``
+    L/R, ``material`` the cover's law (a :class:`~rollnip.cover.CoverLaw` or a
+    dimensionless :class:`PronySeries`), ``speed_ratio`` S, ``ca`` Ca, ``re`` Re;
+    ``n_r`` cover elements across, ``radial_ratio`` their grading, ``cover_ends``
+    ``"free"`` or ``"clamped"``. Every method takes the state and ``es``.
+    """
+
+    def __init__(self, mesh: FilmSplitMesh, thickness: float, material: CoverLaw | PronySeries,
+                 *, speed_ratio: float = 1.0, ca: float, re: float = 0.0, n_r: int = 3,
+                 radial_ratio: float = 1.0, cover_ends: str = DEFAULT_COVER_ENDS) -> None:
+        if not 0.0 < thickness < 0.5:
+            raise InputError("thickness", f"L/R must be in (0, 0.5), got {thickness}")
+        self.mesh = mesh
+        self.thickness = float(thickness)
+        self._kw: dict[str, Any] = {
+            "thickness": thickness, "material": material, "speed_ratio": speed_ratio,
+            "ca": ca, "re": re, "n_r": n_r, "radial_ratio": radial_ratio,
+            "cover_ends": cover_ends}
+        self.liquid = FilmSplitProblem(mesh, speed_ratio, ca, re, impose_roll_b=False)
+        liquid = self.liquid
+        self.speed_ratio, self.ca, self.re = liquid.speed_ratio, liquid.ca, liquid.re
+        self.bottom0 = liquid.bottom0
+        sector = cover_mesh(thickness, n_r=n_r, x_stations=self.bottom0[:, 0],
+                            radial_ratio=radial_ratio)
+        self.cover = RollingCoverProblem(sector, as_law(material), ends=cover_ends)
+        cover = self.cover
+        n_b = self.bottom0.shape[0]
+        self.n_b = n_b
+        self.flux = EdgeFluxConstraint(n_b)
+        self.n_liquid, self.n_cover, self.n_edges = liquid.n_dofs, cover.n, self.flux.n_edges
+        self.n = self.n_liquid + self.n_cover + self.n_edges
+        self.b_dofs = liquid.velocity_dofs[mesh.wall_b].reshape(-1)
+        self.surface_dofs = cover.surface_u_dofs.reshape(-1)
+        self.surface_rows = cover.dofmap.element_rows(self.surface_dofs)
+        keep = self.surface_rows >= 0
+        m2 = 2 * n_b
+        self._P = sp.csr_matrix((np.ones(m2), (np.arange(m2), self.surface_dofs)),
+                                shape=(m2, self.n_cover))
+        self._P_load = sp.csr_matrix(
+            (np.ones(int(keep.sum())), (np.flatnonzero(keep), self.surface_rows[keep])),
+            shape=(m2, self.n_cover))
+        self._E_B = sp.csr_matrix((np.ones(m2), (np.arange(m2), self.b_dofs)),
+                                  shape=(m2, self.n_liquid))
+        mask = np.ones(self.n_liquid)
+        mask[self.b_dofs] = 0.0
+        self._off_B = sp.diags(mask)
+        mass, tangent = interface_matrices(sector.stations)
+        self._mass_xy = sp.kron(mass, sp.eye(2), format="csr")
+        self._tangent_xy = sp.kron(tangent, sp.eye(2), format="csr")
+        self._solver: LinearSolver | None = None
+
+    # ------------------------------------------------------------------ state
+    def split(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        y = np.asarray(y, dtype=float)
+        a, b = self.n_liquid, self.n_liquid + self.n_cover
+        return y[:a], y[a:b], y[b:]
+
+    def bottom(self, x_cover: np.ndarray) -> np.ndarray:
+        """Roll B's wall nodes ``(n_b, 2)`` on the deformed cover (liquid frame)."""
+        return self.bottom0 + np.asarray(x_cover)[self.surface_dofs].reshape(-1, 2)
+
+    def initial_state(self, y_liquid: np.ndarray) -> np.ndarray:
+        """A liquid state (e.g. the rigid film split's on this mesh), the cover unloaded."""
+        return np.concatenate([np.asarray(y_liquid, dtype=float), self.cover.initial_guess(),
+                               np.zeros(self.n_edges)])
+
+    # ------------------------------------------------------------------ equations
+    def residual_and_jacobian(self, y: np.ndarray, es: float
+                              ) -> tuple[np.ndarray, sp.csr_matrix]:
+        """Residual and exact Jacobian (CSR) at the elasticity number ``es``."""
+        u, z, mu = self.split(y)
+        b = self.bottom(z)
+        r_l, j_l, j_b = self.liquid.residual_and_jacobians(u, b)
+        r_c, j_c = self.cover.residual_and_jacobian(z)
+        keep = self.surface_rows >= 0
+        r_B = r_l[self.b_dofs]
+        np.add.at(r_c, self.surface_rows[keep], es * r_B[keep])
+        v_B = u[self.b_dofs].reshape(-1, 2)
+        r_l = r_l.copy()
+        r_l[self.b_dofs] = (self._mass_xy @ u[self.b_dofs] - self._tangent_xy @ b.reshape(-1)
+                            + self.flux.velocity_rows(b, mu).reshape(-1))
+        r_f = self.flux.fluxes(v_B, b)
+        # Jacobian: the liquid's columns, the cover's through its surface displacement
+        j_lc = (j_b @ self._P).tocsr()
+        E, P = self._E_B, self._P
+        vals = self.flux.values(v_B, b, mu)
+        pat = self.flux.pattern()
+        n_l = self.n_liquid
+        # the constraint rows (roll B's velocity rows) and the flux rows, in local indices
+        m2 = 2 * self.n_b
+        v_x = sp.csr_matrix((vals["v_x"], pat["v_x"]), shape=(m2, m2))
+        v_mu = sp.csr_matrix((vals["v_mu"], pat["v_mu"]), shape=(m2, self.n_edges))
+        f_v = sp.csr_matrix((vals["flux_v"], pat["flux_v"]), shape=(self.n_edges, m2))
+        f_x = sp.csr_matrix((vals["flux_x"], pat["flux_x"]), shape=(self.n_edges, m2))
+        rows_B = [E.T @ (self._mass_xy @ E), E.T @ ((v_x - self._tangent_xy) @ P), E.T @ v_mu]
+        blocks = [[self._off_B @ j_l + rows_B[0], self._off_B @ j_lc + rows_B[1], rows_B[2]],
+                  [es * (self._P_load.T @ (E @ j_l)), j_c + es * (self._P_load.T @ (E @ j_lc)),
+                   None],
+                  [f_v @ E, f_x @ P, sp.csr_matrix((self.n_edges, self.n_edges))]]
+        jac = sp.bmat(blocks, format="csr")
+        assert jac.shape == (self.n, self.n) and n_l == r_l.size
+        return np.concatenate([r_l, r_c, r_f]), jac
+
+    def residual(self, y: np.ndarray, es: float) -> np.ndarray:
+        return self.residual_and_jacobian(y, es)[0]
+
+    def scaled(self, es: float) -> tuple[Any, Any]:
+        """``residual_and_jacobian`` and ``residual`` at ``es`` with the cover's rows
+        divided by ``es`` (liquid units, like the other rows): the same Newton steps, a
+        line search that weighs the liquid's rows against the cover's (in the cover's
+        unit, ``Es`` times smaller, they would hide them)."""
+        w = np.ones(self.n)
+        if es > 0.0:
+            w[self.n_liquid:self.n_liquid + self.n_cover] = 1.0 / es
+        scale = sp.diags(w)
+
+        def both(y: np.ndarray) -> tuple[np.ndarray, sp.csr_matrix]:
+            r, jac = self.residual_and_jacobian(y, es)
+            return w * r, (scale @ jac).tocsr()
+        return both, (lambda y: both(y)[0])
+
+    def on(self, mesh: FilmSplitMesh) -> DeformableFilmSplitProblem:
+        """The same nip (cover, groups) on another liquid mesh."""
+        return DeformableFilmSplitProblem(mesh, **self._kw)
+
+    def holding(self, es: float, y_fixed: np.ndarray, hold: np.ndarray) -> tuple[Any, Any]:
+        """:meth:`scaled` with the unknowns ``hold`` kept at their values in ``y_fixed``
+        (rows ``y - y_fixed``): e.g. the flow in a given domain on a given cover."""
+        both, _ = self.scaled(es)
+        mask = np.ones(self.n)
+        mask[hold] = 0.0
+        eye = sp.csr_matrix((np.ones(hold.size), (hold, hold)), shape=(self.n, self.n))
+
+        def held(y: np.ndarray) -> tuple[np.ndarray, sp.csr_matrix]:
+            r, jac = both(y)
+            r = r.copy()
+            r[hold] = np.asarray(y)[hold] - y_fixed[hold]
+            return r, (sp.diags(mask) @ jac + eye).tocsr()
+        return held, (lambda y: held(y)[0])
+
+    def meniscus(self, y: np.ndarray) -> Meniscus:
+        """The meniscus of a state: its free surface, tip and films (a new mesh's guess)."""
+        u, z, _ = self.split(y)
+        surf = self.liquid.nodes(u, self.bottom(z))[self.mesh.surface_nodes]
+        h = self.liquid.heights(u)
+        return Meniscus(float(surf[:, 0].min()), float(h[0]), float(h[-1]), surf, self.ca)
+
+    def admissible(self, y: np.ndarray) -> bool:
+        """Open films and valid liquid elements on the deformed cover, no inverted cover
+        element."""
+        u, z, _ = self.split(y)
+        if not (np.all(np.isfinite(u)) and np.all(np.isfinite(z))):
+            return False
+        return self.liquid.admissible(u, self.bottom(z)) and self.cover.admissible(z)
+
+    def linear_solver(self) -> LinearSolver:
+        """SuperLU on the unknowns in reverse Cuthill-McKee order of the coupled pattern."""
+        if self._solver is None:
+            from scipy.sparse.csgraph import reverse_cuthill_mckee
+
+            y0 = self.initial_state(self.liquid.initial_state(
+                np.ones(self.mesh.n_spines) * 1e-3))
+            pat = self.residual_and_jacobian(y0, 1.0)[1]
+            pat = sp.csr_matrix((np.ones(pat.nnz), pat.indices, pat.indptr), shape=pat.shape)
+            perm = reverse_cuthill_mckee(sp.csr_matrix(pat + pat.T), symmetric_mode=True)
+            self._solver = LinearSolver("superlu", permutation=np.asarray(perm))
+        return self._solver
+
+    # ------------------------------------------------------------------ outputs
+    def nodes(self, y: np.ndarray) -> np.ndarray:
+        u, z, _ = self.split(y)
+        return self.liquid.nodes(u, self.bottom(z))
+
+
+@dataclass(frozen=True)
+class DeformableFilmSplitResult:
+    """A solved film-splitting nip on a deformable cover. Lengths in R, pressure in mu
+    V_B / R, fluxes in V_B R. ``film_a``, ``film_b``: the films' flux thicknesses (their
+    outflow fluxes over their rolls' speeds, ``S film_a + film_b = flux``);
+    ``thickness_a``/``_b`` the films' thicknesses at the outflow lines; ``deflection``
+    the cover's inward surface displacement at the wall stations ``x_cover``."""
+
+    h0: float
+    es: float
+    ca: float
+    speed_ratio: float
+    flux: float
+    q_star: float
+    film_a: float
+    film_b: float
+    thickness_a: float
+    thickness_b: float
+    x_meniscus: float
+    p_min: float
+    x_p_min: float
+    p_max: float
+    x_p_max: float
+    h_min: float
+    load: float
+    max_deflection: float
+    outflow_displacement: float
+    newton_iterations: int
+    converged: bool
+    x_wall: np.ndarray = field(repr=False)
+    p_wall: np.ndarray = field(repr=False)
+    #: the gap between roll A and the deformed cover at ``x_wall`` (beyond the meniscus:
+    #: the films and the air between them)
+    gap: np.ndarray = field(repr=False)
+    x_cover: np.ndarray = field(repr=False)
+    deflection: np.ndarray = field(repr=False)
+    surface: np.ndarray = field(repr=False)
+    state: np.ndarray = field(repr=False)
+    problem: DeformableFilmSplitProblem = field(repr=False)
+    newton: NewtonResult | None = field(default=None, repr=False)
+    timings: dict[str, float] = field(default_factory=dict)
+    #: the relative move of the films and the tip at the last re-aiming of the spines
+    remesh_change: float = np.inf
+    #: how often the spines were aimed anew
+    aimed: int = 0
+
+    @property
+    def mass_balance(self) -> float:
+        """``flux - (S film_a + film_b)`` (zero to solver precision)."""
+        return self.flux - (self.speed_ratio * self.film_a + self.film_b)
+
+    @property
+    def meniscus(self) -> Meniscus:
+        return self.problem.meniscus(self.state)
+
+    def write_vtu(self, prefix: str) -> tuple[str, str]:
+        """``prefix_liquid.vtu`` (the liquid on its mesh with the free surface, over the
+        deformed cover) and ``prefix_cover.vtu`` (the cover's fields, as the submerged
+        nip's: :meth:`rollnip.ehl.NipResult.write_vtu`)."""
+        from ._solve import write_cover_vtu
+
+        prob = self.problem
+        u, z, _ = prob.split(self.state)
+        f_l, f_c = f"{prefix}_liquid.vtu", f"{prefix}_cover.vtu"
+        prob.liquid.write_vtu(f_l, u, prob.bottom(z))
+        write_cover_vtu(f_c, prob.cover, z, (0.0, -1.0 - self.h0), prob.cover.law)
+        return f_l, f_c
+
+
+def _result(prob: DeformableFilmSplitProblem, y: np.ndarray, es: float, res: NewtonResult,
+            timings: dict[str, float]) -> DeformableFilmSplitResult:
+    from ..numerics.profiles import parabolic_peak, wall_pressure_peak
+
+    liquid, m = prob.liquid, prob.mesh
+    u, z, _ = prob.split(y)
+    b = prob.bottom(z)
+    x = liquid.nodes(u, b)
+    v = u[liquid.velocity_dofs]
+    h = liquid.heights(u)
+    inlet = m.inlet_nodes
+    flux = line_flux(x[inlet], v[inlet])
+    # the outflow lines, base to surface (flux towards +x)
+    line_a = np.concatenate([[m.wall_a[-1]], m.outflow_a])
+    line_b = np.concatenate([[m.wall_b[-1]], m.outflow_b])
+    q_a = -line_flux(x[line_a], v[line_a])
+    q_b = line_flux(x[line_b], v[line_b])
+    path = m.roll_a_path
+    p_nodes = liquid.nodal_pressure(u, b)
+    x_w, p_w = x[path][:, 0], p_nodes[path]
+    x_pk, p_pk = wall_pressure_peak(x_w, p_w)
+    x_mn, p_neg = wall_pressure_peak(x_w, -p_w)
+    surf = x[m.surface_nodes]
+    k = int(np.argmin(surf[:, 0]))
+    _, neg_x = parabolic_peak(np.arange(surf.shape[0], dtype=float), -surf[:, 0], k)
+    # the gap between roll A and the deformed cover along the nip block's spines
+    nrow = 2 * m.path_elements[1] + 1
+    ncol = 2 * (m.n_nip // m.path_elements[1]) + 1
+    top = x[np.arange(ncol) * nrow + nrow - 1]
+    bot = x[np.arange(ncol) * nrow]
+    u_s = b - prob.bottom0
+    radial = prob.bottom0 - np.array([0.0, -1.0 - m.h0])
+    deflection = -np.einsum("ij,ij->i", u_s, radial)  # inward, |radial| = 1
+    gap = x[path][:, 1] - np.interp(x_w, b[:, 0], b[:, 1])  # roll A to the deformed cover
+    return DeformableFilmSplitResult(
+        h0=m.h0, es=float(es), ca=prob.ca, speed_ratio=prob.speed_ratio, flux=flux,
+        q_star=0.5 * flux, film_a=q_a / prob.speed_ratio, film_b=q_b,
+        thickness_a=float(h[0]), thickness_b=float(h[-1]), x_meniscus=-neg_x,
+        p_min=-p_neg, x_p_min=x_mn, p_max=p_pk, x_p_max=x_pk,
+        h_min=float(np.min(top[:, 1] - bot[:, 1])),
+        load=float(np.sum(0.5 * (p_w[1:] + p_w[:-1]) * np.diff(x_w))),
+        max_deflection=float(np.max(np.abs(deflection))),
+        outflow_displacement=float(np.linalg.norm(u_s[-1])), newton_iterations=res.iterations,
+        converged=res.converged, x_wall=x_w, p_wall=p_w, gap=gap, x_cover=prob.bottom0[:, 0],
+        deflection=deflection, surface=surf, state=y, problem=prob, newton=res,
+        timings=timings)
+
+
+def _newton(prob: DeformableFilmSplitProblem, es: float, y: np.ndarray, opts: NewtonOptions,
+            equations: tuple[Any, Any] | None = None) -> NewtonResult:
+    both, resid = prob.scaled(es) if equations is None else equations
+    return newton(resid, lambda v: both(v)[1], y, opts, linear_solver=prob.linear_solver(),
+                  norm=vector_norm, residual_and_jacobian=both, admissible=prob.admissible)
+
+
+def _counts_of(mesh: FilmSplitMesh) -> tuple[int, int, int, int]:
+    n_f, n_y, _ = mesh.path_elements
+    return mesh.n_nip // n_y, n_y, n_f, mesh.n_radial
+
+
+def cover_state_on(old: RollingCoverProblem, z: np.ndarray, new: RollingCoverProblem
+                   ) -> np.ndarray:
+    """A cover state of ``old`` carried to ``new`` (the same radial levels and law, other
+    stations along the surface): every radial level's displacements, every element row's
+    pressures and histories interpolated in the surface coordinate (linear; held beyond
+    the old sector), the prescribed values set. A start for Newton, not a projection."""
+    a, b = old.mesh, new.mesh
+    if (a.n_r, old.n_modes) != (b.n_r, new.n_modes):
+        raise InputError("mesh", "the covers differ in radial elements or modes")
+    z = np.asarray(z, dtype=float)
+
+    def carry(values: np.ndarray, s_old: np.ndarray, s_new: np.ndarray) -> np.ndarray:
+        flat = values.reshape(values.shape[0], -1)
+        out = np.column_stack([np.interp(s_new, s_old, flat[:, k])
+                               for k in range(flat.shape[1])])
+        return out.reshape((s_new.size,) + values.shape[1:])
+
+    rows = 2 * a.n_r + 1
+    u = carry(z[:old.n_u].reshape(-1, rows, 2), a.stations, b.stations)
+    pi = carry(z[old.n_u:old.n_u + old.n_p].reshape(a.n_t, a.n_r, 3), a.stations[1::2],
+               b.stations[1::2])
+    out = new.initial_guess()
+    out[:new.n_u] = u.reshape(-1)
+    out[new.n_u:new.n_u + new.n_p] = pi.reshape(-1)
+    if old.n_h:
+        hist = z[old.n_u + old.n_p:].reshape(a.n_t, a.n_r, -1)
+        out[new.n_u + new.n_p:] = carry(hist, a.stations[1::2], b.stations[1::2]).reshape(-1)
+    out[new.dofmap.prescribed] = new.prescribed_values
+    return out
+
+
+#: the (cut, focus) of the spine meshes tried around a deformed cover's meniscus, in gaps
+#: (:func:`~rollnip.fem._film_split.film_split_mesh`): the rigid rolls' first; the others
+#: if its worst element is thinner than MIN_QUALITY (measured: a cover lifted by the
+#: meniscus's suction turns the corner of the cut and film A into a sliver, least with a
+#: short cut and a far focus)
+SPINE_LAYOUTS = ((1.5, 6.0), (1.0, 10.0), (0.5, 20.0), (0.5, 40.0))
+MIN_QUALITY = 0.25
+#: a mesh whose worst element falls below this is rebuilt during the continuation
+REBUILD_QUALITY = 0.1
+
+
+def _quality(x: np.ndarray, elements: np.ndarray) -> float:
+    """The worst element's least Jacobian determinant over its mean (1: affine)."""
+    from ..fem._mesh import element_determinants
+
+    d = element_determinants(x[elements])
+    return float(np.min(d.min(axis=1) / d.mean(axis=1)))
+
+
+def _remeshed(prob: DeformableFilmSplitProblem, y: np.ndarray, es: float,
+              opts: NewtonOptions) -> tuple[DeformableFilmSplitProblem, NewtonResult] | None:
+    """The nip on a mesh built around the state's meniscus (:func:`film_split_mesh`:
+    the cut, the stations, the spines; the layout of :data:`SPINE_LAYOUTS` whose worst
+    element is best), the cover's state carried to its stations (:func:`cover_state_on`),
+    solved from the flow in that domain on that cover; None if no mesh can be built or
+    Newton fails there."""
+    m = prob.mesh
+    _, z, _ = prob.split(y)
+    guess = prob.meniscus(y)
+    extent, counts = -float(m.base[m.inlet_nodes[0], 0]), _counts_of(m)
+    best: tuple[float, Any] | None = None
+    for cut, focus in SPINE_LAYOUTS:
+        try:
+            fm, _ = film_split_mesh(m.h0, guess, cut=cut, focus=focus, extent=extent,
+                                    mesh=counts)
+            new = prob.on(fm)
+            z_new = cover_state_on(prob.cover, z, new.cover)
+            bases = new.liquid.spine_bases(new.bottom(z_new))
+            _, h = film_split_mesh(m.h0, guess, spine_bases=bases, cut=cut, focus=focus,
+                                   extent=extent, mesh=counts)
+        except InputError:
+            continue
+        y0 = np.concatenate([new.liquid.initial_state(h), z_new, np.zeros(new.n_edges)])
+        quality = _quality(new.nodes(y0), fm.elements)
+        if best is None or quality > best[0]:
+            best = (quality, (new, y0))
+        if quality >= MIN_QUALITY:
+            break
+    if best is None or best[0] <= 0.0:
+        return None
+    new, y0 = best[1]
+    hold = np.concatenate([new.liquid.height_dofs, new.n_liquid + np.arange(new.n_cover)])
+    start = _newton(new, es, y0, opts, new.holding(es, y0, hold))
+    if not start.converged:
+        return None
+    res = _newton(new, es, start.x, opts)
+    return (new, res) if res.converged else None
+
+
+def _tip_gap(h0: float, x_tip: float) -> float:
+    return 2.0 * (h0 + x_tip * x_tip / (1.0 + np.sqrt(1.0 - x_tip * x_tip)))
+
+
+#: the spines are aimed anew when the meniscus tip has moved this many gaps from the
+#: tip they were aimed at
+REAIM = 0.1
+
+
+#: the cover's elements across on the named meshes (the submerged nip's presets')
+COVER_ELEMENTS = {"coarse": 2, "default": 3, "fine": 4}
+
+
+def solve_film_split_nip(h0: float, ca: float, es: float, *, thickness: float = 0.05,
+                         material: CoverLaw | PronySeries | None = None,
+                         speed_ratio: float = 1.0, re: float = 0.0, extent: float = 0.25,
+                         mesh: str | tuple[int, int, int, int] = "default",
+                         n_r: int | None = None,
+                         cover_ends: str = DEFAULT_COVER_ENDS,
+                         options: NewtonOptions | None = None, remesh: int = 6,
+                         on_step: Any = None) -> DeformableFilmSplitResult:
+    """The film-splitting nip on a rolling cover at H0/R ``h0`` (> 0), ``ca``, ``es``.
+
+    The rigid film split at the same gap and Ca (:func:`~rollnip.fem._film_split.
+    solve_film_split_fem`, its mesh rebuilt to a fixed point) gives the mesh and the
+    start; the cover then softens by continuation in Es (steps of at most a factor 4 from
+    ``es / 256``, cut back on failure, a secant predictor). Whenever the meniscus tip has
+    moved :data:`REAIM` gaps, and at the end up to ``remesh`` times until the films and
+    the tip move by less than :data:`~rollnip.fem._film_split.REMESH_TOL`, the spines are
+    aimed anew at the computed meniscus (the cut and the stations kept).
+    ``material`` defaults to an elastic Christensen cover (``PronySeries.from_ratio(0,
+    inf)``). ``on_step(es, state)`` is called at every converged step. Raises
+    :class:`ConvergenceError` naming the Es reached.
+    """
+    if not (np.isfinite(es) and es >= 0.0):
+        raise InputError("es", f"the elasticity number must be >= 0 and finite, got {es}")
+    if material is None:
+        material = PronySeries.from_ratio(0.0, np.inf)
+    if n_r is None:
+        n_r = COVER_ELEMENTS.get(mesh, 3) if isinstance(mesh, str) else 3
+    opts = options or NewtonOptions()
+    t0 = time.perf_counter()
+    rigid = solve_film_split_fem(h0, ca, speed_ratio=speed_ratio, re=re, extent=extent,
+                                 mesh=mesh)
+    assert rigid.problem is not None and rigid.state is not None
+    prob = DeformableFilmSplitProblem(rigid.problem.mesh, thickness, material,
+                                      speed_ratio=speed_ratio, ca=ca, re=re, n_r=n_r,
+                                      cover_ends=cover_ends)
+    t1 = time.perf_counter()
+    y = prob.initial_state(rigid.state)
+    tip_aimed = prob.meniscus(y).x_tip
+    es_now, y_prev, es_prev = 0.0, None, None
+    ratio, n_aimed, rebuilt = 4.0, 0, False
+    res: NewtonResult | None = None
+    while True:
+        es_next = es if es == 0.0 else min(es, max(es_now * ratio, es / 256.0))
+        guess = y
+        if y_prev is not None and es_prev is not None and es_now > es_prev:
+            guess = y + (es_next - es_now) / (es_now - es_prev) * (y - y_prev)
+            if not prob.admissible(guess):
+                guess = y
+        got = _newton(prob, es_next, guess, opts)
+        if not got.converged and not rebuilt:
+            # the mesh built around the last meniscus first, then shorter steps
+            again = _remeshed(prob, y, es_now, opts)
+            rebuilt = True
+            if again is not None:
+                prob, res = again
+                y, y_prev, tip_aimed, n_aimed = res.x, None, prob.meniscus(res.x).x_tip, n_aimed + 1
+            continue
+        if not got.converged:
+            ratio = np.sqrt(ratio)
+            if ratio < 1.02:
+                raise ConvergenceError(
+                    f"es: the film split on the cover was followed to Es = {es_now:.4g} only, "
+                    f"not to {es:g} (H0/R = {h0:g}, Ca = {ca:g}, L/R = {thickness:g})")
+            continue
+        y_prev, es_prev, y, es_now, res = y, es_now, got.x, es_next, got
+        ratio, rebuilt = min(4.0, ratio * 1.5), False
+        if on_step is not None:
+            on_step(es_now, y)
+        tip = prob.meniscus(y).x_tip
+        if (abs(tip - tip_aimed) > REAIM * _tip_gap(h0, tip_aimed)
+                or _quality(prob.nodes(y), prob.mesh.elements) < REBUILD_QUALITY):
+            again = _remeshed(prob, y, es_now, opts)
+            if again is not None:
+                prob, res = again
+                y, y_prev, tip_aimed, n_aimed = res.x, None, tip, n_aimed + 1
+        if es_now >= es:
+            break
+    change = np.inf
+    for _ in range(int(remesh)):
+        before = prob.meniscus(y)
+        again = _remeshed(prob, y, es_now, opts)
+        if again is None:
+            break
+        prob, res = again
+        y, n_aimed = res.x, n_aimed + 1
+        after = prob.meniscus(y)
+        change = max(abs(after.t_a / before.t_a - 1.0), abs(after.t_b / before.t_b - 1.0),
+                     abs(after.x_tip / before.x_tip - 1.0))
+        if change < REMESH_TOL:
+            break
+    t2 = time.perf_counter()
+    assert res is not None
+    out = _result(prob, y, es_now, res, {"rigid": t1 - t0, "cover": t2 - t1,
+                                         "total": t2 - t0})
+    return dataclasses.replace(out, remesh_change=float(change), aimed=n_aimed)

@@ -1,0 +1,205 @@
+"""The film-splitting meniscus on a deformable cover (rollnip.ehl._film_split).
+
+Exact properties checked: roll B's wall nodes at their rigid places give the rigid
+film split's mesh and equations; the shape Jacobian along the wall nodes and the whole
+coupled Jacobian (liquid, free surface, cover, edge fluxes) equal central
+differences; Newton converges quadratically; the discrete mass balance is exact; the
+cover's state carries to other stations exactly for fields linear along the surface.
+The model it reduces to: Es = 0 is the rigid rolls' film split (up to the cover's
+projected material velocity, measured 1.8e-5 in q*), and small Es is a linear
+response (the deflection doubles with Es); fast relaxation (De -> 0) is the relaxed
+elastic cover.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from fd_helpers import central_difference_jacobian
+
+from rollnip import InputError
+from rollnip.ehl import DeformableFilmSplitProblem, solve_film_split_nip
+from rollnip.ehl._film_split import _newton, cover_state_on
+from rollnip.fem._film_split import (
+    FilmSplitProblem,
+    film_split_mesh,
+    reynolds_guess,
+    solve_film_split_fem,
+)
+from rollnip.materials import PronySeries
+from rollnip.numerics.newton import NewtonOptions
+
+H0, CA, S = 1e-3, 1.0, 1.3
+ELASTIC = PronySeries.from_ratio(0.0, np.inf)
+
+
+@pytest.fixture(scope="module")
+def rigid() -> object:
+    """The rigid rolls' film split, coarse mesh, S = 1.3."""
+    return solve_film_split_fem(H0, CA, speed_ratio=S, mesh="coarse")
+
+
+@pytest.fixture(scope="module")
+def problem(rigid) -> DeformableFilmSplitProblem:
+    return DeformableFilmSplitProblem(rigid.problem.mesh, 0.05, ELASTIC, speed_ratio=S,
+                                      ca=CA)
+
+
+def test_rigid_wall_nodes_give_the_rigid_mesh_and_equations(rigid):
+    liquid = rigid.problem
+    y = rigid.state
+    assert np.array_equal(liquid.nodes(y, liquid.bottom0), liquid.nodes(y))
+    r0, j0 = liquid.residual_and_jacobian(y)
+    r1, j1 = liquid.residual_and_jacobian(y, liquid.bottom0)
+    assert np.array_equal(r0, r1) and abs(j0 - j1).max() == 0.0
+
+
+def test_wall_shape_jacobian_equals_central_differences(rigid):
+    """d F / d bottom (every element's, the free surface's and the prescribed rows'
+    shape terms along roll B's wall nodes) against central differences along a random
+    direction; the difference falls as the step squared (measured 7.6e-8 at 1e-8)."""
+    liquid = FilmSplitProblem(rigid.problem.mesh, S, CA, 2.0, impose_roll_b=False)
+    rng = np.random.default_rng(0)
+    b = liquid.bottom0 + 1e-5 * rng.standard_normal(liquid.bottom0.shape)
+    y = rigid.state
+    _, _, jac_b = liquid.residual_and_jacobians(y, b)
+    d = rng.standard_normal(b.shape)
+    exact = jac_b @ d.reshape(-1)
+    errors = []
+    for eps in (1e-7, 1e-8):
+        fd = (liquid.residual_and_jacobian(y, b + eps * d)[0]
+              - liquid.residual_and_jacobian(y, b - eps * d)[0]) / (2 * eps)
+        errors.append(np.abs(fd - exact).max() / np.abs(exact).max())
+    assert errors[1] < 1e-6 and errors[1] < 0.05 * errors[0], errors
+
+
+def test_coupled_jacobian_equals_central_differences():
+    """Every column of the coupled Jacobian (liquid, spine lengths, cover, edge
+    multipliers) on a small mesh, at a state with flow, a deformed cover and non-zero
+    multipliers."""
+    mesh, h = film_split_mesh(H0, reynolds_guess(H0, S), mesh=(3, 1, 2, 1))
+    prob = DeformableFilmSplitProblem(mesh, 0.05, PronySeries.from_ratio(0.3, 0.05),
+                                      speed_ratio=S, ca=0.7, re=3.0, n_r=1)
+    rng = np.random.default_rng(5)
+    y = prob.initial_state(prob.liquid.initial_state(h))
+    liq = np.ones(prob.n_liquid, dtype=bool)
+    liq[prob.liquid.prescribed] = False
+    liq[prob.liquid.height_dofs] = False
+    y[:prob.n_liquid][liq] = rng.standard_normal(int(liq.sum()))
+    cover = prob.n_liquid + np.arange(prob.cover.n_u)
+    y[cover] += 2e-5 * rng.standard_normal(cover.size)
+    y[prob.n_liquid + prob.n_cover:] = rng.standard_normal(prob.n_edges)
+    es = 1e-3
+    exact = prob.residual_and_jacobian(y, es)[1].toarray()
+    fd = central_difference_jacobian(lambda v: prob.residual(v, es), y, rel_step=1e-6,
+                                     floor=1e-4)
+    assert np.abs(exact - fd).max() < 1e-6 * np.abs(exact).max()
+
+
+def test_zero_es_is_the_rigid_film_split(rigid, problem):
+    """Es = 0: roll B moves with the cover's projected material velocity instead of the
+    rigid rotation, the only difference from the rigid film split (measured on the
+    coarse mesh: q* 1.8e-5, films 3e-5 and 1e-4, x_m 3e-5 apart)."""
+    y0 = problem.initial_state(rigid.state)
+    res = _newton(problem, 0.0, y0, NewtonOptions())
+    assert res.converged
+    from rollnip.ehl._film_split import _result
+
+    out = _result(problem, res.x, 0.0, res, {})
+    assert abs(out.q_star / rigid.q_star - 1.0) < 1e-4
+    assert abs(out.film_a / rigid.film_a - 1.0) < 3e-4
+    assert abs(out.film_b / rigid.film_b - 1.0) < 3e-4
+    assert abs(out.x_meniscus / rigid.x_meniscus - 1.0) < 3e-4
+    assert np.abs(out.deflection).max() < 1e-14
+    assert abs(out.mass_balance) < 1e-12 * out.flux
+
+
+def test_small_es_is_a_linear_response(rigid, problem):
+    """The deflection at Es = 2e-8 is twice that at 1e-8 (to 1%: a linear response of
+    the cover to the rigid nip's load); the mass balance holds to solver precision."""
+    from rollnip.ehl._film_split import _result
+
+    y0 = problem.initial_state(rigid.state)
+    out = []
+    for es in (1e-8, 2e-8):
+        res = _newton(problem, es, y0, NewtonOptions())
+        assert res.converged
+        _, z, _ = problem.split(res.x)
+        out.append(z[problem.surface_dofs])
+        assert abs(_result(problem, res.x, es, res, {}).mass_balance) < 1e-12
+    ratio = np.abs(out[1]).max() / np.abs(out[0]).max()
+    assert abs(ratio - 2.0) < 0.02, ratio
+
+
+def test_newton_converges_quadratically(rigid, problem):
+    """From the rigid state to Es = 1e-6 (a deflection a tenth of H0): r_{k+1} <= C r_k^2
+    with C < 1 over the steps from r < 10 that end above the round-off floor (the
+    cover's rows are divided by Es; measured 1.5 -> 4.5e-2 -> 2e-4 -> 9.9e-9, C =
+    0.02-0.25)."""
+    res = _newton(problem, 1e-6, problem.initial_state(rigid.state), NewtonOptions())
+    norms = np.asarray(res.residual_norms)
+    assert res.converged and norms[-1] < 1e-9 * norms[0], norms
+    floor = norms.min()
+    k = [i for i in range(norms.size - 1) if norms[i] < 10.0 and norms[i + 1] > 10.0 * floor]
+    assert len(k) >= 2, norms
+    c = norms[1:][k] / norms[:-1][k] ** 2
+    assert c.max() < 1.0, (norms, c)
+
+
+def test_soft_cover_opens_the_gap_and_lifts_under_the_meniscus():
+    """An elastic cover at Es = 1e-6 (a deflection a tenth of H0): more flux than rigid
+    rolls, the cover pressed in under the pressure peak and lifted under the meniscus's
+    sub-ambient loop, the films thicker, the mass balance exact."""
+    rig = solve_film_split_fem(H0, CA, mesh="coarse")
+    soft = solve_film_split_nip(H0, CA, 1e-6, mesh="coarse", material=ELASTIC)
+    assert soft.q_star > 1.005 * rig.q_star
+    assert soft.film_a > rig.film_a and soft.film_b > rig.film_b
+    assert soft.deflection.max() > 0.05 * H0
+    lifted = soft.x_cover[np.argmin(soft.deflection)]
+    assert soft.deflection.min() < -0.05 * H0 and soft.x_p_min - 0.02 < lifted < soft.x_meniscus
+    assert abs(soft.mass_balance) < 1e-12 * soft.flux
+    assert soft.remesh_change < 1e-4
+
+
+def test_fast_relaxation_is_the_relaxed_elastic_cover():
+    """De -> 0: Christensen's modes relax at once, so the viscoelastic cover (ratio 0.3,
+    De = 1e-6) is the elastic cover of modulus beta0 = 0.7 (Es / 0.7; measured: q*, film
+    and x_m within 6e-7, below the mesh rebuild's tolerance of 1e-5)."""
+    vis = solve_film_split_nip(H0, CA, 1e-6, mesh="coarse",
+                               material=PronySeries.from_ratio(0.3, 1e-6))
+    ela = solve_film_split_nip(H0, CA, 1e-6 / 0.7, mesh="coarse", material=ELASTIC)
+    for name in ("q_star", "film_a", "film_b", "x_meniscus"):
+        assert abs(getattr(vis, name) / getattr(ela, name) - 1.0) < 1e-5, name
+
+
+def test_cover_state_carries_linear_fields_exactly(problem):
+    """A state linear in the surface coordinate is carried to other stations exactly
+    (inside the old sector), the prescribed values kept."""
+    a = problem.cover
+    other = problem.on(film_split_mesh(H0, reynolds_guess(H0, S), mesh=(20, 3, 10, 3))[0]).cover
+    z = a.initial_guess()
+    s = np.repeat(a.mesh.stations, 2 * a.mesh.n_r + 1)
+    free = np.ones(a.n_u, dtype=bool)
+    free[a.dofmap.prescribed[a.dofmap.prescribed < a.n_u]] = False
+    lin = np.repeat(0.1 + 2.0 * s, 2)
+    z[:a.n_u] = np.where(free, lin, z[:a.n_u])
+    out = cover_state_on(a, z, other)
+    s_new = np.repeat(other.mesh.stations, 2 * other.mesh.n_r + 1)
+    inside = np.repeat((s_new >= a.mesh.stations[0]) & (s_new <= a.mesh.stations[-1]), 2)
+    free_new = np.ones(other.n_u, dtype=bool)
+    free_new[other.dofmap.prescribed[other.dofmap.prescribed < other.n_u]] = False
+    keep = inside & free_new
+    assert np.allclose(out[:other.n_u][keep], np.repeat(0.1 + 2.0 * s_new, 2)[keep],
+                       rtol=0, atol=1e-13)
+    assert np.array_equal(out[other.dofmap.prescribed], other.prescribed_values)
+    assert np.array_equal(cover_state_on(a, z, a), np.where(
+        np.isin(np.arange(a.n), a.dofmap.prescribed), z, z))
+
+
+def test_interfering_covers_are_refused_naming_h0():
+    import rollnip
+
+    with pytest.raises(InputError) as err:
+        rollnip.solve(rollnip.Case(model="fem", cover="elastic", h0=-1e-3, es=1e-6, ca=1.0,
+                                   numerics={"outlet": "film-split"}))
+    assert err.value.parameter == "h0"
