@@ -118,7 +118,8 @@ def test_figure_names_are_checked_and_fig6_needs_the_2d_model():
 
 def test_the_2d_model_draws_the_free_meniscus_against_ca_and_the_gap(tmp_path):
     """The film thins as Ca grows, stays above the lubrication film split (Ca -> inf),
-    and grows with the gap; the shapes' tips move towards the nip as Ca grows."""
+    and grows with the gap; the shapes' tips move towards the nip as Ca grows; an
+    elastic cover thickens the film, the more the narrower the gap."""
     import csv
 
     pytest.importorskip("matplotlib")
@@ -133,6 +134,14 @@ def test_the_2d_model_draws_the_free_meniscus_against_ca_and_the_gap(tmp_path):
     assert all(a < b for a, b in zip(col["film_a_2d"], col["film_a_2d"][1:], strict=False))
     tips = [min(col[f"x_surface_ca_{ca:g}"]) for ca in (0.1, 1.0, 10.0)]
     assert tips[0] > tips[1] > tips[2]
+    # on the elastic cover: thicker than rigid rolls' films, the more the narrower the gap
+    # (the cover opens it: measured +4.7%, +0.25% at H0/R = 1e-3, 2e-3); at 4e-3 the
+    # cover's share (~1e-4) is within the coarse meshes' difference (-4e-4)
+    cover = dict(zip(col["h0_elastic_cover"], col["film_a_elastic_cover"], strict=True))
+    rigid = dict(zip(col["h0"], col["film_a_2d"], strict=False))
+    excess = [cover[h] / rigid[h] - 1.0 for h in sorted(cover)]
+    assert len(excess) == 3 and excess[0] > 10 * excess[1] > 0.0, excess
+    assert abs(excess[2]) < 1e-3, excess
 
 
 def test_the_2d_model_draws_fig7_from_its_base_case_with_progress_and_inputs(tmp_path):

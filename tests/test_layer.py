@@ -417,7 +417,9 @@ def test_krylov_newton_gives_the_reference_answer_at_the_same_quadratic_rate():
         assert ra.size == rb.size
         big = rb > 1e-11
         assert np.allclose(ra[big], rb[big], rtol=1e-5)
-        orders = rollnip.convergence_orders(ra[ra > 1e-13])
+        # the rate above the round-off floor (~1e-13: whether the last iterate lands just
+        # above or below it depends on the BLAS build)
+        orders = rollnip.convergence_orders(ra[ra > 1e-11])
         assert orders.size and orders[-1] > 1.7, (orders, ra)
     # from a neighbour's state, the same Newton solve on one problem, fast and reference
     problem = LubricationProblem.for_nip(params.replace(h0=-2e-3), "layer")

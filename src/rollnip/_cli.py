@@ -66,8 +66,8 @@ def model_options(func: Callable[..., Any]) -> Callable[..., Any]:
         click.option("--model", type=click.Choice(MODEL_CHOICES), default=None,
                      help="lubrication (Reynolds equation) or fem (2D). Default lubrication."),
         click.option("--cover", type=click.Choice(COVER_CHOICES), default=None,
-                     help="Cover model. Lubrication: rigid, spring, sls (default), thin-layer; "
-                          "2D: rigid, elastic, viscoelastic (default)."),
+                     help="Cover model. Lubrication: rigid, spring, sls (default), thin-layer, "
+                          "layer; 2D: rigid, elastic, viscoelastic (default)."),
         click.option("--n-cells", "n_cells", type=int, default=None,
                      help="Lubrication grid cells (default 400)."),
         click.option("--outlet", type=click.Choice(OUTLET_CHOICES), default=None,
@@ -199,6 +199,9 @@ def solve(case: str | None, model: str | None, cover: str | None, n_cells: int |
 
     if load is not None and cover == "rigid":
         raise InputError("load", "rigid rolls: the gap sets the load; give --h0 instead")
+    if load is not None and model == "fem" and outlet == "film-split":
+        raise InputError("load", "the 2D film split solves at a given gap: give --h0, not "
+                                 "--load")
     the_case, _ = _resolve(case, model, cover, flags, n_cells, mesh, modes, outlet=outlet)
     if law is not None or c10 is not None or c01 is not None:
         from ._case import make_law
@@ -207,9 +210,15 @@ def solve(case: str | None, model: str | None, cover: str | None, n_cells: int |
         the_case = the_case.replace(law=make_law(law or "mooney-rivlin", constants))
     for line in _notices(the_case, {k for k, v in flags.items() if v is not None}):
         click.echo(line, err=True)
+    existed = out is not None and Path(out).exists()
     directory = _prepare_out(out)
-    with _progress_on_terminal():
-        res = solve_case(the_case, load=load)
+    try:
+        with _progress_on_terminal():
+            res = solve_case(the_case, load=load)
+    except BaseException:
+        if directory is not None and not existed and not any(directory.iterdir()):
+            directory.rmdir()  # made for this run, still empty: no trace of a failed solve
+        raise
     share = res.inlet_pressure_share
     if share > INLET_NOTE:
         click.echo(f"rollnip: note: the pressure at x = -0.9 X is {share:.1%} of p_max: the "

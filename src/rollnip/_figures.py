@@ -99,6 +99,10 @@ class FigureValues:
     meniscus_h0: float = 1e-3
     meniscus_gaps: tuple[float, ...] = (5e-4, 1e-3, 2e-3, 4e-3)
     meniscus_shapes: tuple[float, ...] = (0.1, 1.0, 10.0)
+    #: and the film on an elastic cover at these gaps (its continuation in Es from the
+    #: rigid rolls stops where the deflection reaches about the gap: docs/ehl.md)
+    meniscus_cover_es: float = 3e-6
+    meniscus_cover_gaps: tuple[float, ...] = (1e-3, 2e-3, 4e-3)
 
 
 VALUES = {
@@ -276,6 +280,11 @@ class _Figures:
         return self.t.replace(cover="rigid", h0=self.v.meniscus_h0, ca=1.0,
                               numerics={**self.t.numerics, "outlet": "film-split"})
 
+    def meniscus_cover_case(self) -> Case:
+        """The same meniscus on the template's cover made elastic, at its first gap."""
+        return self.meniscus_case().replace(cover="elastic", es=self.v.meniscus_cover_es,
+                                            h0=self.v.meniscus_cover_gaps[0])
+
     def rigid_models(self) -> list[Case]:
         return [self.lubrication()] + ([self.t] if self.t.model == "fem" else [])
 
@@ -321,6 +330,8 @@ class _Figures:
             cases["meniscus"] = [curve(c.replace(ca=v.meniscus_ca[0]), "ca", v.meniscus_ca),
                                  curve(c.replace(h0=v.meniscus_gaps[0]), "h0",
                                        v.meniscus_gaps),
+                                 curve(self.meniscus_cover_case(), "h0",
+                                       v.meniscus_cover_gaps),
                                  rigid_line(self.film_split(0.0), v.meniscus_gaps)]
         if "models" in which:
             cases["models"] = ([curve(c.replace(h0=v.models_h0[0]), "h0", v.models_h0, name)
@@ -697,7 +708,7 @@ class _Figures:
         return self.save("films", fig, columns)
 
 
-    def _meniscus_traces(self) -> tuple[Trace, Trace]:
+    def _meniscus_traces(self) -> tuple[Trace, Trace, Trace]:
         v = self.v
         case = self.meniscus_case()
         self.note(f"meniscus: Ca from {max(v.meniscus_ca):g} down to {min(v.meniscus_ca):g} "
@@ -709,14 +720,21 @@ class _Figures:
         self.note(f"meniscus: {len(v.meniscus_gaps)} gaps at Ca = {case.ca:g}")
         by_h0 = self.branch(case.replace(h0=v.meniscus_gaps[0]), "h0", v.meniscus_gaps,
                             "meniscus: H0/R")
-        return by_ca, by_h0
+        self.note(f"meniscus: elastic cover, Es = {v.meniscus_cover_es:g}, "
+                  f"{len(v.meniscus_cover_gaps)} gaps")
+        on_cover = self.branch(self.meniscus_cover_case(), "h0", v.meniscus_cover_gaps,
+                               "meniscus: elastic cover")
+        return by_ca, by_h0, on_cover
 
     def meniscus(self) -> Path:
-        """The 2D film split of rigid rolls: film against Ca and H0/R, meniscus shapes."""
+        """The 2D film split: film against Ca and H0/R (rigid rolls, an elastic cover),
+        meniscus shapes."""
+        from matplotlib.ticker import NullFormatter
+
         from ._plotting import _figure
 
         v = self.v
-        by_ca, by_h0 = self.awaited(("meniscus",), self._meniscus_traces)
+        by_ca, by_h0, on_cover = self.awaited(("meniscus",), self._meniscus_traces)
         lub = []
         for h in v.meniscus_gaps:
             try:
@@ -737,13 +755,25 @@ class _Figures:
         ax_ca.set_xlabel("capillary number $Ca = \\mu V_B/\\sigma$")
         ax_ca.set_ylabel("film on each roll / $H_0$")
         ax_ca.set_title(f"H0/R = {h0:g}", fontsize=9)
+        # the film over the gap: rigid rolls meter a film proportional to it, a soft
+        # cover more as the gap closes
         gaps = list(by_h0.column("h0"))
-        ax_h.plot(gaps, [float(r.extras["film_a"]) for r in by_h0.results], "o-", ms=3,
-                  label=reached_label(f"2D, Ca = {self.meniscus_case().ca:g}", by_h0))
-        ax_h.plot(v.meniscus_gaps, lub, "k--", label="lubrication, Ca -> inf")
+        ax_h.semilogx(gaps, [float(r.extras["film_a"]) / g for r, g in zip(
+            by_h0.results, gaps, strict=True)], "o-", ms=3,
+            label=reached_label(f"2D, Ca = {self.meniscus_case().ca:g}", by_h0))
+        cover_gaps = list(on_cover.column("h0"))
+        cover_film = [float(r.extras["film_a"]) for r in on_cover.results]
+        ax_h.semilogx(cover_gaps, [f / g for f, g in zip(cover_film, cover_gaps, strict=True)],
+                      "s-", ms=3, label=reached_label(
+                          f"2D, Ca = 1, elastic cover, Es = {v.meniscus_cover_es:g}, "
+                          f"ratio {self.t.ratio:g}",
+                          on_cover))
+        ax_h.semilogx(v.meniscus_gaps, [f / g for f, g in zip(lub, v.meniscus_gaps,
+                                                                 strict=True)],
+                      "k--", label="lubrication, rigid rolls, Ca -> inf")
         ax_h.set_xlabel("$H_0/R$")
-        ax_h.set_ylabel("film on each roll / R")
-        ax_h.ticklabel_format(style="sci", scilimits=(0, 0))
+        ax_h.set_ylabel("film on each roll / $H_0$")
+        ax_h.xaxis.set_minor_formatter(NullFormatter())
         columns: dict[str, Sequence[float]] = {
             "ca": cas, "film_a_over_h0": film_ca,
             "x_meniscus_over_nip": [float(r.extras["x_meniscus"]) / math.sqrt(2 * h0)
@@ -751,7 +781,9 @@ class _Figures:
             "h0": list(v.meniscus_gaps),
             "film_a_2d": _padded([float(r.extras["film_a"]) for r in by_h0.results],
                                  len(v.meniscus_gaps)),
-            "film_a_lubrication": lub}
+            "film_a_lubrication": lub,
+            "h0_elastic_cover": list(v.meniscus_cover_gaps),
+            "film_a_elastic_cover": _padded(cover_film, len(v.meniscus_cover_gaps))}
         scale = math.sqrt(2.0 * h0)
         for ca in v.meniscus_shapes:
             k = _index(cas, ca)
@@ -773,7 +805,7 @@ class _Figures:
         for ax in (ax_ca, ax_h, ax_s):
             ax.grid(alpha=0.3)
             ax.legend(fontsize=8)
-        fig.suptitle(f"Rigid rolls with the free film-splitting meniscus, S = "
+        fig.suptitle(f"The free film-splitting meniscus (rigid rolls; an elastic cover), S = "
                      f"{self.t.speed_ratio:g}; {_model_text(self.t)}", fontsize=9)
         return self.save("meniscus", fig, _columns({k: np.asarray(c, dtype=float)
                                                     for k, c in columns.items()}))

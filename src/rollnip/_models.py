@@ -50,6 +50,7 @@ class Model(Protocol):
     numerics_defaults: dict[str, Any]
 
     def uses(self, cover: str) -> tuple[str, ...]: ...
+    def continuable_for(self, case: Case) -> tuple[str, ...]: ...
     def takes_modes(self, cover: str) -> bool: ...
     def check_numerics(self, numerics: dict[str, Any]) -> dict[str, Any]: ...
     def check(self, case: Case) -> None: ...
@@ -213,6 +214,10 @@ class _Described:
 
     def uses(self, cover: str) -> tuple[str, ...]:
         return self._uses[cover]
+
+    def continuable_for(self, case: Case) -> tuple[str, ...]:
+        """The groups a trace of ``case`` may follow (:attr:`continuable` by default)."""
+        return tuple(getattr(self, "continuable", ()))
 
     def takes_modes(self, cover: str) -> bool:
         return cover in self._modes_covers
@@ -456,12 +461,6 @@ class FemModel(_Described):
                                    "and fail (or move by 3-5% between meshes) from 5e3, the "
                                    "coupled base case fails at 3e3")
         if self._outlet(case) == "film-split":
-            if case.cover != "rigid" and not p.h0 > 0.0:
-                raise InputError("h0", f"the 2D film split on a deformable cover starts from "
-                                       f"the rigid rolls' meniscus at the same gap: H0/R = "
-                                       f"{p.h0:g} must be > 0 (interfering covers split their "
-                                       "films in the lubrication model: --model lubrication "
-                                       "--cover spring|sls)")
             if not math.isfinite(p.ca):
                 raise InputError("ca", "the 2D film split needs the capillary number mu V_B/"
                                        "sigma (--ca, or surface_tension in SI); its Ca -> inf "
@@ -473,6 +472,15 @@ class FemModel(_Described):
                                        "from the nip)")
             if p.radius_ratio != 1.0:
                 raise InputError("radius_ratio", "the 2D film split has equal radii")
+            if not p.speed_ratio > 0.0:
+                raise InputError("speed_ratio", "the 2D film split needs both rolls moving "
+                                                f"(S = V_A/V_B > 0), got {p.speed_ratio:g}")
+            if case.cover != "rigid" and not p.h0 > 0.0:
+                raise InputError("h0", f"the 2D film split on a deformable cover starts from "
+                                       f"the rigid rolls' meniscus at the same gap: H0/R = "
+                                       f"{p.h0:g} must be > 0 (interfering covers split their "
+                                       "films in the lubrication model: --model lubrication "
+                                       "--cover spring|sls)")
         elif math.isfinite(p.ca):
             raise InputError("ca", "the capillary number sets the film-splitting meniscus; "
                                    "give --outlet film-split (a submerged nip has no free "
@@ -522,6 +530,13 @@ class FemModel(_Described):
     def _ratio(case: Case) -> float:
         """Christensen's ratio, or 0 beside another cover law."""
         return 0.0 if case.law is not None else case.ratio
+
+    def continuable_for(self, case: Case) -> tuple[str, ...]:
+        """The film split solves point by point in h0, ca (and es on a cover); rigid
+        rolls are traced in h0 alone; the coupled nip in h0, es, ratio, de."""
+        if self._outlet(case) == "film-split":
+            return ("h0", "ca") if case.cover == "rigid" else ("h0", "es", "ca")
+        return ("h0",) if case.cover == "rigid" else ("h0", "es", "ratio", "de")
 
     def _result(self, case: Case, nip: Any, wall: float) -> Result:
         if hasattr(nip, "film_a") and hasattr(nip, "es"):  # the film split on a cover
@@ -595,7 +610,8 @@ class FemModel(_Described):
         p = case.params
         if self._outlet(case) == "film-split":
             if load is not None:
-                raise InputError("load", "the 2D film split is solved at a given gap; give h0")
+                raise InputError("load", "the 2D film split solves at a given gap: give h0, "
+                                         "not a load")
             return self._result(case, self._film_split(case, start), time.perf_counter() - t0)
         if case.cover == "rigid":
             if load is not None:
@@ -771,6 +787,11 @@ def trace(case: Case, parameter: str, values: Sequence[float] | np.ndarray, *,
     if parameter not in model.continuable:
         raise InputError("parameter", f"the {model.name} model follows one of "
                                       f"{', '.join(model.continuable)}, not {parameter!r}")
+    if parameter not in model.continuable_for(case):
+        outlet = case.numerics.get("outlet", "submerged")
+        raise InputError(parameter, f"this case ({case.model} model, {case.cover} cover, "
+                                    f"{outlet} outlet) is traced in "
+                                    f"{', '.join(model.continuable_for(case))}")
     vals = [float(v) for v in np.atleast_1d(np.asarray(values, dtype=float))]
     if not vals:
         raise InputError(parameter, "needs at least one value")

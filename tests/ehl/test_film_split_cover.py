@@ -203,3 +203,42 @@ def test_interfering_covers_are_refused_naming_h0():
         rollnip.solve(rollnip.Case(model="fem", cover="elastic", h0=-1e-3, es=1e-6, ca=1.0,
                                    numerics={"outlet": "film-split"}))
     assert err.value.parameter == "h0"
+
+
+def test_what_the_film_split_on_a_cover_cannot_do_is_refused_in_one_line(tmp_path, capsys):
+    """Before any work, one line naming the parameter, exit code 2: a sweep or trace in a
+    group the film split does not follow, a prescribed load, a roll at rest; a solve that
+    fails leaves no empty output directory behind."""
+    from cli_helpers import run
+
+    import rollnip
+    from rollnip.studies import StudySpec
+
+    base = dict(model="fem", cover="elastic", h0=1e-3, es=3e-6, ca=1.0,
+                numerics={"outlet": "film-split", "mesh": "coarse"})
+    with pytest.raises(InputError) as err:
+        rollnip.trace(rollnip.Case(**base), "ratio", [0.0, 0.3])
+    assert err.value.parameter == "ratio"
+    case = rollnip.Case(**base)
+    with pytest.raises(InputError) as err:
+        StudySpec(cover="elastic", grid={"ratio": [0.0, 0.3]}, base=case.params,
+                  model="fem", numerics=case.numerics)
+    assert err.value.parameter == "ratio"
+    flags = ["--model", "fem", "--cover", "elastic", "--outlet", "film-split", "--ca", "1",
+             "--es", "3e-6", "--mesh", "coarse"]
+    for extra, name in ((["--ratio", "0,0.3", "--h0", "1e-3"], "ratio"),):
+        code, _, err_text = run(["sweep", *flags, *extra, "--out", str(tmp_path / "s")], capsys)
+        assert code == 2 and err_text.count("\n") == 1 and err_text.startswith(
+            f"rollnip: error: {name}:"), err_text
+        assert not (tmp_path / "s").exists()
+    for extra, name in ((["--load", "800"], "load"),
+                        (["--h0", "1e-3", "--speed-ratio", "0"], "speed_ratio")):
+        code, _, err_text = run(["solve", *flags, *extra], capsys)
+        assert code == 2 and err_text.count("\n") == 1 and err_text.startswith(
+            f"rollnip: error: {name}:"), err_text
+    # a solve refused or failed after its output directory was made (here a load beyond
+    # the cover's capacity, refused in the solve) leaves no empty directory
+    out = tmp_path / "failed"
+    code, _, err_text = run(["solve", "--cover", "sls", "--load", "1e12", "--out", str(out)],
+                            capsys)
+    assert code == 2 and err_text.startswith("rollnip: error: load:") and not out.exists()

@@ -34,6 +34,7 @@ spines follow the meniscus.
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -47,10 +48,12 @@ from ..fem import gauss_legendre, lagrange_1d
 from ..fem._film_split import (
     REMESH_TOL,
     FilmSplitMesh,
+    FilmSplitOutputs,
     FilmSplitProblem,
     Meniscus,
     film_split_mesh,
     solve_film_split_fem,
+    wall_and_meniscus,
 )
 from ..numerics.linear import LinearSolver, vector_norm
 from ..numerics.newton import NewtonOptions, NewtonResult, newton
@@ -252,58 +255,33 @@ class DeformableFilmSplitProblem:
 
 
 @dataclass(frozen=True)
-class DeformableFilmSplitResult:
-    """A solved film-splitting nip on a deformable cover. Lengths in R, pressure in mu
-    V_B / R, fluxes in V_B R. ``film_a``, ``film_b``: the films' flux thicknesses (their
-    outflow fluxes over their rolls' speeds, ``S film_a + film_b = flux``);
-    ``thickness_a``/``_b`` the films' thicknesses at the outflow lines; ``deflection``
-    the cover's inward surface displacement at the wall stations ``x_cover``."""
+class DeformableFilmSplitResult(FilmSplitOutputs):
+    """A solved film-splitting nip on a deformable cover (:class:`~rollnip.fem.
+    _film_split.FilmSplitOutputs`; the films' flux thicknesses from their outflow
+    lines' fluxes). ``gap``: roll A to the deformed cover at ``x_wall``; ``deflection``
+    the cover's inward surface displacement at its stations ``x_cover``."""
 
-    h0: float
-    es: float
-    ca: float
-    speed_ratio: float
-    flux: float
-    q_star: float
-    film_a: float
-    film_b: float
-    thickness_a: float
-    thickness_b: float
-    x_meniscus: float
-    p_min: float
-    x_p_min: float
-    p_max: float
-    x_p_max: float
-    h_min: float
-    load: float
-    max_deflection: float
-    outflow_displacement: float
-    newton_iterations: int
-    converged: bool
-    x_wall: np.ndarray = field(repr=False)
-    p_wall: np.ndarray = field(repr=False)
-    #: the gap between roll A and the deformed cover at ``x_wall`` (beyond the meniscus:
-    #: the films and the air between them)
-    gap: np.ndarray = field(repr=False)
-    x_cover: np.ndarray = field(repr=False)
-    deflection: np.ndarray = field(repr=False)
-    surface: np.ndarray = field(repr=False)
-    state: np.ndarray = field(repr=False)
-    problem: DeformableFilmSplitProblem = field(repr=False)
+    es: float = 0.0
+    h_min: float = math.nan
+    max_deflection: float = 0.0
+    #: the cover's displacement at film B's outflow line (the rigid rotation there
+    #: assumes it recovered)
+    outflow_displacement: float = 0.0
+    gap: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
+    x_cover: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
+    deflection: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
+    state: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
+    problem: DeformableFilmSplitProblem | None = field(default=None, repr=False)
     newton: NewtonResult | None = field(default=None, repr=False)
     timings: dict[str, float] = field(default_factory=dict)
-    #: the relative move of the films and the tip at the last re-aiming of the spines
+    #: the relative move of the films and the tip at the last rebuild of the mesh
     remesh_change: float = np.inf
-    #: how often the spines were aimed anew
+    #: how often the mesh was rebuilt around the meniscus
     aimed: int = 0
 
     @property
-    def mass_balance(self) -> float:
-        """``flux - (S film_a + film_b)`` (zero to solver precision)."""
-        return self.flux - (self.speed_ratio * self.film_a + self.film_b)
-
-    @property
     def meniscus(self) -> Meniscus:
+        assert self.problem is not None
         return self.problem.meniscus(self.state)
 
     def write_vtu(self, prefix: str) -> tuple[str, str]:
@@ -313,6 +291,8 @@ class DeformableFilmSplitResult:
         from ._solve import write_cover_vtu
 
         prob = self.problem
+        if prob is None:
+            raise InputError("vtu", "this result carries no solution fields")
         u, z, _ = prob.split(self.state)
         f_l, f_c = f"{prefix}_liquid.vtu", f"{prefix}_cover.vtu"
         prob.liquid.write_vtu(f_l, u, prob.bottom(z))
@@ -322,8 +302,6 @@ class DeformableFilmSplitResult:
 
 def _result(prob: DeformableFilmSplitProblem, y: np.ndarray, es: float, res: NewtonResult,
             timings: dict[str, float]) -> DeformableFilmSplitResult:
-    from ..numerics.profiles import parabolic_peak, wall_pressure_peak
-
     liquid, m = prob.liquid, prob.mesh
     u, z, _ = prob.split(y)
     b = prob.bottom(z)
@@ -335,37 +313,27 @@ def _result(prob: DeformableFilmSplitProblem, y: np.ndarray, es: float, res: New
     # the outflow lines, base to surface (flux towards +x)
     line_a = np.concatenate([[m.wall_a[-1]], m.outflow_a])
     line_b = np.concatenate([[m.wall_b[-1]], m.outflow_b])
-    q_a = -line_flux(x[line_a], v[line_a])
-    q_b = line_flux(x[line_b], v[line_b])
     path = m.roll_a_path
-    p_nodes = liquid.nodal_pressure(u, b)
-    x_w, p_w = x[path][:, 0], p_nodes[path]
-    x_pk, p_pk = wall_pressure_peak(x_w, p_w)
-    x_mn, p_neg = wall_pressure_peak(x_w, -p_w)
-    surf = x[m.surface_nodes]
-    k = int(np.argmin(surf[:, 0]))
-    _, neg_x = parabolic_peak(np.arange(surf.shape[0], dtype=float), -surf[:, 0], k)
+    x_w, p_w = x[path][:, 0], liquid.nodal_pressure(u, b)[path]
     # the gap between roll A and the deformed cover along the nip block's spines
     nrow = 2 * m.path_elements[1] + 1
     ncol = 2 * (m.n_nip // m.path_elements[1]) + 1
-    top = x[np.arange(ncol) * nrow + nrow - 1]
-    bot = x[np.arange(ncol) * nrow]
+    spines = x[np.arange(ncol) * nrow + nrow - 1] - x[np.arange(ncol) * nrow]
     u_s = b - prob.bottom0
-    radial = prob.bottom0 - np.array([0.0, -1.0 - m.h0])
-    deflection = -np.einsum("ij,ij->i", u_s, radial)  # inward, |radial| = 1
-    gap = x[path][:, 1] - np.interp(x_w, b[:, 0], b[:, 1])  # roll A to the deformed cover
+    radial = prob.bottom0 - np.array([0.0, -1.0 - m.h0])  # |radial| = 1
+    deflection = -np.einsum("ij,ij->i", u_s, radial)  # inward
     return DeformableFilmSplitResult(
-        h0=m.h0, es=float(es), ca=prob.ca, speed_ratio=prob.speed_ratio, flux=flux,
-        q_star=0.5 * flux, film_a=q_a / prob.speed_ratio, film_b=q_b,
-        thickness_a=float(h[0]), thickness_b=float(h[-1]), x_meniscus=-neg_x,
-        p_min=-p_neg, x_p_min=x_mn, p_max=p_pk, x_p_max=x_pk,
-        h_min=float(np.min(top[:, 1] - bot[:, 1])),
-        load=float(np.sum(0.5 * (p_w[1:] + p_w[:-1]) * np.diff(x_w))),
+        h0=m.h0, es=float(es), ca=prob.ca, speed_ratio=prob.speed_ratio, re=prob.re,
+        flux=flux, q_star=0.5 * flux,
+        film_a=-line_flux(x[line_a], v[line_a]) / prob.speed_ratio,
+        film_b=line_flux(x[line_b], v[line_b]), thickness_a=float(h[0]),
+        thickness_b=float(h[-1]), **wall_and_meniscus(x_w, p_w, x[m.surface_nodes]),
+        converged=res.converged, newton_iterations=res.iterations, x_wall=x_w, p_wall=p_w,
+        surface=x[m.surface_nodes], h_min=float(np.min(spines[:, 1])),
         max_deflection=float(np.max(np.abs(deflection))),
-        outflow_displacement=float(np.linalg.norm(u_s[-1])), newton_iterations=res.iterations,
-        converged=res.converged, x_wall=x_w, p_wall=p_w, gap=gap, x_cover=prob.bottom0[:, 0],
-        deflection=deflection, surface=surf, state=y, problem=prob, newton=res,
-        timings=timings)
+        outflow_displacement=float(np.linalg.norm(u_s[-1])),
+        gap=x[path][:, 1] - np.interp(x_w, b[:, 0], b[:, 1]), x_cover=prob.bottom0[:, 0],
+        deflection=deflection, state=y, problem=prob, newton=res, timings=timings)
 
 
 def _newton(prob: DeformableFilmSplitProblem, es: float, y: np.ndarray, opts: NewtonOptions,

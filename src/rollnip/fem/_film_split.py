@@ -62,7 +62,7 @@ import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypedDict
 
 import jax
 import jax.numpy as jnp
@@ -825,10 +825,14 @@ class FilmSplitProblem:
 
 
 @dataclass(frozen=True)
-class FilmSplitResult:
-    """A solved film-splitting nip between rigid rolls. Lengths in R, pressure in mu V_B /
-    R, fluxes in V_B R; ``film_a``/``film_b`` the films' flux thicknesses (``S film_a +
-    film_b = flux``), ``thickness_a``/``thickness_b`` their thicknesses at the outflow."""
+class FilmSplitOutputs:
+    """What every film split reports (rigid rolls, a deformable cover). Lengths in R,
+    pressure in mu V_B / R, fluxes in V_B R; ``film_a``/``film_b`` the films' flux
+    thicknesses (``S film_a + film_b = flux``), ``thickness_a``/``thickness_b`` their
+    thicknesses at the outflow lines; ``x_meniscus`` the tip of the air finger;
+    ``p_min``/``x_p_min`` the sub-ambient loop on roll A; ``x_wall``/``p_wall`` the
+    pressure on roll A from the inlet to film A's outflow; ``surface`` the free surface's
+    nodes (n, 2) from film A to film B."""
 
     h0: float
     ca: float
@@ -848,10 +852,45 @@ class FilmSplitResult:
     load: float
     converged: bool
     newton_iterations: int
-    newton: NewtonResult
     x_wall: np.ndarray = field(repr=False)
     p_wall: np.ndarray = field(repr=False)
-    surface: np.ndarray = field(repr=False)  # free-surface nodes (n, 2), film A to film B
+    surface: np.ndarray = field(repr=False)
+
+    @property
+    def mass_balance(self) -> float:
+        """``flux - (S film_a + film_b)`` (zero to solver precision)."""
+        return self.flux - (self.speed_ratio * self.film_a + self.film_b)
+
+
+class WallAndMeniscus(TypedDict):
+    x_meniscus: float
+    p_min: float
+    x_p_min: float
+    p_max: float
+    x_p_max: float
+    load: float
+
+
+def wall_and_meniscus(x_wall: np.ndarray, p_wall: np.ndarray, surface: np.ndarray
+                      ) -> WallAndMeniscus:
+    """The outputs of the pressure on roll A and of the free surface: the peak and the
+    sub-ambient loop (between the nodes), the load ``int p dx``, the meniscus tip."""
+    from ..numerics.profiles import parabolic_peak, wall_pressure_peak
+
+    x_pk, p_pk = wall_pressure_peak(x_wall, p_wall)
+    x_mn, p_neg = wall_pressure_peak(x_wall, -p_wall)
+    k = int(np.argmin(surface[:, 0]))
+    _, neg_x = parabolic_peak(np.arange(surface.shape[0], dtype=float), -surface[:, 0], k)
+    return {"x_meniscus": -neg_x, "p_min": -p_neg, "x_p_min": x_mn, "p_max": p_pk,
+            "x_p_max": x_pk,
+            "load": float(np.sum(0.5 * (p_wall[1:] + p_wall[:-1]) * np.diff(x_wall)))}
+
+
+@dataclass(frozen=True)
+class FilmSplitResult(FilmSplitOutputs):
+    """A solved film-splitting nip between rigid rolls (:class:`FilmSplitOutputs`)."""
+
+    newton: NewtonResult | None = field(default=None, repr=False)
     n_unknowns: int = 0
     timings: dict[str, float] = field(default_factory=dict)
     state: np.ndarray | None = field(default=None, repr=False)
@@ -871,12 +910,6 @@ class FilmSplitResult:
         """This meniscus, to build the mesh of a nearby case around."""
         return Meniscus(self.x_meniscus, self.thickness_a, self.thickness_b, self.surface,
                         self.ca)
-
-    @property
-    def mass_balance(self) -> float:
-        """``flux - (S film_a + film_b)`` (zero to solver precision)."""
-        return self.flux - (self.speed_ratio * self.film_a + self.film_b)
-
 
 def reynolds_guess(h0: float, speed_ratio: float) -> Meniscus:
     """A start for the meniscus: the tip where the gap is 2.5 times the films of
@@ -1082,22 +1115,15 @@ def _attempt(setup: _Setup, ca: float, counts: tuple[int, int, int, int], guess:
 
 def _result(prob: FilmSplitProblem, y: np.ndarray, res: NewtonResult,
             timings: dict[str, float]) -> FilmSplitResult:
-    from ..numerics.profiles import parabolic_peak, wall_pressure_peak
-
     h = prob.heights(y)
     t_a, t_b = float(h[0]), float(h[-1])
     flux = prob.inlet_flux(y)
     x_w, p_w = prob.wall_pressure_a(y)
-    x_pk, p_pk = wall_pressure_peak(x_w, p_w)
-    x_mn, p_neg = wall_pressure_peak(x_w, -p_w)
     surf = prob.nodes(y)[prob.mesh.surface_nodes]
-    k = int(np.argmin(surf[:, 0]))
-    _, neg_x = parabolic_peak(np.arange(surf.shape[0], dtype=float), -surf[:, 0], k)
-    load = float(np.sum(0.5 * (p_w[1:] + p_w[:-1]) * np.diff(x_w)))
     return FilmSplitResult(
         h0=prob.mesh.h0, ca=prob.ca, speed_ratio=prob.speed_ratio, re=prob.re, flux=flux,
         q_star=0.5 * flux, film_a=t_a * (1 + 0.5 * t_a), film_b=t_b * (1 + 0.5 * t_b),
-        thickness_a=t_a, thickness_b=t_b, x_meniscus=-neg_x, p_min=-p_neg, x_p_min=x_mn,
-        p_max=p_pk, x_p_max=x_pk, load=load, converged=res.converged,
-        newton_iterations=res.iterations, newton=res, x_wall=x_w, p_wall=p_w, surface=surf,
-        n_unknowns=prob.n_dofs, timings=timings, state=y, problem=prob)
+        thickness_a=t_a, thickness_b=t_b, **wall_and_meniscus(x_w, p_w, surf),
+        converged=res.converged, newton_iterations=res.iterations, newton=res, x_wall=x_w,
+        p_wall=p_w, surface=surf, n_unknowns=prob.n_dofs, timings=timings, state=y,
+        problem=prob)

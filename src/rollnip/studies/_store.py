@@ -310,6 +310,13 @@ class StudySpec:
                                         f"model; sweep one of {', '.join(model.continuable)}")
         for i in range(self.size):  # every point is a valid case before any work
             self.case(i)
+        first = self.case(0)
+        followed = model.continuable_for(first)
+        if self.axis not in followed:
+            raise InputError(self.axis, f"cannot be the branch axis of this case ("
+                                        f"{first.cover} cover, "
+                                        f"{first.numerics.get('outlet', 'submerged')} outlet); "
+                                        f"sweep one of {', '.join(followed)}")
 
     @property
     def dims(self) -> tuple[str, ...]:
