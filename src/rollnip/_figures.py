@@ -708,7 +708,7 @@ class _Figures:
         return self.save("films", fig, columns)
 
 
-    def _meniscus_traces(self) -> tuple[Trace, Trace, Trace]:
+    def _meniscus_traces(self) -> tuple[Trace, Trace]:
         v = self.v
         case = self.meniscus_case()
         self.note(f"meniscus: Ca from {max(v.meniscus_ca):g} down to {min(v.meniscus_ca):g} "
@@ -720,11 +720,7 @@ class _Figures:
         self.note(f"meniscus: {len(v.meniscus_gaps)} gaps at Ca = {case.ca:g}")
         by_h0 = self.branch(case.replace(h0=v.meniscus_gaps[0]), "h0", v.meniscus_gaps,
                             "meniscus: H0/R")
-        self.note(f"meniscus: elastic cover, Es = {v.meniscus_cover_es:g}, "
-                  f"{len(v.meniscus_cover_gaps)} gaps")
-        on_cover = self.branch(self.meniscus_cover_case(), "h0", v.meniscus_cover_gaps,
-                               "meniscus: elastic cover")
-        return by_ca, by_h0, on_cover
+        return by_ca, by_h0
 
     def meniscus(self) -> Path:
         """The 2D film split: film against Ca and H0/R (rigid rolls, an elastic cover),
@@ -734,7 +730,13 @@ class _Figures:
         from ._plotting import _figure
 
         v = self.v
-        by_ca, by_h0, on_cover = self.awaited(("meniscus",), self._meniscus_traces)
+        # the elastic cover's curve here while the rigid rolls' traces are worked ahead
+        # (measured: the figure set 66.6 s with all three ahead, the ahead thread last)
+        self.note(f"meniscus: elastic cover, Es = {v.meniscus_cover_es:g}, "
+                  f"{len(v.meniscus_cover_gaps)} gaps")
+        on_cover = self.branch(self.meniscus_cover_case(), "h0", v.meniscus_cover_gaps,
+                               "meniscus: elastic cover")
+        by_ca, by_h0 = self.awaited(("meniscus",), self._meniscus_traces)
         lub = []
         for h in v.meniscus_gaps:
             try:
