@@ -633,8 +633,9 @@ class FemModel(_Described):
         return self._result(case, nip, time.perf_counter() - t0)
 
     def _film_split(self, case: Case, start: Result | None) -> Any:
-        """The film split at ``case``: rigid rolls from ``start``'s meniscus if given; a
-        deformable cover from the rigid rolls' meniscus at the same gap and Ca."""
+        """The film split at ``case``, from ``start``'s meniscus if given (a deformable
+        cover also from its state; else from the rigid rolls' meniscus at the same gap
+        and Ca)."""
         from .fem import solve_film_split_fem
 
         p = case.params
@@ -643,10 +644,12 @@ class FemModel(_Described):
 
             law = ehl.make_law("elastic" if case.cover == "elastic" else "viscoelastic",
                                self._ratio(case), self._de(case), case.modes, case.law)
+            near = start.native if start is not None else None
             return ehl.solve_film_split_nip(
                 p.h0, p.ca, p.es, thickness=p.thickness, material=law,
                 speed_ratio=p.speed_ratio, re=p.re, extent=p.extent, mesh=self._mesh(case),
-                cover_ends=str(case.numerics.get("cover_ends", self.default_cover_ends)))
+                cover_ends=str(case.numerics.get("cover_ends", self.default_cover_ends)),
+                start=near if isinstance(near, ehl.DeformableFilmSplitResult) else None)
         guess = getattr(start.native, "meniscus", None) if start is not None else None
         # from a nearby meniscus (or afresh, if Newton fails from it); the mesh is rebuilt
         # to the fixed point, so the result does not depend on the way there

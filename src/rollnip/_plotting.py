@@ -48,12 +48,21 @@ def plot_pressure_and_gap(results: Sequence[Any], path: Path, title: str = "") -
         ax_h.plot(r.x, r.h, label=label)
         if r in deformable:
             axes[2].plot(r.x, r.deflection, label=label)
+    for r in results:  # a film split: where the liquid leaves at its meniscus
+        x_m = (getattr(r, "extras", None) or {}).get("x_meniscus")
+        if x_m is not None and np.isfinite(x_m):
+            for ax in axes:
+                ax.axvline(x_m, color="0.4", ls=":", lw=1)
+            ax_h.plot([], [], color="0.4", ls=":", lw=1,
+                      label=f"meniscus, x = {x_m:.4g} (beyond: the gap between the rolls)")
     ax_p.set_ylabel(r"pressure $p R/(\mu V)$")
     ax_h.set_ylabel(r"film thickness $h/R$")
     axes[-1].set_xlabel(r"$x/R$")
     ax_h.set_yscale("log")
     ax_p.axhline(0.0, color="0.6", lw=0.5)
     ax_p.legend(fontsize=8)
+    if any((getattr(r, "extras", None) or {}).get("x_meniscus") is not None for r in results):
+        ax_h.legend(fontsize=8)
     ax_p.set_title(title, fontsize=9)
     if deformable:
         axes[2].set_ylabel("cover deflection / R\n(> 0: opens the gap)", fontsize=9)

@@ -18,6 +18,7 @@ studies need not know which model ran:
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -195,7 +196,11 @@ class Result:
 
     def title(self) -> str:
         what = "2D model" if self.model == "fem" else "lubrication"
-        return f"{what}, {self.cover} cover, H0/R = {self.h0:g}"
+        out = f"{what}, {self.cover} cover, H0/R = {self.h0:g}"
+        if (self.extras or {}).get("outlet") == "film-split":
+            ca = self.case.ca
+            out += ", film split" + (f" at Ca = {ca:g}" if math.isfinite(ca) else "")
+        return out
 
 
 @dataclass(frozen=True)

@@ -242,3 +242,31 @@ def test_what_the_film_split_on_a_cover_cannot_do_is_refused_in_one_line(tmp_pat
     code, _, err_text = run(["solve", "--cover", "sls", "--load", "1e12", "--out", str(out)],
                             capsys)
     assert code == 2 and err_text.startswith("rollnip: error: load:") and not out.exists()
+
+
+def test_a_trace_starts_each_point_from_the_last_and_gives_the_lone_solves(monkeypatch):
+    """A trace in h0 builds each point's mesh around the previous meniscus (scaled by the
+    nip's similarity) and carries the cover over, so only its first point starts from
+    the rigid rolls; the mesh is rebuilt to its fixed point, so the points equal lone
+    solves (measured: q* to 1.1e-8, x_m to 2e-7)."""
+    import rollnip
+    from rollnip.ehl import _film_split as module
+
+    rigid_starts = []
+    original = module.solve_film_split_fem
+
+    def counted(*args, **kwargs):
+        rigid_starts.append(args[0])
+        return original(*args, **kwargs)
+
+    case = rollnip.Case(model="fem", cover="elastic", h0=2e-3, es=3e-6, ca=1.0, ratio=0.0,
+                        numerics={"outlet": "film-split", "mesh": "coarse"})
+    monkeypatch.setattr(module, "solve_film_split_fem", counted)
+    tr = rollnip.trace(case, "h0", [2e-3, 1e-3])
+    assert tr.completed and rigid_starts == [2e-3]
+    monkeypatch.setattr(module, "solve_film_split_fem", original)
+    lone = rollnip.solve(case.replace(h0=1e-3))
+    last = tr.results[-1]
+    assert abs(last.q_star / lone.q_star - 1.0) < 1e-6
+    for key in ("film_a", "film_b", "x_meniscus"):
+        assert abs(last.extras[key] / lone.extras[key] - 1.0) < 1e-5, key

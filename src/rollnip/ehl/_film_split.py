@@ -201,9 +201,15 @@ class DeformableFilmSplitProblem:
             return w * r, (scale @ jac).tocsr()
         return both, (lambda y: both(y)[0])
 
-    def on(self, mesh: FilmSplitMesh) -> DeformableFilmSplitProblem:
-        """The same nip (cover, groups) on another liquid mesh."""
-        return DeformableFilmSplitProblem(mesh, **self._kw)
+    def on(self, mesh: FilmSplitMesh, **changes: Any) -> DeformableFilmSplitProblem:
+        """The same nip (cover, groups; ``changes`` to the constructor's keywords, e.g.
+        ``ca``) on another liquid mesh."""
+        return DeformableFilmSplitProblem(mesh, **{**self._kw, **changes})
+
+    def same_nip(self, **kw: Any) -> bool:
+        """Whether this problem's cover and groups other than H0 and Ca are ``kw``'s."""
+        mine = {k: v for k, v in self._kw.items() if k != "ca"}
+        return all(mine.get(k) == v for k, v in kw.items() if k != "ca")
 
     def holding(self, es: float, y_fixed: np.ndarray, hold: np.ndarray) -> tuple[Any, Any]:
         """:meth:`scaled` with the unknowns ``hold`` kept at their values in ``y_fixed``
@@ -399,25 +405,34 @@ def _quality(x: np.ndarray, elements: np.ndarray) -> float:
 
 
 def _remeshed(prob: DeformableFilmSplitProblem, y: np.ndarray, es: float,
-              opts: NewtonOptions) -> tuple[DeformableFilmSplitProblem, NewtonResult] | None:
+              opts: NewtonOptions, h0: float | None = None, ca: float | None = None
+              ) -> tuple[DeformableFilmSplitProblem, NewtonResult] | None:
     """The nip on a mesh built around the state's meniscus (:func:`film_split_mesh`:
     the cut, the stations, the spines; the layout of :data:`SPINE_LAYOUTS` whose worst
     element is best), the cover's state carried to its stations (:func:`cover_state_on`),
     solved from the flow in that domain on that cover; None if no mesh can be built or
-    Newton fails there."""
+    Newton fails there. ``h0``, ``ca``: another gap or capillary number (a neighbour's
+    start)."""
     m = prob.mesh
     _, z, _ = prob.split(y)
     guess = prob.meniscus(y)
+    h0 = m.h0 if h0 is None else float(h0)
+    if h0 != m.h0:  # the nip's similarity: lengths along x as sqrt(H0), across as H0
+        sx, sy = np.sqrt(h0 / m.h0), h0 / m.h0
+        assert guess.surface is not None
+        guess = Meniscus(guess.x_tip * sx, guess.t_a * sy, guess.t_b * sy,
+                         guess.surface * np.array([sx, sy]), guess.ca)
+    changes = {} if ca is None else {"ca": float(ca)}
     extent, counts = -float(m.base[m.inlet_nodes[0], 0]), _counts_of(m)
     best: tuple[float, Any] | None = None
     for cut, focus in SPINE_LAYOUTS:
         try:
-            fm, _ = film_split_mesh(m.h0, guess, cut=cut, focus=focus, extent=extent,
+            fm, _ = film_split_mesh(h0, guess, cut=cut, focus=focus, extent=extent,
                                     mesh=counts)
-            new = prob.on(fm)
+            new = prob.on(fm, **changes)
             z_new = cover_state_on(prob.cover, z, new.cover)
             bases = new.liquid.spine_bases(new.bottom(z_new))
-            _, h = film_split_mesh(m.h0, guess, spine_bases=bases, cut=cut, focus=focus,
+            _, h = film_split_mesh(h0, guess, spine_bases=bases, cut=cut, focus=focus,
                                    extent=extent, mesh=counts)
         except InputError:
             continue
@@ -436,6 +451,17 @@ def _remeshed(prob: DeformableFilmSplitProblem, y: np.ndarray, es: float,
         return None
     res = _newton(new, es, start.x, opts)
     return (new, res) if res.converged else None
+
+
+def _newton_result(result: DeformableFilmSplitResult) -> NewtonResult:
+    assert result.newton is not None
+    return result.newton
+
+
+def _film_split_counts(mesh: str | tuple[int, int, int, int]) -> tuple[int, int, int, int]:
+    from ..fem._film_split import _counts
+
+    return _counts(mesh)
 
 
 def _tip_gap(h0: float, x_tip: float) -> float:
@@ -458,7 +484,9 @@ def solve_film_split_nip(h0: float, ca: float, es: float, *, thickness: float = 
                          n_r: int | None = None,
                          cover_ends: str = DEFAULT_COVER_ENDS,
                          options: NewtonOptions | None = None, remesh: int = 6,
-                         on_step: Any = None) -> DeformableFilmSplitResult:
+                         on_step: Any = None,
+                         start: DeformableFilmSplitResult | None = None
+                         ) -> DeformableFilmSplitResult:
     """The film-splitting nip on a rolling cover at H0/R ``h0`` (> 0), ``ca``, ``es``.
 
     The rigid film split at the same gap and Ca (:func:`~rollnip.fem._film_split.
@@ -469,8 +497,11 @@ def solve_film_split_nip(h0: float, ca: float, es: float, *, thickness: float = 
     the tip move by less than :data:`~rollnip.fem._film_split.REMESH_TOL`, the spines are
     aimed anew at the computed meniscus (the cut and the stations kept).
     ``material`` defaults to an elastic Christensen cover (``PronySeries.from_ratio(0,
-    inf)``). ``on_step(es, state)`` is called at every converged step. Raises
-    :class:`ConvergenceError` naming the Es reached.
+    inf)``). ``on_step(es, state)`` is called at every converged step. ``start``: a
+    solution of the same nip at another H0, Ca or Es (a trace's previous point), from
+    which the mesh is built around its meniscus, its cover carried over and Es continued
+    (from the rigid rolls if that fails). Raises :class:`ConvergenceError` naming the Es
+    reached.
     """
     if not (np.isfinite(es) and es >= 0.0):
         raise InputError("es", f"the elasticity number must be >= 0 and finite, got {es}")
@@ -480,22 +511,41 @@ def solve_film_split_nip(h0: float, ca: float, es: float, *, thickness: float = 
         n_r = COVER_ELEMENTS.get(mesh, 3) if isinstance(mesh, str) else 3
     opts = options or NewtonOptions()
     t0 = time.perf_counter()
-    rigid = solve_film_split_fem(h0, ca, speed_ratio=speed_ratio, re=re, extent=extent,
-                                 mesh=mesh)
-    assert rigid.problem is not None and rigid.state is not None
-    prob = DeformableFilmSplitProblem(rigid.problem.mesh, thickness, material,
-                                      speed_ratio=speed_ratio, ca=ca, re=re, n_r=n_r,
-                                      cover_ends=cover_ends)
-    t1 = time.perf_counter()
-    y = prob.initial_state(rigid.state)
+    kw: dict[str, Any] = {"thickness": thickness, "material": material,
+                          "speed_ratio": speed_ratio,
+          "re": re, "n_r": n_r, "radial_ratio": 1.0, "cover_ends": cover_ends}
+    warm = None
+    if (start is not None and start.problem is not None and start.problem.same_nip(**kw)
+            and _counts_of(start.problem.mesh) == _film_split_counts(mesh)
+            and -float(start.problem.mesh.base[start.problem.mesh.inlet_nodes[0], 0])
+            == float(extent)):
+        same = start.h0 == h0 and start.ca == ca
+        warm = ((start.problem, _newton_result(start)) if same else
+                _remeshed(start.problem, start.state, start.es, opts, h0=h0, ca=ca))
+    if warm is not None:
+        prob, res = warm
+        y, es_now = res.x, float(start.es)  # type: ignore[union-attr]
+        t1 = time.perf_counter()
+    else:
+        rigid = solve_film_split_fem(h0, ca, speed_ratio=speed_ratio, re=re, extent=extent,
+                                     mesh=mesh)
+        assert rigid.problem is not None and rigid.state is not None
+        prob = DeformableFilmSplitProblem(rigid.problem.mesh, ca=ca, **kw)
+        t1 = time.perf_counter()
+        y, es_now, res = prob.initial_state(rigid.state), 0.0, None
     tip_aimed = prob.meniscus(y).x_tip
-    es_now, y_prev, es_prev = 0.0, None, None
+    y_prev: np.ndarray | None = None
+    es_prev: float | None = None
     ratio, n_aimed, rebuilt = 4.0, 0, False
-    res: NewtonResult | None = None
-    while True:
-        es_next = es if es == 0.0 else min(es, max(es_now * ratio, es / 256.0))
+    while es_now != es or res is None:
+        if es == 0.0 or es_now == 0.0:
+            es_next = es if es == 0.0 else es / 256.0
+        elif es > es_now:
+            es_next = min(es, es_now * ratio)
+        else:
+            es_next = max(es, es_now / ratio)
         guess = y
-        if y_prev is not None and es_prev is not None and es_now > es_prev:
+        if y_prev is not None and es_prev is not None and es_now != es_prev:
             guess = y + (es_next - es_now) / (es_now - es_prev) * (y - y_prev)
             if not prob.admissible(guess):
                 guess = y
@@ -526,8 +576,6 @@ def solve_film_split_nip(h0: float, ca: float, es: float, *, thickness: float = 
             if again is not None:
                 prob, res = again
                 y, y_prev, tip_aimed, n_aimed = res.x, None, tip, n_aimed + 1
-        if es_now >= es:
-            break
     change = np.inf
     for _ in range(int(remesh)):
         before = prob.meniscus(y)
