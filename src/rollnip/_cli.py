@@ -343,8 +343,6 @@ def sweep(case: str | None, model: str | None, cover: str | None, n_cells: int |
     if base.modes is not None:
         raise InputError("modes", "a study sweeps ratio and De; a relaxation spectrum is for "
                                   "rollnip solve")
-    for line in _notices(base, set(values)):
-        click.echo(line, err=True)
     grid = {k: tuple(v) for k, v in values.items() if len(v) > 1 or k == "h0"}
     if engine is None:
         engine = "dask" if (workers is not None or scheduler is not None) else "processes"
@@ -371,6 +369,8 @@ def sweep(case: str | None, model: str | None, cover: str | None, n_cells: int |
         check_memory(int(base.numerics.get("n_cells", 400)), str(base.cover), processes)
     spec = StudySpec(cover=str(base.cover), grid=grid, base=base.params, model=base.model,
                      numerics=dict(base.numerics))
+    for line in _notices(base, set(values)):  # after the checks: a refusal is one line
+        click.echo(line, err=True)
     if progress:
         shown = min(processes, grid_shape(grid, MODELS[base.model].continuable)[1])
         click.echo(f"rollnip: {cost}" + (f" on {shown} processes" if shown > 1 else ""),

@@ -762,19 +762,20 @@ class _Figures:
         gaps = list(by_h0.column("h0"))
         ax_h.semilogx(gaps, [float(r.extras["film_a"]) / g for r, g in zip(
             by_h0.results, gaps, strict=True)], "o-", ms=3,
-            label=reached_label(f"2D, Ca = {self.meniscus_case().ca:g}", by_h0))
+            label=reached_label("2D, rigid rolls", by_h0))
         cover_gaps = list(on_cover.column("h0"))
         cover_film = [float(r.extras["film_a"]) for r in on_cover.results]
         ax_h.semilogx(cover_gaps, [f / g for f, g in zip(cover_film, cover_gaps, strict=True)],
                       "s-", ms=3, label=reached_label(
-                          f"2D, Ca = 1, elastic cover, Es = {v.meniscus_cover_es:g}, "
+                          f"2D, elastic cover,\nEs = {v.meniscus_cover_es:g}, "
                           f"ratio {self.t.ratio:g}",
                           on_cover))
         ax_h.semilogx(v.meniscus_gaps, [f / g for f, g in zip(lub, v.meniscus_gaps,
                                                                  strict=True)],
-                      "k--", label="lubrication, rigid rolls, Ca -> inf")
+                      "k--", label="lubrication, rigid,\nCa -> inf")
         ax_h.set_xlabel("$H_0/R$")
-        ax_h.set_ylabel("film on each roll / $H_0$")
+        ax_h.set_title(f"Ca = {self.meniscus_case().ca:g}", fontsize=9)
+        ax_h.set_ylabel("film on roll A / $H_0$")
         ax_h.xaxis.set_minor_formatter(NullFormatter())
         columns: dict[str, Sequence[float]] = {
             "ca": cas, "film_a_over_h0": film_ca,
@@ -806,7 +807,8 @@ class _Figures:
         ax_s.set_title("the meniscus between the rolls", fontsize=9)
         for ax in (ax_ca, ax_h, ax_s):
             ax.grid(alpha=0.3)
-            ax.legend(fontsize=8)
+            ax.legend(fontsize=7 if ax is ax_h else 8, loc="upper right" if ax is ax_h
+                      else "best")
         fig.suptitle(f"The free film-splitting meniscus (rigid rolls; an elastic cover), S = "
                      f"{self.t.speed_ratio:g}; {_model_text(self.t)}", fontsize=9)
         return self.save("meniscus", fig, _columns({k: np.asarray(c, dtype=float)

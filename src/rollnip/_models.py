@@ -479,8 +479,8 @@ class FemModel(_Described):
                 raise InputError("h0", f"the 2D film split on a deformable cover starts from "
                                        f"the rigid rolls' meniscus at the same gap: H0/R = "
                                        f"{p.h0:g} must be > 0 (interfering covers split their "
-                                       "films in the lubrication model: --model lubrication "
-                                       "--cover spring|sls)")
+                                       "films in the lubrication model's spring and sls "
+                                       "covers)")
         elif math.isfinite(p.ca):
             raise InputError("ca", "the capillary number sets the film-splitting meniscus; "
                                    "give --outlet film-split (a submerged nip has no free "

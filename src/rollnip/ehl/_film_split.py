@@ -560,7 +560,7 @@ def solve_film_split_nip(h0: float, ca: float, es: float, *, thickness: float = 
             continue
         if not got.converged:
             ratio = np.sqrt(ratio)
-            if ratio < 1.02:
+            if ratio < 1.1:  # 4, 2, 1.41, 1.19, 1.09: steps of 9% failed too
                 raise ConvergenceError(
                     f"es: the film split on the cover was followed to Es = {es_now:.4g} only, "
                     f"not to {es:g} (H0/R = {h0:g}, Ca = {ca:g}, L/R = {thickness:g})")

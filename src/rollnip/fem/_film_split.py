@@ -62,7 +62,7 @@ import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Any, TypedDict
+from typing import Any
 
 import jax
 import jax.numpy as jnp
@@ -862,19 +862,12 @@ class FilmSplitOutputs:
         return self.flux - (self.speed_ratio * self.film_a + self.film_b)
 
 
-class WallAndMeniscus(TypedDict):
-    x_meniscus: float
-    p_min: float
-    x_p_min: float
-    p_max: float
-    x_p_max: float
-    load: float
-
-
 def wall_and_meniscus(x_wall: np.ndarray, p_wall: np.ndarray, surface: np.ndarray
-                      ) -> WallAndMeniscus:
+                      ) -> dict[str, Any]:
     """The outputs of the pressure on roll A and of the free surface: the peak and the
-    sub-ambient loop (between the nodes), the load ``int p dx``, the meniscus tip."""
+    sub-ambient loop (between the nodes), the load ``int p dx``, the meniscus tip: the
+    :class:`FilmSplitOutputs` fields ``x_meniscus``, ``p_min``, ``x_p_min``, ``p_max``,
+    ``x_p_max``, ``load``."""
     from ..numerics.profiles import parabolic_peak, wall_pressure_peak
 
     x_pk, p_pk = wall_pressure_peak(x_wall, p_wall)

@@ -305,18 +305,15 @@ class StudySpec:
                 raise InputError(name, "lists a value twice")
             grid[name] = vals
         object.__setattr__(self, "grid", grid)
-        if self.axis not in model.continuable:
-            raise InputError(self.axis, f"cannot be the branch axis of the {model.name} "
-                                        f"model; sweep one of {', '.join(model.continuable)}")
-        for i in range(self.size):  # every point is a valid case before any work
-            self.case(i)
         first = self.case(0)
         followed = model.continuable_for(first)
         if self.axis not in followed:
-            raise InputError(self.axis, f"cannot be the branch axis of this case ("
-                                        f"{first.cover} cover, "
-                                        f"{first.numerics.get('outlet', 'submerged')} outlet); "
+            raise InputError(self.axis, f"cannot be the branch axis of the {model.name} "
+                                        f"model's {first.cover} cover with the "
+                                        f"{first.numerics.get('outlet', 'submerged')} outlet; "
                                         f"sweep one of {', '.join(followed)}")
+        for i in range(self.size):  # every point is a valid case before any work
+            self.case(i)
 
     @property
     def dims(self) -> tuple[str, ...]:
