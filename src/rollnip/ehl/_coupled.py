@@ -73,11 +73,11 @@ import scipy.sparse.linalg as spla
 
 from .._errors import InputError
 from ..cover import CoverLaw, CoverLoading, PronySeries, RollingCoverProblem, as_law, cover_mesh
-from ..fem import FlowOptions, GapMesh, gauss_legendre, lagrange_1d, nip_stations
+from ..fem import FlowOptions, GapMesh, nip_stations
 from ..fem._assembly import ScatterMap, build_scatter
 from ..fem._dofs import DofMap
 from ..numerics.linear import LinearSolver
-from ._interface import EdgeFluxConstraint, interface_matrices
+from ._interface import EdgeFluxConstraint, interface_matrices, line_flux
 from ._liquid import SlidingGapProblem
 
 __all__ = ["CoupledNipProblem", "NipGroups", "NipMesh", "MESH_PRESETS", "nip_mesh_spec",
@@ -674,11 +674,4 @@ class CoupledNipProblem:
         """``int_B v . m ds`` of the liquid through the deformed cover surface (3-pt Gauss)."""
         u_liquid, x_cover = self.split(y)
         b = self._bottom(self.surface_displacement(x_cover), self._at(at).h0)
-        v = u_liquid[self.b_dofs].reshape(-1, 2)
-        g, w = gauss_legendre(3)
-        N, dN = lagrange_1d(g)
-        n_edges = (b.shape[0] - 1) // 2
-        idx = 2 * np.arange(n_edges)[:, None] + np.arange(3)
-        vq = np.einsum("ga,eai->egi", N, v[idx])
-        tq = np.einsum("ga,eai->egi", dN, b[idx])
-        return float(np.sum(w * (vq[..., 1] * tq[..., 0] - vq[..., 0] * tq[..., 1])))
+        return -line_flux(b, u_liquid[self.b_dofs].reshape(-1, 2))

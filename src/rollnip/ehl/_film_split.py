@@ -44,38 +44,24 @@ import scipy.sparse as sp
 
 from .._errors import ConvergenceError, InputError
 from ..cover import CoverLaw, PronySeries, RollingCoverProblem, as_law, cover_mesh
-from ..fem import gauss_legendre, lagrange_1d
 from ..fem._film_split import (
     REMESH_TOL,
     FilmSplitMesh,
     FilmSplitOutputs,
     FilmSplitProblem,
     Meniscus,
+    _counts,
     film_split_mesh,
     solve_film_split_fem,
     wall_and_meniscus,
 )
 from ..numerics.linear import LinearSolver, vector_norm
-from ..numerics.newton import NewtonOptions, NewtonResult, newton
+from ..numerics.newton import NewtonOptions, NewtonResult, holding, newton
 from ._coupled import DEFAULT_COVER_ENDS
-from ._interface import EdgeFluxConstraint, interface_matrices
+from ._interface import EdgeFluxConstraint, interface_matrices, line_flux
 
 __all__ = ["DeformableFilmSplitProblem", "DeformableFilmSplitResult",
            "solve_film_split_nip"]
-
-_G3, _W3 = gauss_legendre(3)
-_N3, _DN3 = (np.asarray(a) for a in lagrange_1d(_G3))
-
-
-def line_flux(x: np.ndarray, v: np.ndarray) -> float:
-    """Flux ``int v x dx/dxi dxi`` of the Q2 velocities ``v (n, 2)`` through the Q2 line
-    ``x (n, 2)`` (n odd; exact by 3-point Gauss)."""
-    n_e = (x.shape[0] - 1) // 2
-    idx = 2 * np.arange(n_e)[:, None] + np.arange(3)
-    t = np.einsum("ga,eai->egi", _DN3, x[idx])
-    vq = np.einsum("ga,eai->egi", _N3, v[idx])
-    return float(np.sum(_W3 * (vq[..., 0] * t[..., 1] - vq[..., 1] * t[..., 0])))
-
 
 class DeformableFilmSplitProblem:
     """Residual and exact Jacobian of the film-splitting nip on a rolling cover.
@@ -214,17 +200,7 @@ class DeformableFilmSplitProblem:
     def holding(self, es: float, y_fixed: np.ndarray, hold: np.ndarray) -> tuple[Any, Any]:
         """:meth:`scaled` with the unknowns ``hold`` kept at their values in ``y_fixed``
         (rows ``y - y_fixed``): e.g. the flow in a given domain on a given cover."""
-        both, _ = self.scaled(es)
-        mask = np.ones(self.n)
-        mask[hold] = 0.0
-        eye = sp.csr_matrix((np.ones(hold.size), (hold, hold)), shape=(self.n, self.n))
-
-        def held(y: np.ndarray) -> tuple[np.ndarray, sp.csr_matrix]:
-            r, jac = both(y)
-            r = r.copy()
-            r[hold] = np.asarray(y)[hold] - y_fixed[hold]
-            return r, (sp.diags(mask) @ jac + eye).tocsr()
-        return held, (lambda y: held(y)[0])
+        return holding(self.scaled(es)[0], hold, np.asarray(y_fixed)[hold])
 
     def meniscus(self, y: np.ndarray) -> Meniscus:
         """The meniscus of a state: its free surface, tip and films (a new mesh's guess)."""
@@ -458,12 +434,6 @@ def _newton_result(result: DeformableFilmSplitResult) -> NewtonResult:
     return result.newton
 
 
-def _film_split_counts(mesh: str | tuple[int, int, int, int]) -> tuple[int, int, int, int]:
-    from ..fem._film_split import _counts
-
-    return _counts(mesh)
-
-
 def _tip_gap(h0: float, x_tip: float) -> float:
     return 2.0 * (h0 + x_tip * x_tip / (1.0 + np.sqrt(1.0 - x_tip * x_tip)))
 
@@ -516,7 +486,7 @@ def solve_film_split_nip(h0: float, ca: float, es: float, *, thickness: float = 
           "re": re, "n_r": n_r, "radial_ratio": 1.0, "cover_ends": cover_ends}
     warm = None
     if (start is not None and start.problem is not None and start.problem.same_nip(**kw)
-            and _counts_of(start.problem.mesh) == _film_split_counts(mesh)
+            and _counts_of(start.problem.mesh) == _counts(mesh)
             and -float(start.problem.mesh.base[start.problem.mesh.inlet_nodes[0], 0])
             == float(extent)):
         same = start.h0 == h0 and start.ca == ca

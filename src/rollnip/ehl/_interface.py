@@ -43,7 +43,7 @@ import scipy.sparse as sp
 
 from ..fem import gauss_legendre, lagrange_1d
 
-__all__ = ["EdgeFluxConstraint", "interface_matrices"]
+__all__ = ["EdgeFluxConstraint", "interface_matrices", "line_flux"]
 
 _R = np.array([[0.0, 1.0], [-1.0, 0.0]])  # R x = (x_y, -x_x)
 
@@ -137,3 +137,16 @@ def interface_matrices(stations: np.ndarray) -> tuple[sp.csr_matrix, sp.csr_matr
     mass = sp.csr_matrix((mass_e.reshape(-1), (rows, cols)), shape=shape)
     tangent = sp.csr_matrix((np.asarray(tangent_e).reshape(-1), (rows, cols)), shape=shape)
     return mass, tangent
+
+
+def line_flux(x: np.ndarray, v: np.ndarray) -> float:
+    """Flux ``int v x dx/dxi dxi`` of the Q2 velocities ``v (n, 2)`` through the Q2 line
+    ``x (n, 2)`` (n odd; polynomial, so exact by 3-point Gauss): positive to the right
+    of the line's direction."""
+    g, w = gauss_legendre(3)
+    N, dN = lagrange_1d(g)
+    n_e = (x.shape[0] - 1) // 2
+    idx = 2 * np.arange(n_e)[:, None] + np.arange(3)
+    t = np.einsum("ga,eai->egi", dN, np.asarray(x)[idx])
+    vq = np.einsum("ga,eai->egi", N, np.asarray(v)[idx])
+    return float(np.sum(w * (vq[..., 0] * t[..., 1] - vq[..., 1] * t[..., 0])))

@@ -71,7 +71,7 @@ import scipy.sparse as sp
 
 from .._errors import ConvergenceError, InputError
 from ..numerics.linear import vector_norm
-from ..numerics.newton import NewtonOptions, NewtonResult, newton
+from ..numerics.newton import NewtonOptions, NewtonResult, holding, newton
 from . import _jax  # noqa: F401
 from ._assembly import build_scatter
 from ._element import Q2, gauss_legendre, lagrange_1d
@@ -775,17 +775,7 @@ class FilmSplitProblem:
                            ) -> tuple[Any, Any]:
         """Residual-and-Jacobian with the kinematic rows replaced by ``h - h_fixed``: the
         flow in a given domain (the start of the free-surface solve)."""
-        hd = self.height_dofs
-        mask = np.ones(self.n_dofs)
-        mask[hd] = 0.0
-        eye_h = sp.csr_matrix((np.ones(hd.size), (hd, hd)), shape=(self.n_dofs,) * 2)
-
-        def fixed(y: np.ndarray) -> tuple[np.ndarray, sp.csr_matrix]:
-            r, jac = self.residual_and_jacobian(y)
-            r = r.copy()
-            r[hd] = np.asarray(y)[hd] - h_fixed
-            return r, (sp.diags(mask) @ jac + eye_h).tocsr()
-        return fixed, (lambda y: fixed(y)[0])
+        return holding(self.residual_and_jacobian, self.height_dofs, h_fixed)
 
     def initial_state(self, h: np.ndarray) -> np.ndarray:
         """Liquid at rest, the walls' velocities prescribed, spine lengths ``h``."""

@@ -330,3 +330,24 @@ def convergence_orders(residual_norms: tuple[float, ...] | list[float]) -> Array
         return np.empty(0)
     lr = np.log(r)
     return (lr[2:] - lr[1:-1]) / (lr[1:-1] - lr[:-2])
+
+
+def holding(residual_and_jacobian: Callable[[Array], tuple[Array, Any]], hold: Array,
+            values: Array) -> tuple[Callable[[Array], tuple[Array, Any]],
+                                    Callable[[Array], Array]]:
+    """A system with the unknowns ``hold`` kept at ``values`` (their rows replaced by ``y -
+    values``, identity rows in the Jacobian): e.g. the flow in a given domain before the
+    domain is an unknown. Returns ``(residual_and_jacobian, residual)``."""
+    hold = np.asarray(hold)
+    values = np.asarray(values, dtype=float)
+
+    def held(y: Array) -> tuple[Array, Any]:
+        r, jac = residual_and_jacobian(y)
+        n = jac.shape[0]
+        mask = np.ones(n)
+        mask[hold] = 0.0
+        eye = sp.csr_matrix((np.ones(hold.size), (hold, hold)), shape=(n, n))
+        r = np.array(r, dtype=float)
+        r[hold] = np.asarray(y)[hold] - values
+        return r, (sp.diags(mask) @ jac + eye).tocsr()
+    return held, (lambda y: held(y)[0])
