@@ -46,7 +46,12 @@ SYMBOLS = {"h0": r"$H_0/R$", "es": r"$E_s$", "ratio": r"$\beta_1/(\beta_0+\beta_
            "extent": r"$X/R$", "radius_ratio": r"$R_A/R_B$", "ca": r"$Ca$"}
 QUANTITIES = {"q_star": r"flow rate $q^* = Q/(2VR)$",
               "load": r"load $W/(\mu V)$",
-              "p_max": r"peak pressure $p_{\max}/(\mu V/R)$"}
+              "p_max": r"peak pressure $p_{\max}/(\mu V/R)$",
+              "film_a": r"film on roll A $/R$",
+              "film_b": r"film on roll B $/R$",
+              "x_meniscus": r"meniscus $x_m/R$"}
+#: what a film-split study draws besides the quantities asked for
+FILM_SPLIT_QUANTITIES = ("film_a", "film_b", "x_meniscus")
 MODEL_NAMES = {"lubrication": "lubrication model", "fem": "2D model"}
 FAILED = {"marker": "x", "color": "red", "ms": 7, "mew": 1.6, "ls": "none"}
 MISSING = {"marker": "o", "mfc": "none", "mec": "0.55", "ms": 5, "ls": "none"}
@@ -116,13 +121,18 @@ class _Axis:
 
 
 def plot_study(spec: Any, data: dict[str, np.ndarray], directory: Path,
-               quantities: tuple[str, ...] = tuple(QUANTITIES)) -> dict[str, Path]:
-    """``q_star.png`` (and ``load.png``, ``p_max.png``): curves of each quantity along the
+               quantities: tuple[str, ...] = ("q_star", "load", "p_max")
+               ) -> dict[str, Path]:
+    """``q_star.png`` (and ``load.png``, ``p_max.png``; a film-split study also
+    ``film_a.png``, ``film_b.png``, ``x_meniscus.png``): curves of each quantity along the
     branch axis, one per combination of the other swept groups; with exactly two swept
     groups of 4 or more values each, a map instead."""
     swept = [n for n in spec.dims if len(spec.grid[n]) > 1]
     status = np.asarray(data["status"])
     out: dict[str, Path] = {}
+    if spec.numerics.get("outlet") == "film-split":  # the films a coater designs for
+        quantities = (*quantities, *(k for k in FILM_SPLIT_QUANTITIES
+                                     if k in data and k not in quantities))
     for key in quantities:
         path = directory / f"{key}.png"
         if len(swept) == 2 and all(len(spec.grid[n]) >= 4 for n in swept):
@@ -135,6 +145,8 @@ def plot_study(spec: Any, data: dict[str, np.ndarray], directory: Path,
 def _title(spec: Any, swept: list[str]) -> str:
     """Model, cover and the fixed groups the cover uses."""
     head = f"{MODEL_NAMES.get(spec.model, spec.model)}, {spec.cover} cover"
+    if spec.numerics.get("outlet") == "film-split":
+        head += ", film-split outlet"
     try:
         used = spec.case(0).used_groups
     except Exception:  # a study written by another version: just the head
