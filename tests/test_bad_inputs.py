@@ -178,6 +178,8 @@ ROWS: list[tuple[str, str, Build] | Any] = [
     # -- TOML case files
     ("toml-unknown-table", "case [cover]", toml("[cover]\nname = 'sls'\n")),
     ("toml-unknown-key", "model.covr", toml("[model]\ncovr = 'sls'\n")),
+    ("toml-unknown-numerics-key", "numerics.mesh_sise",
+     toml("[model]\nname = 'fem'\n[numerics]\nmesh_sise = 'coarse'\n")),
     ("toml-string-group", "groups.h0", toml("[groups]\nh0 = 'abc'\n")),
     ("toml-boolean-group", "groups.es", toml("[groups]\nes = true\n")),
     ("toml-nan-group", "groups.de", toml("[groups]\nde = nan\n")),

@@ -310,6 +310,8 @@ def read_case_file(path: str | os.PathLike[str]) -> dict[str, dict[str, Any]]:
     checks = {"model": MODEL_KEYS, "groups": GROUP_NAMES, "modes": MODES_KEYS, "law": LAW_KEYS,
               "grid": GROUP_NAMES,
               "dimensional": tuple(f.name for f in fields(DimensionalCase))}
+    # [numerics]: a key no model knows (each model checks its own when the case is built)
+    checks["numerics"] = _models.numerics_keys()
     for table, known in checks.items():
         for key in data.get(table, {}):
             if key not in known:

@@ -725,6 +725,14 @@ class FemModel(_Described):
 MODELS: dict[str, Model] = {"lubrication": LubricationModel(), "fem": FemModel()}
 
 
+def numerics_keys() -> tuple[str, ...]:
+    """Every numerics option some model knows (a case file's typo is caught by name)."""
+    keys: dict[str, None] = {}
+    for model in MODELS.values():
+        keys.update(dict.fromkeys(getattr(model, "_numerics", {})))
+    return tuple(keys)
+
+
 def get_model(name: Any) -> Model:
     """The model called ``name`` (InputError naming ``model`` otherwise)."""
     model = MODELS.get(name) if isinstance(name, str) else None
