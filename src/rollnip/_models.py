@@ -540,9 +540,6 @@ class FemModel(_Described):
 
     def _result(self, case: Case, nip: Any, wall: float) -> Result:
         if hasattr(nip, "film_a") and hasattr(nip, "es"):  # the film split on a cover
-            from .numerics.profiles import film_minimum
-
-            x_hk, h_mn = film_minimum(nip.x_wall, nip.gap)
             extras = {"outlet": "film-split", "p_min": nip.p_min, "x_p_min": nip.x_p_min,
                       "film_a": nip.film_a, "film_b": nip.film_b,
                       "x_meniscus": nip.x_meniscus, "n_unknowns": nip.problem.n,
@@ -550,7 +547,7 @@ class FemModel(_Described):
                       "max_deflection": nip.max_deflection}
             return Result(case=_groups_of(case, h0=nip.h0, es=nip.es, ca=nip.ca),
                           q_star=nip.q_star, load=nip.load, p_max=nip.p_max,
-                          x_p_max=nip.x_p_max, h_min=h_mn, x_h_min=x_hk,
+                          x_p_max=nip.x_p_max, h_min=nip.h_min, x_h_min=nip.x_h_min,
                           converged=nip.converged, newton_iterations=nip.newton_iterations,
                           residual_norm=nip.newton.residual_norm, x=nip.x_wall, p=nip.p_wall,
                           h=nip.gap,
@@ -658,12 +655,8 @@ class FemModel(_Described):
 
     def _trace_film_split(self, case: Case, parameter: str, values: Sequence[float],
                           start: Result | None, on_result: OnResult) -> Trace:
-        """The film split through ``values`` of H0 or Ca, each point's mesh built around
-        the previous point's meniscus."""
-        allowed = ("h0", "ca") if case.cover == "rigid" else ("h0", "ca", "es")
-        if parameter not in allowed:
-            raise InputError("parameter", f"the 2D film split is traced in "
-                                          f"{' or '.join(allowed)}")
+        """The film split through ``values`` of a group of :meth:`continuable_for` (checked
+        by :func:`trace`), each point from the previous one."""
         found, collect = _collector(lambda nip, wall: self._result(case, nip, wall), on_result)
         previous = start
         try:
@@ -682,14 +675,9 @@ class FemModel(_Described):
 
         if self._outlet(case) == "film-split":
             return self._trace_film_split(case, parameter, values, start, on_result)
-        if parameter == "ca":
-            raise InputError("parameter", "the capillary number is traced with the film-split "
-                                          "outlet (--cover rigid --outlet film-split)")
+        # the groups this case follows (continuable_for) are checked by trace()
         p = case.params
         found, collect = _collector(lambda nip, wall: self._result(case, nip, wall), on_result)
-
-        if case.cover == "rigid" and parameter != "h0":
-            raise InputError("parameter", "rigid rolls are traced in h0 only")
         try:
             if parameter == "h0":  # rigid rolls: the coupled system with Es = 0
                 guess = start.native if start is not None and case.cover != "rigid" else None

@@ -144,7 +144,6 @@ class DeformableFilmSplitProblem:
         r_B = r_l[self.b_dofs]
         np.add.at(r_c, self.surface_rows[keep], es * r_B[keep])
         v_B = u[self.b_dofs].reshape(-1, 2)
-        r_l = r_l.copy()
         r_l[self.b_dofs] = (self._mass_xy @ u[self.b_dofs] - self._tangent_xy @ b.reshape(-1)
                             + self.flux.velocity_rows(b, mu).reshape(-1))
         r_f = self.flux.fluxes(v_B, b)
@@ -153,7 +152,6 @@ class DeformableFilmSplitProblem:
         E, P = self._E_B, self._P
         vals = self.flux.values(v_B, b, mu)
         pat = self.flux.pattern()
-        n_l = self.n_liquid
         # the constraint rows (roll B's velocity rows) and the flux rows, in local indices
         m2 = 2 * self.n_b
         v_x = sp.csr_matrix((vals["v_x"], pat["v_x"]), shape=(m2, m2))
@@ -166,7 +164,7 @@ class DeformableFilmSplitProblem:
                    None],
                   [f_v @ E, f_x @ P, sp.csr_matrix((self.n_edges, self.n_edges))]]
         jac = sp.bmat(blocks, format="csr")
-        assert jac.shape == (self.n, self.n) and n_l == r_l.size
+        assert jac.shape == (self.n, self.n)
         return np.concatenate([r_l, r_c, r_f]), jac
 
     def residual(self, y: np.ndarray, es: float) -> np.ndarray:
@@ -244,7 +242,10 @@ class DeformableFilmSplitResult(FilmSplitOutputs):
     the cover's inward surface displacement at its stations ``x_cover``."""
 
     es: float = 0.0
+    #: the thinnest gap between roll A and the deformed cover, and where (between the
+    #: nodes)
     h_min: float = math.nan
+    x_h_min: float = math.nan
     max_deflection: float = 0.0
     #: the cover's displacement at film B's outflow line (the rigid rotation there
     #: assumes it recovered)
@@ -284,6 +285,8 @@ class DeformableFilmSplitResult(FilmSplitOutputs):
 
 def _result(prob: DeformableFilmSplitProblem, y: np.ndarray, es: float, res: NewtonResult,
             timings: dict[str, float]) -> DeformableFilmSplitResult:
+    from ..numerics.profiles import film_minimum
+
     liquid, m = prob.liquid, prob.mesh
     u, z, _ = prob.split(y)
     b = prob.bottom(z)
@@ -297,10 +300,8 @@ def _result(prob: DeformableFilmSplitProblem, y: np.ndarray, es: float, res: New
     line_b = np.concatenate([[m.wall_b[-1]], m.outflow_b])
     path = m.roll_a_path
     x_w, p_w = x[path][:, 0], liquid.nodal_pressure(u, b)[path]
-    # the gap between roll A and the deformed cover along the nip block's spines
-    nrow = 2 * m.path_elements[1] + 1
-    ncol = 2 * (m.n_nip // m.path_elements[1]) + 1
-    spines = x[np.arange(ncol) * nrow + nrow - 1] - x[np.arange(ncol) * nrow]
+    gap = x[path][:, 1] - np.interp(x_w, b[:, 0], b[:, 1])  # roll A to the deformed cover
+    x_hk, h_mn = film_minimum(x_w, gap)
     u_s = b - prob.bottom0
     radial = prob.bottom0 - np.array([0.0, -1.0 - m.h0])  # |radial| = 1
     deflection = -np.einsum("ij,ij->i", u_s, radial)  # inward
@@ -311,10 +312,10 @@ def _result(prob: DeformableFilmSplitProblem, y: np.ndarray, es: float, res: New
         film_b=line_flux(x[line_b], v[line_b]), thickness_a=float(h[0]),
         thickness_b=float(h[-1]), **wall_and_meniscus(x_w, p_w, x[m.surface_nodes]),
         converged=res.converged, newton_iterations=res.iterations, x_wall=x_w, p_wall=p_w,
-        surface=x[m.surface_nodes], h_min=float(np.min(spines[:, 1])),
+        surface=x[m.surface_nodes], h_min=h_mn, x_h_min=x_hk,
         max_deflection=float(np.max(np.abs(deflection))),
         outflow_displacement=float(np.linalg.norm(u_s[-1])),
-        gap=x[path][:, 1] - np.interp(x_w, b[:, 0], b[:, 1]), x_cover=prob.bottom0[:, 0],
+        gap=gap, x_cover=prob.bottom0[:, 0],
         deflection=deflection, state=y, problem=prob, newton=res, timings=timings)
 
 
@@ -323,11 +324,6 @@ def _newton(prob: DeformableFilmSplitProblem, es: float, y: np.ndarray, opts: Ne
     both, resid = prob.scaled(es) if equations is None else equations
     return newton(resid, lambda v: both(v)[1], y, opts, linear_solver=prob.linear_solver(),
                   norm=vector_norm, residual_and_jacobian=both, admissible=prob.admissible)
-
-
-def _counts_of(mesh: FilmSplitMesh) -> tuple[int, int, int, int]:
-    n_f, n_y, _ = mesh.path_elements
-    return mesh.n_nip // n_y, n_y, n_f, mesh.n_radial
 
 
 def cover_state_on(old: RollingCoverProblem, z: np.ndarray, new: RollingCoverProblem
@@ -399,7 +395,7 @@ def _remeshed(prob: DeformableFilmSplitProblem, y: np.ndarray, es: float,
         guess = Meniscus(guess.x_tip * sx, guess.t_a * sy, guess.t_b * sy,
                          guess.surface * np.array([sx, sy]), guess.ca)
     changes = {} if ca is None else {"ca": float(ca)}
-    extent, counts = -float(m.base[m.inlet_nodes[0], 0]), _counts_of(m)
+    extent, counts = m.extent, m.counts
     best: tuple[float, Any] | None = None
     for cut, focus in SPINE_LAYOUTS:
         try:
@@ -486,9 +482,8 @@ def solve_film_split_nip(h0: float, ca: float, es: float, *, thickness: float = 
           "re": re, "n_r": n_r, "radial_ratio": 1.0, "cover_ends": cover_ends}
     warm = None
     if (start is not None and start.problem is not None and start.problem.same_nip(**kw)
-            and _counts_of(start.problem.mesh) == _counts(mesh)
-            and -float(start.problem.mesh.base[start.problem.mesh.inlet_nodes[0], 0])
-            == float(extent)):
+            and start.problem.mesh.counts == _counts(mesh)
+            and start.problem.mesh.extent == float(extent)):
         same = start.h0 == h0 and start.ca == ca
         warm = ((start.problem, _newton_result(start)) if same else
                 _remeshed(start.problem, start.state, start.es, opts, h0=h0, ca=ca))

@@ -162,6 +162,17 @@ class FilmSplitMesh:
         return int(self.base.shape[0])
 
     @property
+    def counts(self) -> tuple[int, int, int, int]:
+        """``(n_x, n_y, n_film, n_r)`` of :func:`film_split_mesh`."""
+        n_f, n_y, _ = self.path_elements
+        return self.n_nip // n_y, n_y, n_f, self.n_radial
+
+    @property
+    def extent(self) -> float:
+        """The inlet's distance upstream of the nip line (the inlet at ``x = -extent``)."""
+        return -float(self.base[self.inlet_nodes[0], 0])
+
+    @property
     def n_elements(self) -> int:
         return int(self.elements.shape[0])
 
@@ -553,8 +564,8 @@ class FilmSplitProblem:
         vertical spines and the cut's; ``s = 0`` on film B's spines), the others at their
         fixed base ``+ f h d``. ``_node_b`` (-1: fixed) and ``_node_s`` per node, the same
         per spine base."""
-        n_y = mesh.path_elements[1]
-        nrow, ncol = 2 * n_y + 1, 2 * (mesh.n_nip // n_y) + 1
+        n_x, n_y, _, _ = mesh.counts
+        nrow, ncol = 2 * n_y + 1, 2 * n_x + 1
         s_rows = np.linspace(0.0, 1.0, nrow)
         nn, nsp, n_a = mesh.n_nodes, mesh.n_spines, 2 * mesh.path_elements[0]
         spine_b = np.full(nsp, -1, dtype=np.int64)
