@@ -101,8 +101,8 @@ def test_sweep_over_a_grid_of_two_groups(tmp_path: Path, capsys):
 def test_failing_sweep_keeps_every_point_it_finished(tmp_path: Path, capsys):
     out = tmp_path / "fails"
     # the thin-layer cover at a large Es_G has no solution beyond small gaps
-    code, _, err = run(["sweep", "--cover", "thin-layer", "--es", "1e-6", "--h0",
-                        "5e-3:1e-4:25", "--out", str(out), "--no-progress"], capsys)
+    code, summary, err = run(["sweep", "--cover", "thin-layer", "--es", "1e-6", "--h0",
+                              "5e-3:1e-4:25", "--out", str(out), "--no-progress"], capsys)
     assert code == 2
     assert err.startswith("rollnip: error: ") and err.count("\n") == 1
     assert "points kept" in err
@@ -111,6 +111,9 @@ def test_failing_sweep_keeps_every_point_it_finished(tmp_path: Path, capsys):
     assert len(rows) == 25
     done = [r for r in rows if r["status"] == "done"]
     assert 0 < len(done) < 25
+    # the summary counts the solved and the failed points apart
+    assert (f"{len(done)} of 25 points done ({len(done)} solved now, {25 - len(done)} "
+            "failed now, 0 already stored)") in summary
     assert all(float(r["converged"]) == 1.0 for r in done)
     assert all(r["reason"] for r in rows if r["status"] == "failed")
 

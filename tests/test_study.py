@@ -127,12 +127,13 @@ def test_failed_points_are_recorded_with_reason_and_retried_only_when_asked(tmp_
                      base=NipParameters(es=1e-6))
     first = run_study(spec, tmp_path, engine="serial", progress=False, plot=False)
     assert first.done == 2 and first.failed == 2
+    assert first.computed == 4 and first.solved == 2
     assert "oscillates" in first.failures[2]
     again = run_study(spec, tmp_path, engine="serial", progress=False, plot=False)
     assert again.computed == 0 and again.failed == 2
     retried = run_study(spec, tmp_path, engine="serial", progress=False, plot=False,
                         retry_failed=True)
-    assert retried.computed == 2 and retried.done == 2
+    assert retried.computed == 2 and retried.done == 2 and retried.solved == 0
 
 
 def test_a_toml_study_file_defines_the_grid(tmp_path: Path, capsys):

@@ -69,7 +69,7 @@ def test_sweeps_started_together_into_one_directory_leave_one_consistent_study(
         assert "Traceback" not in stderr, stderr
         if code == 0:  # the winner, or a same-grid run that started after it finished
             assert spec.grid["h0"] == tuple(parse_values("h0", grid))
-            computed += int(re.search(r"\((\d+) computed now", stdout).group(1))
+            computed += int(re.search(r"\((\d+) solved now", stdout).group(1))
             continue
         assert code == 2, stderr
         assert stderr.count("\n") == 1 and stderr.startswith("rollnip: error: out: "), stderr

@@ -72,3 +72,20 @@ def test_no_progress_prints_nothing(tmp_path: Path, capsys):
     spec = StudySpec(cover="sls", grid={"h0": (2e-3, 0.0)}, base=NipParameters())
     run_study(spec, tmp_path, engine="serial", progress=False, plot=False)
     assert capsys.readouterr().err == ""
+
+
+def test_the_cost_estimate_tells_the_2d_outlets_and_covers_apart():
+    """The 2D film split costs more a point than the submerged nip, and on a cover more
+    than on rigid rolls (the measured costs of studies._store.COSTS)."""
+    from rollnip.studies._store import estimate_seconds
+
+    def cost(cover: str, outlet: str) -> float:
+        return estimate_seconds("fem", cover, {"outlet": outlet, "mesh": "coarse"}, 31, 1)
+
+    assert cost("rigid", "submerged") < cost("elastic", "submerged")
+    assert cost("elastic", "submerged") < cost("rigid", "film-split")
+    assert cost("rigid", "film-split") < cost("elastic", "film-split")
+    assert cost("viscoelastic", "film-split") == cost("elastic", "film-split")
+    # the default mesh costs more than the coarse one
+    assert estimate_seconds("fem", "elastic", {"mesh": "default"}, 31, 1) > cost(
+        "elastic", "submerged")

@@ -103,7 +103,7 @@ def test_a_signal_stops_the_workers_releases_the_store_and_a_rerun_resumes(
         return
     again = subprocess.run(sweep_command(out), capture_output=True, text=True, timeout=120)
     assert again.returncode == 0, again.stderr
-    m = re.search(r"(\d+) of (\d+) points done \((\d+) computed now, (\d+) already stored\)",
+    m = re.search(r"(\d+) of (\d+) points done \((\d+) solved now, (\d+) already stored\)",
                   again.stdout)
     assert m, again.stdout
     assert [int(g) for g in m.groups()] == [TOTAL, TOTAL, TOTAL - kept, kept]

@@ -381,8 +381,10 @@ def sweep(case: str | None, model: str | None, cover: str | None, n_cells: int |
     except StudyInterrupted as exc:
         click.echo(f"rollnip: {exc}", err=True)
         sys.exit(exc.exit_code)
-    click.echo(f"{res.done} of {res.total} points done ({res.computed} computed now, "
-               f"{res.skipped} already stored) in {res.wall_time:.2f} s; study in {out}")
+    failed_now = res.computed - res.solved
+    click.echo(f"{res.done} of {res.total} points done ({res.solved} solved now, "
+               + (f"{failed_now} failed now, " if failed_now else "")
+               + f"{res.skipped} already stored) in {res.wall_time:.2f} s; study in {out}")
     if res.failed:
         first = min(res.failures)
         raise ConvergenceError(f"{res.failed} point{'s' if res.failed != 1 else ''} failed "

@@ -63,3 +63,17 @@ def test_inverted_mesh_gives_a_clear_input_error_not_nans():
         nip_mesh(-1e-3, 0.2, 10, 2)
     with pytest.raises(InputError, match="extent"):
         nip_mesh(1e-3, 1.2, 10, 2)
+
+
+def test_determinant_check_equals_the_full_isoparametric_map():
+    """The admissibility check's determinant-only products give the determinants of the
+    full map (inverse and gradients included) at its 13 points, inverted elements too."""
+    from rollnip.fem._element import map_to_physical
+    from rollnip.fem._mesh import _CHECK_DN, _CHECK_N, element_determinants
+
+    rng = np.random.default_rng(3)
+    ref = np.array([[i, j] for j in range(3) for i in range(3)], dtype=float)
+    x = ref[None] * rng.uniform(0.2, 3.0, (50, 1, 2)) + rng.normal(0.0, 0.3, (50, 9, 2))
+    full = np.asarray(map_to_physical(x, _CHECK_N, _CHECK_DN)[2])
+    assert (full < 0).any() and (full > 0).any()
+    np.testing.assert_allclose(element_determinants(x), full, rtol=1e-12, atol=1e-12)

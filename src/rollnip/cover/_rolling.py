@@ -821,8 +821,10 @@ class RollingCoverProblem:
         """Kernel parameters of ``at``: the law's constants and the load factor (JAX)."""
         at = CoverLoading() if at is None else at
         law = self._law if at.law is None else self._checked_law(at.law)
-        out = {k: jnp.asarray(v, dtype=float) for k, v in law.params().items()}
-        out["load"] = jnp.asarray(at.load, dtype=float)
+        # numpy arrays: the jitted kernels take them as they are (a jnp.asarray of each
+        # constant at every call cost more than the cover's residual kernel)
+        out = {k: np.asarray(v, dtype=float) for k, v in law.params().items()}
+        out["load"] = np.asarray(at.load, dtype=float)
         return out
 
     def assembled_residual(self, x: np.ndarray, r_e: np.ndarray) -> np.ndarray:

@@ -238,13 +238,13 @@ class ElementKernel:
                  params: Any = None) -> np.ndarray:
         """Element residuals ``(ne, nr)`` at global ``u``."""
         ne, dofs, data = self._padded(dofs, data)
-        return np.asarray(self._jit_res(jnp.asarray(u), dofs, data, params))[:ne]
+        return np.asarray(self._jit_res(np.asarray(u, dtype=float), dofs, data, params))[:ne]
 
     def residual_and_jacobian(self, u: Array, dofs: Array, data: dict[str, Array],
                               params: Any = None) -> tuple[np.ndarray, np.ndarray]:
         """Element residuals ``(ne, nr)`` and exact Jacobians ``(ne, nr, nd)``."""
         ne, dofs, data = self._padded(dofs, data)
-        r, k = self._jit_vj(jnp.asarray(u), dofs, data, params)
+        r, k = self._jit_vj(np.asarray(u, dtype=float), dofs, data, params)
         return np.asarray(r)[:ne], np.asarray(k)[:ne]
 
     def residual_and_jacobian_ad(self, u: Array, dofs: Array, data: dict[str, Array],

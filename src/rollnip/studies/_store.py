@@ -122,10 +122,13 @@ MAX_POINTS = {"lubrication": 100_000, "fem": 2_000}
 #: plot), each branch's first point (a continuation from a start gap), each further
 #: point, and writing the tables per point. Lubrication: 5-17 ms per point along a
 #: branch (164 to 10,000 sls points), 0.2 s per branch start, 3.5 s of tables for 10,000
-#: points. 2D model, coarse mesh: 0.3-1.5 s per point of the coupled nip (first of a
-#: branch 3.6 s), 0.04-1 s of rigid rolls; the default mesh costs ~2.5x, the fine ~10x
-COSTS = {"lubrication": (1.5, 0.2, 0.008, 3.5e-4), "fem": (5.0, 3.0, 0.8, 1e-3),
-         "fem-rigid": (5.0, 1.0, 0.3, 1e-3)}
+#: points. 2D model, coarse mesh, whole ``rollnip sweep`` processes: the coupled nip
+#: over 31 gaps 7.3-7.6 s (elastic and viscoelastic), 13 Deborah numbers 8.5 s; rigid
+#: rolls over 31 gaps 7.8 s; the film split over 7 gaps 9.2 s (rigid rolls) and 12.8 s
+#: (elastic cover). The default mesh costs ~2.5x, the fine ~10x
+COSTS = {"lubrication": (1.5, 0.2, 0.008, 3.5e-4), "fem": (4.5, 2.0, 0.15, 1e-3),
+         "fem-rigid": (4.5, 0.5, 0.1, 1e-3), "fem-film-split": (4.5, 2.0, 0.5, 1e-3),
+         "fem-film-split-cover": (4.5, 3.5, 0.8, 1e-3)}
 FEM_MESH_COST = {"coarse": 1.0, "default": 2.5, "fine": 10.0}
 #: profile nodes of a stored point of the 2D model, by mesh (at most)
 FEM_PROFILE_NODES = {"coarse": 161, "default": 321, "fine": 641}
@@ -155,7 +158,12 @@ def grid_shape(grid: Mapping[str, Sequence[float]], continuable: Sequence[str] =
 def estimate_seconds(model: str, cover: str, numerics: Mapping[str, Any], points: int,
                      branches: int, processes: int = 1) -> float:
     """Wall time of a study from the measured costs (:data:`COSTS`), ``processes`` at once."""
-    key = "fem-rigid" if model == "fem" and cover == "rigid" else model
+    key = model
+    if model == "fem":
+        split = numerics.get("outlet", "submerged") == "film-split"
+        key = {(False, True): "fem-rigid", (False, False): "fem",
+               (True, True): "fem-film-split",
+               (True, False): "fem-film-split-cover"}[split, cover == "rigid"]
     start, per_branch, per_point, tables = COSTS.get(key, COSTS["fem"])
     factor = FEM_MESH_COST.get(str(numerics.get("mesh", "coarse")), 1.0) if model == "fem" \
         else max(1.0, float(numerics.get("n_cells", 400)) / 400.0)
@@ -665,10 +673,13 @@ class StudyResult:
     done: int
     failed: int
     skipped: int
+    #: points attempted by this run (solved or failed now)
     computed: int
     wall_time: float
     files: dict[str, Path]
     failures: dict[int, str]
+    #: points this run solved (``computed`` less those that failed now)
+    solved: int = 0
 
     @property
     def completed(self) -> bool:
@@ -829,7 +840,7 @@ def _run_locked(spec: StudySpec, store: StudyStore, engine: str, workers: int | 
     run_id = uuid.uuid4().hex[:12]
     bar = _Progress(sum(len(t[0]) for t in tasks), progress)
     watch = _Watch(store, [i for t in tasks for i in t[0]], bar)
-    computed = 0
+    computed = solved = 0
     failed = True
     try:
         with contextlib.closing(_execute(spec, tasks, store, engine, workers, client, run_id,
@@ -841,6 +852,7 @@ def _run_locked(spec: StudySpec, store: StudyStore, engine: str, workers: int | 
                     watch.poll()
                     continue
                 computed += len(records)
+                solved += sum(r.get("status") == "done" for r in records)
                 watch.add(records)
                 if on_branch is not None:
                     on_branch(records)
@@ -861,7 +873,7 @@ def _run_locked(spec: StudySpec, store: StudyStore, engine: str, workers: int | 
         done=int(np.sum(data["status"] == STATUS_CODES["done"])),
         failed=int(np.sum(data["status"] == STATUS_CODES["failed"])),
         skipped=len(skip), computed=computed, wall_time=time.perf_counter() - t0,
-        files=files, failures=reasons)
+        files=files, failures=reasons, solved=solved)
 
 
 # called with each record this process writes (the serial engine reports per point)
