@@ -186,3 +186,31 @@ def test_chord_continuation_passes_both_folds_of_an_s_curve():
     assert len(res.folds) == 2
     for a, b in zip(full.points, res.points, strict=True):
         assert b.y[0] == pytest.approx(a.y[0], abs=1e-10)
+
+
+def test_a_start_point_that_is_a_target_keeps_the_newton_solve_that_found_it():
+    """The first point of a branch that starts at its first target reports the start
+    solve's iterations, not the zero iterations of re-checking it."""
+    from rollnip.numerics.newton import newton
+
+    def F(y, lam):
+        return np.array([y[0] ** 3 + y[0] - lam])
+
+    def J(y, lam):
+        return np.array([[3.0 * y[0] ** 2 + 1.0]])
+
+    def F_lam(y, lam):
+        return np.array([-1.0])
+
+    start = newton(lambda y: F(y, 3.0), lambda y: J(y, 3.0), np.array([0.0]))
+    assert start.converged and start.iterations > 2
+    res = continuation(F, J, F_lam, start.x, 3.0, [3.0, 4.0], start_newton=start)
+    assert res.completed
+    first, second = res.points
+    assert first.newton.iterations == start.iterations
+    assert first.newton.residual_norms == start.residual_norms
+    np.testing.assert_array_equal(first.y, start.x)
+    assert second.newton.iterations >= 1
+    # without it, the check's own (zero-iteration) solve
+    plain = continuation(F, J, F_lam, start.x, 3.0, [3.0, 4.0])
+    assert plain.points[0].newton.iterations == 0

@@ -420,6 +420,7 @@ def trace_nip(h0_values: Any, es: float, ratio: float = 0.0, de: float | None = 
     if guess is not None and guess.problem is not None and guess.state is not None:
         problem, y, lam = guess.problem, guess.state, guess.h0
         base = groups_of(guess)
+        found = guess.newton
     else:
         problem = _problem(kind, es, ratio, de, thickness, extent, re, speed_ratio, mesh,
                            nip_length, modes, law, cover_ends)
@@ -431,7 +432,7 @@ def trace_nip(h0_values: Any, es: float, ratio: float = 0.0, de: float | None = 
         if not res0.converged:
             raise ConvergenceError(f"coupled Newton failed at the start gap H0/R = {lam:g}: "
                                    f"{res0.message}", None)
-        y = res0.x
+        y, found = res0.x, res0
     # max_step 0.5 with the rescaled state: a step changes the state by at most ~half
     # its norm (1.0: the landing Newton started from residual 47, damped, 8 iterations)
     opts = options or ContinuationOptions(initial_step=0.1, max_step=0.5, min_step=1e-4,
@@ -454,7 +455,7 @@ def trace_nip(h0_values: Any, es: float, ratio: float = 0.0, de: float | None = 
                               lambda y, h: problem.dF_dh0(y, at(h)), y, lam, values, opts,
                               admissible=lambda y, h: problem.admissible(y, at(h)),
                               linear_solver=problem.linear_solver(), on_point=on_point,
-                              y_scale=y_scale * float(np.linalg.norm(y)))
+                              y_scale=y_scale * float(np.linalg.norm(y)), start_newton=found)
     timings["total"] = time.perf_counter() - t0
     trace = NipTrace(tuple(results), branch.completed, branch.message, branch.last_converged,
                      branch.folds, branch.steps, branch.rejected_steps)
@@ -660,7 +661,8 @@ def trace_parameter(start: NipResult, group: str, values: Any, *,
     with progress.stage(group, math.exp if log else float):
         branch = continuation(F, J, F_lam, start.state, lam0, targets, opts,
                               admissible=lambda y, lam: problem.admissible(y, h0),
-                              linear_solver=problem.linear_solver(), on_point=on_point)
+                              linear_solver=problem.linear_solver(), on_point=on_point,
+                              start_newton=start.newton)
     last = math.exp(branch.last_converged) if log else branch.last_converged
     trace = NipTrace(tuple(results), branch.completed, branch.message, last, branch.folds,
                      branch.steps, branch.rejected_steps)

@@ -196,6 +196,7 @@ def trace_lubrication(
             F_lam, y0, from_value(v0), [from_value(v) for v in values],
             _continuation_options(fixed, continuation_options, rescale_state=parameter == "h0"),
             admissible=admissible, on_point=on_point, linear_solver=problem.linear_solver,
+            start_newton=start.newton,
         )
     if not cres.completed and raise_on_failure:
         target = values[len(results)] if len(results) < len(values) else values[-1]

@@ -208,12 +208,16 @@ def continuation(
     y_scale: float | None = None,
     linear_solver: Callable[[Any, Array], Array] = default_linear_solver,
     on_point: Callable[[ContinuationPoint], None] | None = None,
+    start_newton: NewtonResult | None = None,
 ) -> ContinuationResult:
     """Follow ``F(y, lam) = 0`` from the solution ``y0`` at ``lam0`` to each target in turn.
 
     ``targets`` are visited in the order given (a monotone list for one branch).
     ``on_point`` is called with each point as soon as it is found (to store it).
-    Never raises for a failed step: the result says where and why it stopped.
+    ``start_newton``: the Newton solve that found ``y0``; a target equal to ``lam0``
+    that ``y0`` already satisfies is recorded with it (its iterations are the point's),
+    not with the zero iterations of the check. Never raises for a failed step: the
+    result says where and why it stopped.
     """
     opts = options or ContinuationOptions()
     targets = [float(v) for v in targets]
@@ -247,6 +251,8 @@ def continuation(
         if not res.converged:
             return finish(False, f"no converged solution at the start value {lam:g}: "
                                  f"{res.message}")
+        if res.iterations == 0 and start_newton is not None and start_newton.converged:
+            res = replace(start_newton, x=res.x)  # y0 as it was found
         y = res.x
         record(y, lam, res)
         k += 1
