@@ -257,3 +257,21 @@ def test_fem_figures_write_every_png_with_data_progress_and_resolved_inputs(caps
     assert "fig5: Es = 1e-05, 31 gaps" in out and "base case at ratio 0.3" in out
     inputs = json.loads((tmp_path / "inputs.json").read_text())
     assert inputs["base"]["extent"] == 0.3 and inputs["fig5_es"] == [1e-5, 1e-4, 1e-3]
+
+
+def test_a_refused_sweep_is_one_line_and_a_resume_estimates_only_what_is_left(
+        tmp_path: Path, capsys):
+    afile = tmp_path / "afile"
+    afile.write_text("")
+    for extra in (["--out", str(afile)], ["--workers", "0", "--out", str(tmp_path / "w")]):
+        code, _, err = run(["sweep", "--cover", "sls", "--h0", "1e-3:2e-3:3", *extra],
+                           capsys)
+        assert code == 2 and err.count("\n") == 1 and "rollnip: error: " in err, err
+    out = str(tmp_path / "s")
+    code, _, err = run(["sweep", "--cover", "sls", "--h0", "1e-3:2e-3:3", "--out", out],
+                       capsys)
+    assert code == 0 and "rollnip: 3 points in 1 branch, about" in err
+    code, summary, err = run(["sweep", "--cover", "sls", "--h0", "1e-3:2e-3:3", "--out", out],
+                             capsys)
+    assert code == 0 and "all stored already: nothing to solve" in err
+    assert "(0 solved now, 3 already stored)" in summary

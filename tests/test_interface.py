@@ -197,6 +197,12 @@ def test_flags_a_cover_does_not_use_get_a_notice(capsys):
     assert code == 0 and "de has no effect" in err
 
 
+def test_a_gap_given_with_a_load_gets_a_notice(capsys):
+    code, out, err = run(["solve", "--cover", "spring", "--load", "80", "--h0", "1e-3",
+                          "--json"], capsys)
+    assert code == 0 and "with --load the gap is solved for" in err
+
+
 def test_out_into_a_study_or_a_file_is_refused_before_any_work(tmp_path: Path, capsys):
     (tmp_path / "study").mkdir()
     (tmp_path / "study" / "study.json").write_text("{}")

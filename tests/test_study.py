@@ -129,6 +129,8 @@ def test_failed_points_are_recorded_with_reason_and_retried_only_when_asked(tmp_
     assert first.done == 2 and first.failed == 2
     assert first.computed == 4 and first.solved == 2
     assert "oscillates" in first.failures[2]
+    # the point beyond was not attempted: it says so, not point 2's reason
+    assert first.failures[3] == "not reached: the branch stopped at point 2"
     again = run_study(spec, tmp_path, engine="serial", progress=False, plot=False)
     assert again.computed == 0 and again.failed == 2
     retried = run_study(spec, tmp_path, engine="serial", progress=False, plot=False,

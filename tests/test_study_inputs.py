@@ -46,7 +46,9 @@ def test_a_linear_range_and_a_list_still_parse():
 @pytest.mark.parametrize(("value", "says"), [
     ("1e-3:2e-3:0", "N >= 1"),
     ("", "is empty"),
-    (" , ", "has no value"),
+    (" , ", "empty entry"),
+    ("1e-3,,2e-3", "empty entry"),
+    ("1e-3,", "empty entry"),
     ("inf:0.001:3", "ends of a range must be finite"),
     ("1e-3:nan:3", "ends of a range must be finite"),
     ("1e-3,nan", "NaN"),

@@ -35,6 +35,7 @@ from .lubrication import (
     rigid_gap,
     solve_for_load,
     solve_lubrication,
+    thin_layer_softness,
     trace_lubrication,
 )
 from .numerics.continuation import (
@@ -93,6 +94,7 @@ __all__ = [
     "run_study",
     "solve_for_load",
     "solve_lubrication",
+    "thin_layer_softness",
     "trace_lubrication",
 ]
 

@@ -210,6 +210,9 @@ def solve(case: str | None, model: str | None, cover: str | None, n_cells: int |
         the_case = the_case.replace(law=make_law(law or "mooney-rivlin", constants))
     for line in _notices(the_case, {k for k, v in flags.items() if v is not None}):
         click.echo(line, err=True)
+    if load is not None and flags.get("h0") is not None:
+        click.echo("rollnip: note: with --load the gap is solved for; --h0 only sets where "
+                   "the search starts", err=True)
     existed = out is not None and Path(out).exists()
     directory = _prepare_out(out)
     try:
@@ -330,7 +333,14 @@ def sweep(case: str | None, model: str | None, cover: str | None, n_cells: int |
     from ._errors import ConvergenceError, InputError
     from ._models import check_memory
     from .studies import StudySpec, run_study
-    from .studies._store import StudyInterrupted, check_grid, check_scheduler, grid_shape
+    from .studies._store import (
+        DASK_LOCAL_START,
+        StudyInterrupted,
+        check_grid,
+        check_scheduler,
+        cost_line,
+        grid_shape,
+    )
 
     if max_points is not None and max_points < 1:
         raise InputError("max_points", f"must be >= 1, got {max_points}")
@@ -362,29 +372,41 @@ def sweep(case: str | None, model: str | None, cover: str | None, n_cells: int |
             workers = cores
     processes = (1 if engine == "serial" or scheduler is not None else
                  workers or (os.cpu_count() or 1) if engine == "processes" else workers or 2)
-    # the size and cost before any work: the number of points, memory, time
-    cost = check_grid(base.model, str(base.cover), base.numerics, grid, processes,
-                      max_points)
+    # the size before any work: the number of points, memory
+    check_grid(base.model, str(base.cover), base.numerics, grid, processes, max_points)
     if base.model == "lubrication":
         check_memory(int(base.numerics.get("n_cells", 400)), str(base.cover), processes)
     spec = StudySpec(cover=str(base.cover), grid=grid, base=base.params, model=base.model,
                      numerics=dict(base.numerics))
-    for line in _notices(base, set(values)):  # after the checks: a refusal is one line
-        click.echo(line, err=True)
-    if progress:
-        shown = min(processes, grid_shape(grid, MODELS[base.model].continuable)[1])
-        click.echo(f"rollnip: {cost}" + (f" on {shown} processes" if shown > 1 else ""),
-                   err=True)
+    points, branches, _ = grid_shape(grid, MODELS[base.model].continuable)
+
+    def on_start(todo: int, todo_branches: int) -> None:
+        # once the store is checked (a refusal is one line): the notices, the cost
+        for line in _notices(base, set(values)):
+            click.echo(line, err=True)
+        if progress:
+            shown = min(processes, todo_branches)
+            local_dask = engine == "dask" and scheduler is None
+            cost = cost_line(base.model, str(base.cover), base.numerics, points, branches,
+                             todo, todo_branches, processes,
+                             DASK_LOCAL_START if local_dask else 0.0)
+            click.echo(f"rollnip: {cost}" + (f" on {shown} processes" if shown > 1 else ""),
+                       err=True)
+
     try:
         res = run_study(spec, Path(out), engine=engine, workers=workers, scheduler=scheduler,
-                        retry_failed=retry_failed, progress=progress)
+                        retry_failed=retry_failed, progress=progress, on_start=on_start)
     except StudyInterrupted as exc:
         click.echo(f"rollnip: {exc}", err=True)
         sys.exit(exc.exit_code)
     failed_now = res.computed - res.solved
+    stored = res.skipped - res.skipped_failed
     click.echo(f"{res.done} of {res.total} points done ({res.solved} solved now, "
                + (f"{failed_now} failed now, " if failed_now else "")
-               + f"{res.skipped} already stored) in {res.wall_time:.2f} s; study in {out}")
+               + f"{stored} already stored"
+               + (f", {res.skipped_failed} failed before (--retry-failed tries them again)"
+                  if res.skipped_failed else "")
+               + f") in {res.wall_time:.2f} s; study in {out}")
     if res.failed:
         first = min(res.failures)
         raise ConvergenceError(f"{res.failed} point{'s' if res.failed != 1 else ''} failed "

@@ -389,9 +389,9 @@ def check_thin_layer_range(params: NipParameters, cover: str, parameter: str = "
                                     f"{params.es:g}, L/R = {params.thickness:g} (kappa = "
                                     "(L/R)^3 Es/3); above "
                                     f"{THIN_LAYER_SOFTNESS_ONSET:g} its deflection oscillates "
-                                    "from node to node on every grid: it runs for Es <= "
-                                    f"{es_max:.3g} at this gap or H0/R >= {h0_min:.3g} at this "
-                                    f"Es; otherwise {use}")
+                                    "from node to node on every grid: below it (Es <= "
+                                    f"{es_max:.3g} at this gap, or H0/R >= {h0_min:.3g} at "
+                                    f"this Es) its solutions are smooth; otherwise {use}")
 
 
 def check_resolution(params: NipParameters, cover: str,
@@ -1077,8 +1077,8 @@ def check_result_is_physical(res: LubricationResult) -> None:
             f"{alternation:.0%} of the loaded nodes, size {size:.2g} of max |d|), so q* is not "
             f"trustworthy; the thin-layer softness is {thin_layer_softness(res.params):.2g} "
             f"here and the model has smooth solutions below ~{THIN_LAYER_SOFTNESS_ONSET:g} "
-            "(see thin_layer_softness; docs/architecture.md, 'thin-layer folds'); use the 2D "
-            "model (--model fem) or the spring/sls covers", res.params.h0)
+            "(see rollnip.thin_layer_softness; docs/architecture.md, 'thin-layer folds'); "
+            "use the 2D model (--model fem) or the spring/sls covers", res.params.h0)
     if res.cover != "rigid" and float(np.max(res.d)) >= res.params.thickness:
         raise InputError("es", f"the cover deflection {float(np.max(res.d)):.3g} R reaches the "
                                f"cover thickness L/R = {res.params.thickness:g}: under this "

@@ -236,7 +236,7 @@ def _film_hint(problem: LubricationProblem, reached: NipParameters) -> str:
         return (f"; the thin-layer model is outside its range there (softness "
                 f"{thin_layer_softness(reached):.2g} at the last point reached: its deflection "
                 f"oscillates from node to node on every grid above "
-                f"~{THIN_LAYER_SOFTNESS_ONSET:g}; see thin_layer_softness and "
+                f"~{THIN_LAYER_SOFTNESS_ONSET:g}; see rollnip.thin_layer_softness and "
                 "docs/architecture.md, 'thin-layer folds'); use the 2D model (--model fem) "
                 "or the spring/sls covers")
     return ""

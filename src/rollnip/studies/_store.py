@@ -130,6 +130,9 @@ COSTS = {"lubrication": (1.5, 0.2, 0.008, 3.5e-4), "fem": (4.5, 2.0, 0.15, 1e-3)
          "fem-rigid": (4.5, 0.5, 0.1, 1e-3), "fem-film-split": (4.5, 2.0, 0.5, 1e-3),
          "fem-film-split-cover": (4.5, 3.5, 0.8, 1e-3)}
 FEM_MESH_COST = {"coarse": 1.0, "default": 2.5, "fine": 10.0}
+#: starting a local Dask cluster of 2 workers [s] (measured: the 63-point sls study took
+#: 4.4 s with ``--workers 2`` against 2.0 s in local processes)
+DASK_LOCAL_START = 2.5
 #: profile nodes of a stored point of the 2D model, by mesh (at most)
 FEM_PROFILE_NODES = {"coarse": 161, "default": 321, "fine": 641}
 
@@ -209,8 +212,25 @@ def check_grid(model: str, cover: str, numerics: Mapping[str, Any],
                                  f"would need {need / 1e9:.3g} GB, more than the "
                                  f"{available / 1e9:.3g} GB available; give fewer values "
                                  "(or fewer n_cells)")
-    return (f"{points} point{'s' if points != 1 else ''} in {branches} "
-            f"branch{'es' if branches != 1 else ''}, {describe_seconds(seconds)}")
+    return cost_line(model, cover, numerics, points, branches, points, branches, processes)
+
+
+def cost_line(model: str, cover: str, numerics: Mapping[str, Any], points: int,
+              branches: int, todo: int, todo_branches: int, processes: int = 1,
+              start: float = 0.0) -> str:
+    """What a study costs, e.g. ``51 points in 3 branches, about 2 s``: the estimate for
+    the ``todo`` points (in ``todo_branches`` branches) still to solve, plus ``start``
+    seconds (a local Dask cluster's, :data:`DASK_LOCAL_START`), and how many of the
+    ``points`` are stored already."""
+    head = (f"{points} point{'s' if points != 1 else ''} in {branches} "
+            f"branch{'es' if branches != 1 else ''}")
+    if todo == 0:
+        return f"{head}, all stored already: nothing to solve"
+    if todo < points:
+        head += f", {points - todo} stored already"
+    seconds = start + estimate_seconds(model, cover, numerics, todo, todo_branches,
+                                       processes)
+    return f"{head}, {describe_seconds(seconds)}"
 
 
 _USAGE = "give a number, a list a,b,c or a range START:STOP:N (START:STOP:N:log)"
@@ -221,8 +241,12 @@ def _parse_text(name: str, text: str, max_values: int | None = None) -> list[flo
     if not s:
         raise InputError(name, f"is empty; {_USAGE}")
     if ":" not in s:
+        entries = [v.strip() for v in s.split(",")]
+        if "" in entries:
+            raise InputError(name, f"a list has an empty entry (two commas, or one at an "
+                                   f"end); got {text!r}")
         try:
-            return [float(v) for v in s.split(",") if v.strip()]
+            return [float(v) for v in entries]
         except ValueError:
             raise InputError(name, f"{_USAGE}; got {text!r}") from None
     parts = [p.strip() for p in s.split(":")]
@@ -634,8 +658,13 @@ def solve_branch(spec_dict: dict[str, Any], indices: Sequence[int],
         if not pending:
             break
         if not independent_points(spec.case(pending[0])):
-            for index in pending:  # a continuation: the points beyond were not reached
-                emit(_failed_record(spec, index, message, run_id))
+            # a continuation: the first point missed has the reason, the points beyond
+            # were not reached
+            stop = pending[0]
+            emit(_failed_record(spec, stop, message, run_id))
+            for index in pending[1:]:
+                emit(_failed_record(spec, index, f"not reached: the branch stopped at "
+                                                 f"point {stop}", run_id))
             break
         # points solved one by one: this one failed, the branch goes on from the next
         emit(_failed_record(spec, pending[0], message, run_id))
@@ -680,6 +709,8 @@ class StudyResult:
     failures: dict[int, str]
     #: points this run solved (``computed`` less those that failed now)
     solved: int = 0
+    #: of the ``skipped`` points, those stored as failed (not retried)
+    skipped_failed: int = 0
 
     @property
     def completed(self) -> bool:
@@ -753,10 +784,13 @@ class _Signals:
 def run_study(spec: StudySpec, directory: Path | str, *, engine: str = "processes",
               workers: int | None = None, scheduler: str | None = None,
               retry_failed: bool = False, progress: bool = True, plot: bool = True,
-              on_branch: Callable[[list[dict[str, Any]]], None] | None = None) -> StudyResult:
+              on_branch: Callable[[list[dict[str, Any]]], None] | None = None,
+              on_start: Callable[[int, int], None] | None = None) -> StudyResult:
     """Run (or resume) a study into ``directory``; see the module docstring.
 
     ``progress``: points done on stderr (a bar on a terminal, else a line per ~10%).
+    ``on_start(points, branches)``: called once the store is locked and checked, before
+    any work, with the points (and their branches) this run will solve.
     Ctrl-C (SIGINT) or SIGTERM stops the workers (within about a second), keeps the
     finished points, releases the store and raises :class:`StudyInterrupted` (a
     ``KeyboardInterrupt``; exit code 130 or 143). Worker processes also end if this
@@ -782,7 +816,8 @@ def run_study(spec: StudySpec, directory: Path | str, *, engine: str = "processe
             try:
                 store.create_or_check(spec)
                 result = _run_locked(spec, store, engine, workers, scheduler, client,
-                                     retry_failed, progress, plot, on_branch, t0, signals)
+                                     retry_failed, progress, plot, on_branch, on_start, t0,
+                                     signals)
             finally:
                 store.unlock()
             if signals.signum is not None:  # its exception was swallowed (a GC callback)
@@ -814,7 +849,8 @@ def _connect(scheduler: str) -> Any:
 
 def _run_locked(spec: StudySpec, store: StudyStore, engine: str, workers: int | None,
                 scheduler: str | None, client: Any, retry_failed: bool, progress: bool, plot: bool,
-                on_branch: Callable[[list[dict[str, Any]]], None] | None, t0: float,
+                on_branch: Callable[[list[dict[str, Any]]], None] | None,
+                on_start: Callable[[int, int], None] | None, t0: float,
                 signals: _Signals) -> StudyResult:
     status = store.statuses()
     skip = {i for i, s in status.items() if s == "done" or (s == "failed" and not retry_failed)}
@@ -829,6 +865,8 @@ def _run_locked(spec: StudySpec, store: StudyStore, engine: str, workers: int | 
             rec = store.read_point(before[-1])
             start = (before[-1], rec["state"])
         tasks.append((todo, start))
+    if on_start is not None:
+        on_start(sum(len(t[0]) for t in tasks), len(tasks))
     # the store is readable: this run's inputs (a refused run leaves those of the last)
     try:
         write_inputs(store.directory, {"command": "sweep", **spec.to_dict(), "engine": engine,
@@ -873,7 +911,8 @@ def _run_locked(spec: StudySpec, store: StudyStore, engine: str, workers: int | 
         done=int(np.sum(data["status"] == STATUS_CODES["done"])),
         failed=int(np.sum(data["status"] == STATUS_CODES["failed"])),
         skipped=len(skip), computed=computed, wall_time=time.perf_counter() - t0,
-        files=files, failures=reasons, solved=solved)
+        files=files, failures=reasons, solved=solved,
+        skipped_failed=sum(status.get(i) == "failed" for i in skip))
 
 
 # called with each record this process writes (the serial engine reports per point)
