@@ -314,6 +314,20 @@ def test_an_si_case_missing_an_input_names_it(tmp_path: Path, capsys):
     assert code == 2 and "dimensional.speed_b" in err and err.count("\n") == 1
 
 
+def test_rigid_rolls_in_si_need_no_cover_thickness_and_a_cover_names_it(tmp_path: Path,
+                                                                         capsys):
+    si = dict(viscosity=1.0, speed_b=2.0, radius_b=0.1, gap=2e-4)
+    rigid = rollnip.Case.from_si(cover="rigid", **si)
+    assert rigid.h0 == pytest.approx(1e-3)
+    groups = rollnip.solve(rollnip.Case(cover="rigid", h0=1e-3))
+    assert rollnip.solve(rigid).q_star == pytest.approx(groups.q_star, rel=1e-12)
+    case = tmp_path / "case.toml"
+    case.write_text('[model]\ncover = "sls"\n[dimensional]\nviscosity = 1.0\nspeed_b = 2.0\n'
+                    "radius_b = 0.1\ngap = -2e-4\nspring_stiffness = 2e8\n")
+    code, _, err = run(["solve", str(case)], capsys)
+    assert code == 2 and "error: cover_thickness" in err and err.count("\n") == 1
+
+
 def test_groups_given_over_si_inputs_are_said_to_replace_them(capsys):
     code, out, _ = run(["solve", str(EXAMPLES / "case_lubrication_si.toml"), "--h0", "-5e-4"],
                        capsys)

@@ -153,7 +153,7 @@ class DimensionalCase:
     speed_b: float              # V_B [m/s], covered roll
     radius_b: float             # R_B [m], covered roll
     gap: float                  # 2 H0 [m]
-    cover_thickness: float      # L [m]
+    cover_thickness: float | None = None  # L [m]; rigid rolls need none
     speed_a: float | None = None     # V_A [m/s]; default V_B
     radius_a: float | None = None    # R_A [m]; default R_B
     shear_modulus: float | None = None      # G [Pa]
@@ -192,7 +192,7 @@ class DimensionalCase:
             raise InputError("shore_a", "give shear_modulus or shore_a, not both")
         if not 0.0 <= self.ratio < 1.0:
             raise InputError("ratio", f"beta1/(beta0+beta1) must be in [0, 1), got {self.ratio}")
-        if self.cover_thickness >= self.radius_b:
+        if self.cover_thickness is not None and self.cover_thickness >= self.radius_b:
             raise InputError("cover_thickness", "must be smaller than the roll radius radius_b")
 
     @property
@@ -213,6 +213,9 @@ class DimensionalCase:
         """The groups for a cover model: ``christensen`` (2D), ``thin-layer``,
         ``spring``, ``sls`` or ``rigid``."""
         mu, v, r = self.viscosity, self.speed_b, self.radius_b
+        if self.cover_thickness is None and cover != "rigid":
+            raise InputError("cover_thickness", f"the {cover} cover needs its thickness L "
+                                                "[m] (only rigid rolls do without)")
         if cover == "rigid":
             es = 0.0
         elif cover in ("spring", "sls"):
@@ -237,7 +240,9 @@ class DimensionalCase:
             "es": es,
             "ratio": self.ratio,
             "de": times[0] * v / r if len(times) == 1 else 1.0,
-            "thickness": self.cover_thickness / r,
+            # rigid rolls: no cover, the groups' default thickness (unused)
+            "thickness": (NipParameters.thickness if self.cover_thickness is None
+                          else self.cover_thickness / r),
             "speed_ratio": (self.speed_a if self.speed_a is not None else v) / v,
             "re": 0.0 if self.density is None else self.density * v * r / mu,
             "radius_ratio": (self.radius_a if self.radius_a is not None else r) / r,
