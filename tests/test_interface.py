@@ -326,6 +326,9 @@ def test_rigid_rolls_in_si_need_no_cover_thickness_and_a_cover_names_it(tmp_path
                     "radius_b = 0.1\ngap = -2e-4\nspring_stiffness = 2e8\n")
     code, _, err = run(["solve", str(case)], capsys)
     assert code == 2 and "error: cover_thickness" in err and err.count("\n") == 1
+    with pytest.raises(rollnip.InputError, match="the 2D model's rubber cover needs its "
+                                                 "thickness"):
+        rollnip.Case.from_si(model="fem", cover="elastic", shear_modulus=1e6, **si)
 
 
 def test_groups_given_over_si_inputs_are_said_to_replace_them(capsys):

@@ -390,7 +390,8 @@ def sweep(case: str | None, model: str | None, cover: str | None, n_cells: int |
             cost = cost_line(base.model, str(base.cover), base.numerics, points, branches,
                              todo, todo_branches, processes,
                              DASK_LOCAL_START if local_dask else 0.0)
-            click.echo(f"rollnip: {cost}" + (f" on {shown} processes" if shown > 1 else ""),
+            where = "Dask workers" if engine == "dask" else "processes"
+            click.echo(f"rollnip: {cost}" + (f" on {shown} {where}" if shown > 1 else ""),
                        err=True)
 
     try:

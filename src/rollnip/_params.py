@@ -213,8 +213,10 @@ class DimensionalCase:
         """The groups for a cover model: ``christensen`` (2D), ``thin-layer``,
         ``spring``, ``sls`` or ``rigid``."""
         mu, v, r = self.viscosity, self.speed_b, self.radius_b
+        # (the 2D model's elastic and viscoelastic covers both come here as christensen)
+        named = "2D model's rubber" if cover == "christensen" else cover
         if self.cover_thickness is None and cover != "rigid":
-            raise InputError("cover_thickness", f"the {cover} cover needs its thickness L "
+            raise InputError("cover_thickness", f"the {named} cover needs its thickness L "
                                                 "[m] (only rigid rolls do without)")
         if cover == "rigid":
             es = 0.0
@@ -228,7 +230,7 @@ class DimensionalCase:
         elif cover in ("thin-layer", "christensen", "elastic", "viscoelastic"):
             g = self.modulus
             if g is None:
-                raise InputError("shear_modulus", f"the {cover} cover needs the rubber's "
+                raise InputError("shear_modulus", f"the {named} cover needs the rubber's "
                                                   "shear modulus G [Pa] (or shore_a)")
             stiffness = g if cover == "thin-layer" else g / (1.0 - self.ratio / 2.0)
             es = mu * v / (stiffness * r)
