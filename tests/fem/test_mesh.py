@@ -68,12 +68,12 @@ def test_inverted_mesh_gives_a_clear_input_error_not_nans():
 def test_determinant_check_equals_the_full_isoparametric_map():
     """The admissibility check's determinant-only products give the determinants of the
     full map (inverse and gradients included) at its 13 points, inverted elements too."""
-    from rollnip.fem._element import map_to_physical
-    from rollnip.fem._mesh import _CHECK_DN, _CHECK_N, element_determinants
+    from rollnip.fem._element import map_to_physical, shape_q2, shape_q2_grad
+    from rollnip.fem._mesh import _CHECK_PTS, element_determinants
 
     rng = np.random.default_rng(3)
     ref = np.array([[i, j] for j in range(3) for i in range(3)], dtype=float)
     x = ref[None] * rng.uniform(0.2, 3.0, (50, 1, 2)) + rng.normal(0.0, 0.3, (50, 9, 2))
-    full = np.asarray(map_to_physical(x, _CHECK_N, _CHECK_DN)[2])
+    full = np.asarray(map_to_physical(x, shape_q2(_CHECK_PTS), shape_q2_grad(_CHECK_PTS))[2])
     assert (full < 0).any() and (full > 0).any()
     np.testing.assert_allclose(element_determinants(x), full, rtol=1e-12, atol=1e-12)

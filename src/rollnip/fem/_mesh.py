@@ -34,7 +34,7 @@ import numpy as np
 
 from .._errors import InputError
 from . import _jax  # noqa: F401
-from ._element import Q2, gauss_2d, map_to_physical, shape_q2, shape_q2_grad
+from ._element import Q2, gauss_2d, map_to_physical, shape_q2_grad
 
 Array = Any
 
@@ -112,11 +112,9 @@ def element_connectivity(n_x: int, n_y: int) -> np.ndarray:
 
 
 _CHECK_PTS = np.vstack([gauss_2d(3)[0], [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]]])
-_CHECK_N = shape_q2(_CHECK_PTS)
-_CHECK_DN = shape_q2_grad(_CHECK_PTS)
 #: ``dN_a/dxi`` and ``dN_a/deta`` at the check points, transposed: ``(9, 13)`` each
-_CHECK_DXI_T = np.ascontiguousarray(_CHECK_DN[:, :, 0].T)
-_CHECK_DETA_T = np.ascontiguousarray(_CHECK_DN[:, :, 1].T)
+_CHECK_DXI_T, _CHECK_DETA_T = (np.ascontiguousarray(d.T) for d in
+                               np.moveaxis(shape_q2_grad(_CHECK_PTS), -1, 0))
 
 
 def element_determinants(x_elem: np.ndarray) -> np.ndarray:

@@ -187,11 +187,11 @@ def describe_seconds(seconds: float) -> str:
 
 def check_grid(model: str, cover: str, numerics: Mapping[str, Any],
                grid: Mapping[str, Sequence[float]], processes: int,
-               max_points: int | None = None) -> str:
+               max_points: int | None = None) -> None:
     """Refuse, before any work, a grid with more points than the model's limit
     (:data:`MAX_POINTS`, or ``max_points``) or whose tables would not fit in memory
-    (InputError naming ``grid``); else the line that says what the study costs, e.g.
-    ``51 points in 3 branches, about 2 s``."""
+    (InputError naming ``grid``). What it costs is :func:`cost_line`'s, once the store
+    says which points are left."""
     points, branches, _ = grid_shape(grid, get_model(model).continuable)
     limit = MAX_POINTS.get(model, min(MAX_POINTS.values())) if max_points is None \
         else max_points
@@ -212,7 +212,6 @@ def check_grid(model: str, cover: str, numerics: Mapping[str, Any],
                                  f"would need {need / 1e9:.3g} GB, more than the "
                                  f"{available / 1e9:.3g} GB available; give fewer values "
                                  "(or fewer n_cells)")
-    return cost_line(model, cover, numerics, points, branches, points, branches, processes)
 
 
 def cost_line(model: str, cover: str, numerics: Mapping[str, Any], points: int,
