@@ -48,6 +48,7 @@ def test_a_linear_range_and_a_list_still_parse():
     ("", "is empty"),
     (" , ", "empty entry"),
     ("1e-3,,2e-3", "empty entry"),
+    ("1e-3,2e-3,1e-3", "lists the value 0.001 twice"),
     ("1e-3,", "empty entry"),
     ("inf:0.001:3", "ends of a range must be finite"),
     ("1e-3:nan:3", "ends of a range must be finite"),

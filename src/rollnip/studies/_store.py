@@ -333,7 +333,8 @@ class StudySpec:
             if not vals:
                 raise InputError(name, "has no values")
             if len(set(vals)) != len(vals):
-                raise InputError(name, "lists a value twice")
+                twice = next(v for i, v in enumerate(vals) if v in vals[:i])
+                raise InputError(name, f"lists the value {twice:g} twice")
             grid[name] = vals
         object.__setattr__(self, "grid", grid)
         first = self.case(0)
