@@ -5,8 +5,9 @@ Usage: python benchmarks/bench_ehl.py [coarse|default|fine] [n_gaps] [--no-laws]
 Prints the base case (H0/R = -2e-3, Es = 1e-4, ratio 0.3, De = 1e-2, L/R = 0.05)
 with the time per Newton step split into element arrays (liquid, shape, cover
 kernels), assembly, factorisation and back-solve with its residual check
-(rollnip.numerics.linear), against the bare SuperLU factorisation of the same
-matrix in the same run (medians of interleaved repeats: the machine is shared);
+(rollnip.numerics.linear, its default backend), against the bare factorisation of
+the same matrix by that backend and by SuperLU NATURAL in the same run (medians of
+interleaved repeats: the machine is shared);
 then the cover's element arrays at the same state for each cover law (Christensen's
 hand-written Jacobian, the jacfwd path of Christensen, neo-Hookean and
 Mooney-Rivlin laws) and the Mooney-Rivlin base case; then the elastic Fig. 5 curve
@@ -24,6 +25,7 @@ import scipy.sparse.linalg as spla
 
 from rollnip.cover import MooneyRivlin, NeoHookean, RollingCoverProblem
 from rollnip.ehl import solve_nip, trace_nip
+from rollnip.numerics.linear import SELF_ORDERING, default_solver, factorizer
 
 REPEAT = 25
 
@@ -79,10 +81,14 @@ def main() -> None:
     liquid, cover = problem.liquid, problem.cover
     solver = problem.linear_solver()
     res, jac = problem.residual_and_jacobian(r.state, r.h0)
-    band = solver.ordered(jac)  # the station-ordered CSC the solver factorises
+    band = solver.ordered(jac)  # the station-ordered CSC SuperLU factorises
+    default = default_solver()
+    bare_default = factorizer(default)  # PARDISO: its analysis done once, below
+    own = jac if default in SELF_ORDERING else band
+    bare_default(own)
     parts: dict[str, list[float]] = {k: [] for k in (
-        "step", "factor", "liquid", "shape", "cover", "element_arrays", "assembly",
-        "factor_in_step", "backsolve", "check")}
+        "step", "factor", "default_factor", "liquid", "shape", "cover", "element_arrays",
+        "assembly", "factor_in_step", "backsolve", "check")}
     for _ in range(REPEAT):
         problem.timings.clear()
         ts = time.perf_counter()
@@ -96,6 +102,9 @@ def main() -> None:
         ts = time.perf_counter()
         spla.splu(band, permc_spec="NATURAL")
         parts["factor"].append(time.perf_counter() - ts)
+        ts = time.perf_counter()
+        bare_default(own)
+        parts["default_factor"].append(time.perf_counter() - ts)
         for name, fn in (("liquid", lambda: liquid.residual_and_element_jacobians(u_liquid,
                                                                                   bottom)),
                          ("shape", lambda: liquid.shape_element_jacobians(u_liquid, bottom)),
@@ -110,16 +119,19 @@ def main() -> None:
     print(f"base case q* = {r.q_star:.6e}, load = {r.load:.6g}, p_max = {r.p_max:.6g}, "
           f"film_min = {r.h_min:.4e}, nip_width = {r.nip_width:.4f}; trace {t1 - t0:.2f} s "
           f"({tr.steps} steps)")
-    print(f"Newton step (median of {REPEAT}), seconds:")
+    print(f"Newton step (median of {REPEAT}), seconds; the solver {solver.backend}, bare "
+          f"factorisations by it and by SuperLU NATURAL:")
     print(f"  {'step':>8} {'elements':>9} {'(liquid':>8} {'shape':>7} {'cover)':>7} "
-          f"{'assembly':>9} {'factor':>7} {'solve+check':>11} | {'bare factor':>11} "
-          f"{'step/factor':>11}")
+          f"{'assembly':>9} {'factor':>7} {'solve+check':>11} | {'bare own':>9} "
+          f"{'SuperLU':>8} {'step/own':>9}")
     print(f"  {med['step']:8.4f} {med['element_arrays']:9.4f} {med['liquid']:8.4f} "
           f"{med['shape']:7.4f} {med['cover']:7.4f} {med['assembly']:9.4f} "
           f"{med['factor_in_step']:7.4f} {med['backsolve'] + med['check']:11.4f} | "
-          f"{med['factor']:11.4f} {med['step'] / med['factor']:11.2f}")
-    print(f"  best of {REPEAT}: step {best['step']:.4f}, bare factor {best['factor']:.4f}, "
-          f"step/factor {best['step'] / best['factor']:.2f}")
+          f"{med['default_factor']:9.4f} {med['factor']:8.4f} "
+          f"{med['step'] / med['default_factor']:9.2f}")
+    print(f"  best of {REPEAT}: step {best['step']:.4f}, bare own factor "
+          f"{best['default_factor']:.4f}, SuperLU {best['factor']:.4f}, step/own "
+          f"{best['step'] / best['default_factor']:.2f}")
     if "--no-laws" not in sys.argv:
         cover_laws(problem, x_cover, mesh)
     t2 = time.perf_counter()

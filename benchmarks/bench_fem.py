@@ -5,7 +5,8 @@ and Re = 100 for the residual/Jacobian of a non-trivial state) it measures, per
 Newton step: element residuals and Jacobians in one kernel call (JAX; Newton
 evaluates both together at each trial point, ``resid`` is a residual alone, for
 reference, not part of the step), sparse assembly (scatter map),
-factorisation and back-solve of the default solver; the bare factorisation of
+factorisation and back-solve of the default solver (PARDISO with its analysis
+reused where MKL is installed, else SuperLU); the bare factorisation of
 the same matrix by every available backend; a complete warm ``solve_rigid_fem``;
 the first-call (compile) time; and the peak resident memory. Each size runs in
 its own subprocess so that its peak memory is its own.
@@ -43,7 +44,7 @@ def run_one(n_x: int, n_y: int) -> dict:
     t_imp = time.perf_counter()
     import rollnip.fem as fem
     from rollnip.fem import _navier_stokes as ns
-    from rollnip.fem._linear import SOLVERS, factorizer, vector_norm
+    from rollnip.numerics.linear import SOLVERS, default_solver, factorizer, vector_norm
 
     t_import = time.perf_counter() - t_imp
     h0 = 1e-3
@@ -58,7 +59,8 @@ def run_one(n_x: int, n_y: int) -> dict:
     r, jac = prob.residual_and_jacobian(u)
     t_first = time.perf_counter() - t0  # includes compile (or persistent-cache load)
     prob.residual(u)
-    solve_default = factorizer("superlu")
+    default = default_solver()
+    solve_default = factorizer(default)  # one backend object: PARDISO keeps its analysis
     u = u + solve_default(jac)(-r)
     volume, edge = prob._data(None)
     rows = np.concatenate([prob.rows, prob.rows[prob.edge_elements]])
@@ -83,17 +85,17 @@ def run_one(n_x: int, n_y: int) -> dict:
     bare = {}
     for name in SOLVERS:
         try:
-            f = factorizer(name)
+            f = solve_default if name == default else factorizer(name)
             tf, sol = _best(lambda f=f: f(jac), n=3 if name.startswith("superlu") else 2)
             x = sol(-r)
             bare[name] = {"factor_s": tf,
                           "rel_residual": float(np.linalg.norm(jac @ x + r) / np.linalg.norm(r))}
         except Exception as exc:  # optional backend missing or failing: report it
             bare[name] = {"error": f"{type(exc).__name__}: {exc}"[:80]}
-    # the same SuperLU factorisation timed twice (step and bare): use the best of both
-    if "factor_s" in bare.get("superlu", {}):
-        t_fac = min(t_fac, bare["superlu"]["factor_s"])
-        bare["superlu"]["factor_s"] = t_fac
+    # the default's factorisation timed twice (step and bare): use the best of both
+    if "factor_s" in bare.get(default, {}):
+        t_fac = min(t_fac, bare[default]["factor_s"])
+        bare[default]["factor_s"] = t_fac
     # Newton evaluates residual and Jacobian in one kernel call per trial point
     # (solve_flow passes residual_and_jacobian), so a step is: element kernels (residual
     # and Jacobian), assembly of both, factorisation, back-solve, residual check
@@ -106,7 +108,7 @@ def run_one(n_x: int, n_y: int) -> dict:
         "first_call_s": t_first, "residual_s": t_res, "element_jacobian_s": t_elem,
         "assembly_s": t_asm, "factor_s": t_fac, "backsolve_s": t_bs, "check_s": t_chk,
         "step_s": step, "step_over_factor": step / t_fac, "rel_residual": rel,
-        "bare": bare, "solve_rigid_s": t_solve, "solve_newton_iterations":
+        "bare": bare, "default": default, "solve_rigid_s": t_solve, "solve_newton_iterations":
             res.newton_iterations, "q_star": res.q_star,
         "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
     }
@@ -130,7 +132,8 @@ def main() -> None:
     if args.json:
         print(json.dumps(dict(rows), indent=1))
         return
-    print("Newton step of the 2D Navier-Stokes nip (Re = 100 state, H0/R = 1e-3), seconds")
+    print("Newton step of the 2D Navier-Stokes nip (Re = 100 state, H0/R = 1e-3), seconds; "
+          f"factor = the default backend ({rows[0][1]['default']})")
     hdr = (f"{'mesh':>8} {'unknowns':>9} {'resid':>7} {'el.jac':>7} {'assem':>7} {'factor':>7}"
            f" {'bsolve':>7} {'check':>7} {'step':>7} {'step/f':>6} {'solve':>6} {'1st':>5}"
            f" {'peakMB':>7}")

@@ -7,9 +7,10 @@ traction-free ends, rigid-rotation no-slip walls with rollnip's nodal values), t
 same state (the first Newton iterate from rest), the same 3 x 3 Gauss rule. Per
 Newton step it times:
 
-* rollnip: residual and Jacobian (one kernel call, assembly), factorisation (SuperLU
-  NATURAL, ``rollnip.numerics.linear``), back-solve and residual check; and the bare
-  factorisation;
+* rollnip: residual and Jacobian (one kernel call, assembly), factorisation (the
+  default backend of ``rollnip.numerics.linear``: PARDISO with its analysis reused
+  where MKL is installed), back-solve and residual check; and the bare factorisation
+  by that backend and by SuperLU NATURAL;
 * DOLFINx: assembly of the residual (with lifting) and the Jacobian (form kernels
   compiled with ``-O2 -march=native``), then a direct
   solve with MUMPS (AMF ordering, ``ICNTL(7) = 2``) through a ``preonly``/``lu`` KSP,
@@ -63,7 +64,7 @@ def rollnip_setup(n_x: int, n_y: int, path: str) -> Any:
     prob = fem.NavierStokesProblem(mesh, va, vb, fem.FlowOptions(re=RE))
     u = prob.initial_state()
     r, jac = prob.residual_and_jacobian(u)
-    u = u + LinearSolver("superlu").factor(jac)(-r)
+    u = u + LinearSolver().factor(jac)(-r)
     nodes = np.asarray(mesh.nodes, dtype=float)
     walls = np.concatenate([mesh.roll_a_nodes, mesh.roll_b_nodes])
     np.savez(path, nodes=nodes, cells=np.asarray(mesh.elements)[:, VTK_QUAD9],
@@ -73,14 +74,17 @@ def rollnip_setup(n_x: int, n_y: int, path: str) -> Any:
 
 
 def rollnip_steps(prob: Any, u: np.ndarray, steps: int) -> dict[str, list[float]]:
-    from rollnip.numerics.linear import LinearSolver, factorizer, vector_norm
+    from rollnip.numerics.linear import LinearSolver, default_solver, factorizer, vector_norm
 
-    solver = LinearSolver("superlu")
-    bare = factorizer("superlu")
+    solver = LinearSolver()  # the default backend
+    bare = factorizer(default_solver())
+    superlu = factorizer("superlu")
     out: dict[str, list[float]] = {"step": [], "assemble": [], "factor": [],
-                                   "solve_check": [], "bare_factor": []}
+                                   "solve_check": [], "bare_factor": [], "bare_superlu": []}
     out["residual_norm"] = [vector_norm(prob.residual(u))]
-    prob.residual_and_jacobian(u)  # warm
+    _, jac = prob.residual_and_jacobian(u)  # warm; PARDISO's analysis of the pattern
+    solver.factor(jac)
+    bare(jac)
     for _ in range(steps):
         t0 = time.perf_counter()
         r, jac = prob.residual_and_jacobian(u)
@@ -96,7 +100,10 @@ def rollnip_steps(prob: Any, u: np.ndarray, steps: int) -> dict[str, list[float]
         out["solve_check"].append(t3 - t2)
         t4 = time.perf_counter()
         bare(jac)
-        out["bare_factor"].append(time.perf_counter() - t4)
+        t5 = time.perf_counter()
+        superlu(jac)
+        out["bare_factor"].append(t5 - t4)
+        out["bare_superlu"].append(time.perf_counter() - t5)
     return out
 
 
@@ -259,6 +266,8 @@ def main() -> None:
     if args.peer:
         print(json.dumps(dolfinx_steps(args.peer, args.steps)))
         return
+    from rollnip.numerics.linear import default_solver
+
     args.dolfinx_python = os.path.expanduser(args.dolfinx_python)
     if not os.path.exists(args.dolfinx_python):
         sys.exit(f"no DOLFINx Python at {args.dolfinx_python} (see the module docstring)")
@@ -299,7 +308,8 @@ def main() -> None:
               f"{peer['rel_residual']:.1e}; load {os.getloadavg()[0]:.1f}")
         print(f"  rollnip  step {med(ours['step'])} = assemble {med(ours['assemble'])} + "
               f"factor {med(ours['factor'])} + solve/check {med(ours['solve_check'])}; "
-              f"bare SuperLU factor {med(ours['bare_factor'])}")
+              f"bare {default_solver()} factor {med(ours['bare_factor'])}, bare SuperLU "
+              f"{med(ours['bare_superlu'])}")
         print(f"  DOLFINx  assemble {med(peer['assemble'])} (matrix "
               f"{med(peer['assemble_matrix'])}, vector with lifting "
               f"{med(peer['assemble_vector'])}); fresh KSP: factor "

@@ -53,6 +53,7 @@ from ._errors import InputError, RollnipError
 from ._io import atomic_write_text, csv_text, write_inputs
 from ._models import solve, trace
 from ._result import Result, Trace
+from .numerics import threads
 
 #: threads of a figures run: with 2, one works ahead on curves that share no solver
 #: state with the figures drawn meanwhile (the kernels and factorisations release the
@@ -853,10 +854,12 @@ def make_figures(out: Path, template: Case | None = None, which: Sequence[str] |
     out.mkdir(parents=True, exist_ok=True)
     run = _Figures(template, out, echo)
     write_inputs(out, run.inputs(order))
-    if jobs > 1:
-        run.work_ahead(order, _Ahead())
-    for name in order:
-        getattr(run, name)()
+    # two threads solving side by side: one core each
+    with threads.limited(1 if jobs > 1 else None):
+        if jobs > 1:
+            run.work_ahead(order, _Ahead())
+        for name in order:
+            getattr(run, name)()
     return run.paths
 
 

@@ -7,7 +7,15 @@ import pytest
 import scipy.sparse as sp
 
 from rollnip import InputError
-from rollnip.numerics.linear import MAX_BORDER, SOLVERS, Factor, LinearSolver, make_linear_solver
+from rollnip.numerics.linear import (
+    MAX_BORDER,
+    SOLVERS,
+    Factor,
+    LinearSolver,
+    default_solver,
+    make_linear_solver,
+    pardiso_available,
+)
 
 RNG = np.random.default_rng(8)
 
@@ -134,7 +142,7 @@ def _nip_jacobian() -> sp.csr_matrix:
     prob = fem.NavierStokesProblem(mesh, va, vb, fem.FlowOptions(re=10.0))
     u = prob.initial_state()
     r, jac = prob.residual_and_jacobian(u)
-    u = u + LinearSolver().factor(jac)(-r)
+    u = u + LinearSolver("superlu").factor(jac)(-r)
     return sp.csr_matrix(prob.residual_and_jacobian(u)[1])
 
 
@@ -179,8 +187,11 @@ def test_one_blas_thread_holds_scipys_openblas_at_one_thread_and_restores_it() -
     assert int(get()) == before
 
 
+needs_mkl = pytest.mark.skipif(not pardiso_available(), reason="MKL (extra pardiso) absent")
+
+
+@needs_mkl
 def test_pardiso_reuses_its_analysis_and_never_solves_with_overwritten_factors() -> None:
-    pytest.importorskip("pypardiso")
     from rollnip.numerics.linear import _Pardiso
 
     for a in (_block_tridiagonal(), _nip_jacobian()):
@@ -189,8 +200,11 @@ def test_pardiso_reuses_its_analysis_and_never_solves_with_overwritten_factors()
         b = a @ rng.standard_normal(n)
         solver = LinearSolver("pardiso")
         x = solver.factor(a)(b)
-        np.testing.assert_allclose(x, LinearSolver().factor(a)(b), rtol=1e-10,
-                                   atol=1e-10 * np.abs(x).max())
+        # backward error at round-off; the forward error against SuperLU's answer is the
+        # matrix's conditioning (1e-8 relative on the nip Jacobian)
+        np.testing.assert_allclose(a @ x, b, rtol=0, atol=1e-13 * np.abs(b).max())
+        np.testing.assert_allclose(x, LinearSolver("superlu").factor(a)(b), rtol=1e-7,
+                                   atol=1e-7 * np.abs(x).max())
         backend = solver._factor
         assert isinstance(backend, _Pardiso)
         key = backend._key
@@ -218,3 +232,94 @@ def test_pardiso_reuses_its_analysis_and_never_solves_with_overwritten_factors()
         # another pattern: a new analysis
         solver.factor(a + sp.eye(n, k=n // 2, format="csr"))
         assert backend._key is not key
+
+
+@needs_mkl
+def test_pardiso_analyses_again_when_the_values_leave_its_matching() -> None:
+    """The scaling and matching of PARDISO's analysis belong to the values it saw.
+
+    A cyclic matrix analysed with a dominant diagonal, then refactorised with that
+    diagonal zero: on the old analysis the factorisation must perturb pivots (shown
+    below), so the backend analyses the new values and the solve is exact.
+    """
+    from rollnip.numerics.linear import _Pardiso
+
+    n = 201
+    nxt = (np.arange(n) + 1) % n
+    rows = np.concatenate([np.arange(n)] * 3)
+    cols = np.concatenate([np.arange(n), nxt, np.roll(np.arange(n), 1)])
+
+    def cyclic(diag: float, off: float) -> sp.csr_matrix:
+        vals = np.concatenate([np.full(n, diag), np.full(n, off), np.full(n, 0.5 * off)])
+        m = sp.csr_matrix((vals, (rows, cols)), shape=(n, n))
+        m.sort_indices()
+        return m
+
+    first, second = cyclic(1.0, 1e-3), cyclic(0.0, 1.0)
+    b = RNG.standard_normal(n)
+    solver = LinearSolver("pardiso")
+    np.testing.assert_allclose(first @ solver.factor(first)(b), b, atol=1e-12)
+    backend = solver._factor
+    assert isinstance(backend, _Pardiso) and backend.analyses == 1
+    x = solver.factor(second)(b)
+    assert backend.analyses == 2  # the refactorisation perturbed pivots: analysed again
+    np.testing.assert_allclose(second @ x, b, atol=1e-12)
+    # without the new analysis: perturbed pivots on the first matrix's matching
+    stale = _Pardiso()
+    stale._analyse(first)
+    stale._factorise(second, 0)
+    assert stale.perturbed > 0
+
+
+def test_the_default_solver_is_pardiso_where_mkl_is_installed() -> None:
+    assert default_solver() == ("pardiso" if pardiso_available() else "superlu")
+    assert LinearSolver().backend == default_solver()
+    assert make_linear_solver().backend == default_solver()
+
+
+def test_a_pardiso_solve_that_misses_the_tolerance_is_redone_by_superlu() -> None:
+    """The fallback path, with a stand-in for a PARDISO factorisation whose solves are off
+    by 10% (no MKL needed): SuperLU refactorises, the answer passes the check, and the
+    solver keeps SuperLU."""
+    a = _band_matrix()
+    b = RNG.standard_normal(a.shape[0])
+    exact = LinearSolver("superlu").factor(a)(b)
+    for order in (None, np.arange(a.shape[0])[::-1]):
+        solver = LinearSolver("superlu", permutation=order)
+        solver.backend = "pardiso"  # what a PARDISO solver looks like to factor()
+
+        def off_by_ten_percent(m: sp.spmatrix) -> object:
+            true = LinearSolver("superlu").factor(m)
+            return lambda rhs: 0.9 * true(rhs)
+
+        solver._factor = off_by_ten_percent
+        x = solver.factor(a)(b)
+        np.testing.assert_allclose(x, exact, rtol=1e-12, atol=1e-12)
+        assert solver.timings["fallbacks"] == 1 and solver.backend == "superlu"
+        solver.factor(a)(b)
+        assert solver.timings["fallbacks"] == 1  # SuperLU from now on
+
+
+@needs_mkl
+def test_pardiso_leaves_the_two_level_factorisation_after_its_internal_error() -> None:
+    """MKL documents error -15 of the improved two-level factorisation (iparm[23] = 10)
+    with weighted matching; seen on a thick cover's Jacobian. Here a stand-in raises it:
+    the backend analyses again with the classic factorisation, keeps it, and solves."""
+    from rollnip.numerics.linear import PardisoError, _Pardiso
+
+    a = _nip_jacobian()
+    b = RNG.standard_normal(a.shape[0])
+    backend = _Pardiso()
+    real = backend._call
+
+    def failing(phase: int, mnum: int, m: sp.csr_matrix, rhs: np.ndarray) -> np.ndarray:
+        if phase == 22 and backend._iparm[23] == 10:
+            raise PardisoError(22, -15)
+        return real(phase, mnum, m, rhs)
+
+    backend._call = failing  # type: ignore[method-assign]
+    x = backend(a)(b)
+    assert not backend.two_level and backend._iparm[23] == 0 and backend.analyses == 2
+    np.testing.assert_allclose(a @ x, b, rtol=0, atol=1e-12 * np.abs(b).max())
+    backend(a)(b)
+    assert backend.analyses == 2  # the classic factorisation from then on

@@ -639,7 +639,7 @@ class CoupledNipProblem:
 
     # ------------------------------------------------------------------ linear solver
     def linear_solver(self, tol: float = 1e-8) -> LinearSolver:
-        """The checked SuperLU solver (NATURAL order) on the station-ordered matrix.
+        """The checked default solver (:func:`~rollnip.numerics.linear.default_solver`).
 
         One :class:`~rollnip.numerics.linear.LinearSolver` per tolerance and problem,
         so the gather index of the station-ordered CSC is built once for the
@@ -650,7 +650,7 @@ class CoupledNipProblem:
         """
         solver = self._solvers.get(tol)
         if solver is None:
-            solver = LinearSolver("superlu", permutation=self.perm, tol=tol, refine=3,
+            solver = LinearSolver(permutation=self.perm, tol=tol, refine=3,
                                   timings=self.timings)
             self._solvers[tol] = solver
         return solver

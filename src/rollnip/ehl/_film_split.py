@@ -226,6 +226,7 @@ class DeformableFilmSplitProblem:
             pat = self.residual_and_jacobian(y0, 1.0)[1]
             pat = sp.csr_matrix((np.ones(pat.nnz), pat.indices, pat.indptr), shape=pat.shape)
             perm = reverse_cuthill_mckee(sp.csr_matrix(pat + pat.T), symmetric_mode=True)
+            # SuperLU's partial pivoting, as for the rigid film split (fem/_film_split.py)
             self._solver = LinearSolver("superlu", permutation=np.asarray(perm))
         return self._solver
 

@@ -37,6 +37,7 @@ import jax.numpy as jnp
 import numpy as np
 import scipy.sparse as sp
 
+from ..numerics import threads
 from . import _jax  # noqa: F401
 
 Array = Any
@@ -144,6 +145,9 @@ ElementResidual = Callable[..., Array]
 
 #: element chunk of the compiled kernels (see ElementKernel._gathered)
 CHUNK = 128
+#: element batches at least this large run as two halves on two threads when a solve
+#: has two (:meth:`ElementKernel._over_batch`)
+SPLIT_MIN = 512
 
 
 def padded_size(n: int) -> int:
@@ -234,25 +238,45 @@ class ElementKernel:
                 for k, d in data.items()}
         return ne, dofs, data
 
+    def _over_batch(self, f: Callable[..., Any], u: Array, dofs: Array,
+                    data: dict[str, Array], params: Any) -> Any:
+        """``f(u, dofs, data, params)`` over the element batch, as numpy arrays.
+
+        The batch is padded to a bucket size (:meth:`_padded`); with two threads for a
+        solve (:func:`rollnip.numerics.threads.count`) a batch of at least
+        :data:`SPLIT_MIN` elements runs as two halves at once, the second on the helper
+        thread (the compiled kernel releases the GIL).
+        """
+        def run(lo: int, hi: int) -> Any:
+            part = {k: v[lo:hi] for k, v in data.items()}
+            ne, d, p = self._padded(np.asarray(dofs)[lo:hi], part)
+            return jax.tree_util.tree_map(lambda o: np.asarray(o)[:ne], f(u, d, p, params))
+
+        ne = int(np.shape(dofs)[0])
+        if ne < SPLIT_MIN or threads.count() < 2:
+            return run(0, ne)
+        half = ne // 2
+        first, second = threads.on_two_threads(lambda: run(0, half), lambda: run(half, ne))
+        return jax.tree_util.tree_map(lambda a, b: np.concatenate([a, b]), first, second)
+
     def residual(self, u: Array, dofs: Array, data: dict[str, Array],
                  params: Any = None) -> np.ndarray:
         """Element residuals ``(ne, nr)`` at global ``u``."""
-        ne, dofs, data = self._padded(dofs, data)
-        return np.asarray(self._jit_res(np.asarray(u, dtype=float), dofs, data, params))[:ne]
+        out: np.ndarray = self._over_batch(self._jit_res, np.asarray(u, dtype=float), dofs,
+                                           data, params)
+        return out
 
     def residual_and_jacobian(self, u: Array, dofs: Array, data: dict[str, Array],
                               params: Any = None) -> tuple[np.ndarray, np.ndarray]:
         """Element residuals ``(ne, nr)`` and exact Jacobians ``(ne, nr, nd)``."""
-        ne, dofs, data = self._padded(dofs, data)
-        r, k = self._jit_vj(np.asarray(u, dtype=float), dofs, data, params)
-        return np.asarray(r)[:ne], np.asarray(k)[:ne]
+        r, k = self._over_batch(self._jit_vj, np.asarray(u, dtype=float), dofs, data, params)
+        return r, k
 
     def residual_and_jacobian_ad(self, u: Array, dofs: Array, data: dict[str, Array],
                                  params: Any = None) -> tuple[np.ndarray, np.ndarray]:
         """As :meth:`residual_and_jacobian` but always by ``jacfwd`` (checks the others)."""
-        ne, dofs, data = self._padded(dofs, data)
-        r, k = self._jit_vj_ad(jnp.asarray(u), dofs, data, params)
-        return np.asarray(r)[:ne], np.asarray(k)[:ne]
+        r, k = self._over_batch(self._jit_vj_ad, jnp.asarray(u), dofs, data, params)
+        return r, k
 
     def data_directional(self, name: str, tangents: Array, u: Array, dofs: Array,
                          data: dict[str, Array], params: Any = None) -> np.ndarray:
@@ -277,9 +301,12 @@ class ElementKernel:
             df = jax.vmap(one, in_axes=(0, 0, None))
             f = jax.jit(self._gathered(df))
             self._dres[("jvp", name)] = f
-        ne, dofs, padded = self._padded(dofs, {**data, "__tangents__": tangents})
-        tang = padded.pop("__tangents__")
-        return np.asarray(f(jnp.asarray(u), dofs, (tang, padded), params))[:ne]
+        def with_tangents(u: Array, dofs: Array, both: dict[str, Array], params: Any) -> Any:
+            rest = dict(both)
+            return f(u, dofs, (rest.pop("__tangents__"), rest), params)
+        out: np.ndarray = self._over_batch(with_tangents, jnp.asarray(u), dofs,
+                                           {**data, "__tangents__": tangents}, params)
+        return out
 
     def data_jacobian(self, name: str, u: Array, dofs: Array, data: dict[str, Array],
                       params: Any = None) -> np.ndarray:
@@ -295,5 +322,5 @@ class ElementKernel:
                 return jax.jacfwd(lambda value: fn(ue, {**d, name: value}, prm))(d[name])
             f = jax.jit(self._gathered(jax.vmap(one, in_axes=(0, 0, None))))
             self._dres[("jac", name)] = f
-        ne, dofs, data = self._padded(dofs, data)
-        return np.asarray(f(jnp.asarray(u), dofs, data, params))[:ne]
+        out: np.ndarray = self._over_batch(f, jnp.asarray(u), dofs, data, params)
+        return out

@@ -560,6 +560,8 @@ class FilmSplitProblem:
             pattern = sp.csr_matrix((np.ones(m.nnz), m.indices, m.indptr), shape=m.shape)
             perm = reverse_cuthill_mckee(sp.csr_matrix(pattern + pattern.T),
                                          symmetric_mode=True)
+            # SuperLU's partial pivoting: with PARDISO's static pivots the meniscus'
+            # Newton iterations failed to converge (docs/fem.md)
             self._solver = LinearSolver("superlu", permutation=np.asarray(perm))
         return self._solver
 

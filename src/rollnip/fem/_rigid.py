@@ -76,7 +76,7 @@ class FemResult:
 
 def solve_flow(problem: NavierStokesProblem, bottom: np.ndarray | None = None,
                u0: np.ndarray | None = None, options: NewtonOptions | None = None, *,
-               solver: str = "superlu", timings: dict[str, float] | None = None
+               solver: str | None = None, timings: dict[str, float] | None = None
                ) -> NewtonResult:
     """Newton solve of a :class:`NavierStokesProblem` with roll B's nodes at ``bottom``.
 
@@ -118,7 +118,7 @@ def _resolve_mesh(mesh: str | tuple[int, int]) -> tuple[int, int]:
 def solve_rigid_fem(h0: float, extent: float | tuple[float, float] = 0.25, *, re: float = 0.0,
                     speed_ratio: float = 1.0, radius_a: float = 1.0,
                     mesh: str | tuple[int, int] = "default", nip_length: float | None = None,
-                    outflow: str = "traction_free", solver: str = "superlu",
+                    outflow: str = "traction_free", solver: str | None = None,
                     options: NewtonOptions | None = None, vtu: str | None = None,
                     raise_on_failure: bool = True) -> FemResult:
     """Steady Navier-Stokes between rigid rolls (2D FEM), S = V_A / V_B, H0 = ``h0`` R.

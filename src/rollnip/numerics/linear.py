@@ -34,7 +34,10 @@ the residual after *every* solve::
   dense border never enters the band.
 * **Check**: after each solve ``r = b - A x``; while ``||r|| > tol ||b||`` up
   to ``refine`` steps of iterative refinement ``x += solve(r)`` with the same
-  factors; if the residual is still too large, :class:`RuntimeError`, which
+  factors. A PARDISO factor that still misses ``tol`` is replaced by SuperLU's
+  (partial pivoting; PARDISO pivots statically, with perturbations), and that
+  solver keeps SuperLU from then on (``timings["fallbacks"]`` counts these); if the
+  residual is still too large, :class:`RuntimeError`, which
   :func:`rollnip.numerics.newton` reports as a failed linear solve (a
   non-finite residual fails the check too). Dense matrices go to LAPACK
   unchecked.
@@ -60,7 +63,11 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import ctypes.util
+import glob
+import os
 import re
+import sys
 import time
 from collections.abc import Callable, Iterator
 from typing import Any
@@ -71,12 +78,15 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .._errors import InputError
+from . import threads as _threads
 
-__all__ = ["MAX_BORDER", "SOLVERS", "Factor", "LinearSolver", "factorizer",
-           "make_linear_solver", "one_blas_thread", "vector_norm"]
+__all__ = ["MAX_BORDER", "SOLVERS", "Factor", "LinearSolver", "default_solver", "factorizer",
+           "make_linear_solver", "one_blas_thread", "pardiso_available", "vector_norm"]
 
 #: backend names of :func:`factorizer`
 SOLVERS = ("superlu", "banded", "superlu-colamd", "pardiso")
+#: backends that choose their own fill-reducing order (a permutation only enables borders)
+SELF_ORDERING = ("pardiso",)
 #: most extra rows/columns a bordered system may have (block elimination)
 MAX_BORDER = 4
 
@@ -180,94 +190,202 @@ def _banded(a: Any) -> RawSolve:
     return solve
 
 
-class _Pardiso:
-    """MKL PARDISO (optional ``pypardiso``) with its analysis reused per sparsity pattern.
+_MKL: list[Any] = []  # [the MKL runtime library (ctypes) or None], loaded once
 
-    The analysis (phase 11: fill-reducing order, symbolic factorisation) runs once for a
-    pattern; each matrix of that pattern is then only factorised numerically (phase 22)
-    into one of :attr:`SLOTS` factor slots sharing the analysis (PARDISO's ``maxfct`` /
-    ``mnum``), and solved by phase 33, MKL at one thread. A solve whose slot has since
-    been refilled (more than :attr:`SLOTS` factorisations alive) raises
-    :class:`RuntimeError` instead of using the wrong factors. Measured on the FEM
-    Jacobians (``benchmarks/bench_strip_solver.py``): the numerical factorisation takes
-    0.44-0.60x SuperLU NATURAL's time at 38k-600k unknowns, 0.17-0.36x on 8 and 16
-    elements across; the first call of a pattern (analysis) 5-9x, solves 3-6x.
+
+def _mkl_runtime() -> Any:
+    """MKL's single runtime library (``mkl_rt``, from the ``mkl`` wheel), or None.
+
+    Looked for in this environment's library folder (where the wheel puts it), then on
+    the system's library path. Loading it takes about a millisecond (no import of
+    ``pypardiso``, whose recursive search of the environment took 0.2-0.8 s).
+    """
+    if not _MKL:
+        # MKL's OpenMP threads spin 200 ms after each call by default, taking the core
+        # that JAX's kernels and the other solve thread want; 5 ms (Fig. 5 curve: 2.4-3.2
+        # s against 2.6-3.4 s, and no core lost between solves). A user's value stays.
+        os.environ.setdefault("KMP_BLOCKTIME", "5")
+        lib = None
+        candidates = sorted(glob.glob(os.path.join(sys.prefix, "lib", "libmkl_rt.so*"))
+                            + glob.glob(os.path.join(sys.prefix, "Library", "bin",
+                                                     "mkl_rt*.dll")), key=len)
+        for path in candidates:
+            try:
+                lib = ctypes.CDLL(path)
+                break
+            except OSError:
+                continue
+        if lib is None:
+            found = ctypes.util.find_library("mkl_rt")
+            if found is not None:
+                with contextlib.suppress(OSError):
+                    lib = ctypes.CDLL(found)
+        if lib is not None and not hasattr(lib, "pardiso"):
+            lib = None
+        _MKL.append(lib)
+    return _MKL[0]
+
+
+def pardiso_available() -> bool:
+    """Whether MKL PARDISO can be loaded (the optional ``mkl`` wheel, extra ``pardiso``)."""
+    return _mkl_runtime() is not None
+
+
+def default_solver() -> str:
+    """The default backend: ``"pardiso"`` where MKL is installed, else ``"superlu"``.
+
+    Chosen by measurement (``benchmarks/bench_strip_solver.py``, docs/fem.md): PARDISO's
+    numerical factorisation with its analysis reused takes about 0.4-0.6x SuperLU
+    NATURAL's time on the FEM Jacobians (8k-600k unknowns) on one thread, and its
+    back-solves about half.
+    """
+    return "pardiso" if pardiso_available() else "superlu"
+
+
+#: PARDISO's control parameters (MKL's ``iparm``, zero-based indices) that differ from 0:
+#: user values (0), nested-dissection order from METIS (1), PARDISO's own iterative
+#: refinement only after perturbed pivots (7; :class:`Factor` checks every solve), pivot
+#: perturbation 1e-13 (9), scaling and weighted matching for the saddle-point rows with
+#: zero diagonals (10, 12), report the fill (17), the improved two-level factorisation
+#: (23 = 10: 38k / 154k rigid-nip Jacobians on two threads 0.70x / 0.92x the classic
+#: one's time, medians of 6; with the minimum-degree order it gave garbage, which the
+#: check catches; after its internal error -15 a solver keeps the classic one),
+#: zero-based indices (34)
+PARDISO_IPARM = {0: 1, 1: 2, 7: 0, 9: 13, 10: 1, 12: 1, 17: -1, 23: 10, 34: 1}
+class PardisoError(RuntimeError):
+    """A PARDISO phase that returned an error code (MKL's ``error`` argument)."""
+
+    def __init__(self, phase: int, code: int) -> None:
+        super().__init__(f"PARDISO phase {phase} failed (error {code})")
+        self.phase = phase
+        self.code = code
+
+
+class _Pardiso:
+    """MKL PARDISO (optional ``mkl``) with its analysis reused per sparsity pattern.
+
+    The analysis (phase 11: scaling and weighted matching from the matrix's values,
+    fill-reducing order, symbolic factorisation) runs once for a pattern; each matrix of
+    that pattern is then only factorised numerically (phase 22) into one of
+    :attr:`SLOTS` factor slots sharing the analysis (PARDISO's ``maxfct`` / ``mnum``),
+    and solved by phase 33, on :func:`rollnip.numerics.threads.count` MKL threads. The
+    scaling and matching belong to the values the analysis
+    saw: a numerical factorisation that has to perturb pivots (the values have moved too
+    far from them) analyses again with the current matrix and refactorises. A solve
+    whose slot has since been refilled (more than :attr:`SLOTS` factorisations alive)
+    raises :class:`RuntimeError` instead of using the wrong factors. Measured on the FEM
+    Jacobians (``benchmarks/bench_strip_solver.py``, docs/fem.md).
     """
 
     SLOTS = 4
 
-    def __init__(self) -> None:
-        self._solver: Any = None
-        self._key: Any = None
+    def __init__(self, threads: int | None = None) -> None:
+        self.threads = threads  # None: threads.count() at each call
+        self._pt = np.zeros(64, dtype=np.int64)  # PARDISO's internal handle
+        self._iparm = np.zeros(64, dtype=np.int32)
+        self._key: Any = None  # the analysed pattern (see _analyse)
         self._generation = [0] * self.SLOTS
         self._next = 0
+        self.analyses = 0  # phase-11 calls (tests, benchmarks)
+        self.two_level = True  # iparm[23] as PARDISO_IPARM sets it, until error -15
+        self.perturbed = 0  # pivots perturbed in the last numerical factorisation
 
     def _call(self, phase: int, mnum: int, a: sp.csr_matrix, b: np.ndarray) -> np.ndarray:
-        ps = self._solver
+        lib = _mkl_runtime()
         x = np.zeros_like(b)
         err = ctypes.c_int32(0)
         i32 = ctypes.POINTER(ctypes.c_int32)
         f64 = ctypes.POINTER(ctypes.c_double)
-        ia, ja = self._key[2], self._key[3]
-        set_local = getattr(ps.libmkl, "MKL_Set_Num_Threads_Local", None)
-        old = set_local(1) if set_local is not None else None
+        indptr, indices = self._key[1], self._key[2]
+        n = a.shape[0]
+        set_local = getattr(lib, "MKL_Set_Num_Threads_Local", None)
+        threads = _threads.count() if self.threads is None else self.threads
+        old = set_local(threads) if set_local is not None else None
         try:
-            ps._mkl_pardiso(ps.pt.ctypes.data_as(ctypes.POINTER(ps._pt_type[0])),
-                            ctypes.byref(ctypes.c_int32(self.SLOTS)),
-                            ctypes.byref(ctypes.c_int32(mnum)),
-                            ctypes.byref(ctypes.c_int32(11)),  # real non-symmetric
-                            ctypes.byref(ctypes.c_int32(phase)),
-                            ctypes.byref(ctypes.c_int32(a.shape[0])),
-                            a.data.ctypes.data_as(f64), ia.ctypes.data_as(i32),
-                            ja.ctypes.data_as(i32), ps.perm.ctypes.data_as(i32),
-                            ctypes.byref(ctypes.c_int32(1)), ps.iparm.ctypes.data_as(i32),
-                            ctypes.byref(ctypes.c_int32(0)), b.ctypes.data_as(f64),
-                            x.ctypes.data_as(f64), ctypes.byref(err))
+            lib.pardiso(self._pt.ctypes.data_as(ctypes.c_void_p),
+                        ctypes.byref(ctypes.c_int32(self.SLOTS)),
+                        ctypes.byref(ctypes.c_int32(mnum)),
+                        ctypes.byref(ctypes.c_int32(11)),  # real non-symmetric
+                        ctypes.byref(ctypes.c_int32(phase)),
+                        ctypes.byref(ctypes.c_int32(n)),
+                        a.data.ctypes.data_as(f64), indptr.ctypes.data_as(i32),
+                        indices.ctypes.data_as(i32), ctypes.c_void_p(None),
+                        ctypes.byref(ctypes.c_int32(1)), self._iparm.ctypes.data_as(i32),
+                        ctypes.byref(ctypes.c_int32(0)), b.ctypes.data_as(f64),
+                        x.ctypes.data_as(f64), ctypes.byref(err))
         finally:
             if set_local is not None:
                 set_local(old)
         if err.value != 0:
-            raise RuntimeError(f"PARDISO phase {phase} failed (error {err.value})")
+            raise PardisoError(phase, err.value)
         return x
 
     def _release(self) -> None:
-        if self._solver is not None and self._key is not None:
+        if self._key is not None and _mkl_runtime() is not None:
             with contextlib.suppress(Exception):
-                empty = sp.csr_matrix(self._key[0])
-                empty.data = np.zeros(0)
-                self._call(-1, 1, empty, np.zeros(self._key[0][0]))
-        self._solver = None
+                shape = self._key[0]
+                empty = sp.csr_matrix(shape)
+                self._call(-1, 1, empty, np.zeros(shape[0]))
         self._key = None
 
     def __del__(self) -> None:
         self._release()
 
-    def __call__(self, a: Any) -> RawSolve:
+    def _analyse(self, m: sp.csr_matrix) -> None:
+        self._release()
+        self._pt[:] = 0
+        self._iparm[:] = 0
+        for k, v in PARDISO_IPARM.items():
+            self._iparm[k] = v
+        if not self.two_level:
+            self._iparm[23] = 0
+        # the pattern (zero-based, 32-bit) and the caller's index array, to know it again
+        self._key = (m.shape, m.indptr.astype(np.int32), m.indices.astype(np.int32),
+                     m.indices)
+        self._generation = [g + 1 for g in self._generation]  # old factors are stale
+        self._call(11, 1, m, np.zeros(m.shape[0]))
+        self.analyses += 1
+
+    def _factorise(self, m: sp.csr_matrix, slot: int) -> None:
         try:
-            import pypardiso
-        except ImportError as exc:  # pragma: no cover - optional backend
-            raise InputError("solver", "'pardiso' needs the optional package pypardiso "
-                                       "(pip install pypardiso)") from exc
-        m = sp.csr_matrix(a, dtype=float, copy=True)
-        m.sort_indices()
+            self._call(22, slot + 1, m, np.zeros(m.shape[0]))
+        except PardisoError as exc:
+            # -15: the improved two-level factorisation's internal error with weighted
+            # matching (MKL's documentation); this solver keeps the classic one
+            if exc.code != -15 or not self.two_level:
+                raise
+            self.two_level = False
+            self._analyse(m)
+            self._call(22, slot + 1, m, np.zeros(m.shape[0]))
+        self.perturbed = int(self._iparm[13])
+
+    def __call__(self, a: Any) -> RawSolve:
+        if _mkl_runtime() is None:
+            raise InputError("solver", "'pardiso' needs MKL: pip install 'rollnip[pardiso]' "
+                                       "(or pip install mkl)")
+        m = sp.csr_matrix(a, dtype=float)
+        if not m.has_sorted_indices:
+            m = m.copy()
+            m.sort_indices()
         if m.shape[0] != m.shape[1] or not np.all(np.diff(m.indptr)):
             raise RuntimeError("PARDISO needs a square matrix without empty rows")
+        m = sp.csr_matrix((np.ascontiguousarray(m.data), m.indices, m.indptr), shape=m.shape)
         key = self._key
-        if key is None or not (m.shape == key[0] and m.nnz == key[1]
-                               and np.array_equal(m.indptr + 1, key[2])
-                               and np.array_equal(m.indices + 1, key[3])):
-            self._release()
-            self._solver = pypardiso.PyPardisoSolver()
-            self._solver.iparm[:] = 0  # MKL's defaults (weighted matching, METIS order)
-            self._key = (m.shape, m.nnz, (m.indptr + 1).astype(np.int32),
-                         (m.indices + 1).astype(np.int32))
-            self._generation = [g + 1 for g in self._generation]  # old factors are stale
-            self._call(11, 1, m, np.zeros(m.shape[0]))
+        fresh = key is None or not (
+            m.shape == key[0] and (m.indices is key[3] or (
+                np.array_equal(m.indptr, key[1]) and np.array_equal(m.indices, key[2]))))
+        if fresh:
+            self._analyse(m)
         slot = self._next
         self._next = (slot + 1) % self.SLOTS
         self._generation[slot] += 1
+        self._factorise(m, slot)
+        if self.perturbed and not fresh:
+            # the scaling and matching were made for other values: analyse these
+            self._analyse(m)
+            self._generation[slot] += 1
+            self._factorise(m, slot)
         generation = self._generation[slot]
-        self._call(22, slot + 1, m, np.zeros(m.shape[0]))
 
         def solve(b: np.ndarray) -> np.ndarray:
             if self._generation[slot] != generation:
@@ -293,6 +411,10 @@ def factorizer(name: str) -> Callable[[Any], RawSolve]:
     raise InputError("solver", f"unknown linear solver {name!r}; choose one of {SOLVERS}")
 
 
+class _MissedTolerance(RuntimeError):
+    """A checked solve whose residual stayed above the tolerance."""
+
+
 class Factor:
     """A factorised matrix ``A``: ``factor(b)`` solves ``A x = b`` with the residual checked.
 
@@ -301,17 +423,38 @@ class Factor:
     """
 
     def __init__(self, matrix: sp.csr_matrix, solve_raw: RawSolve, *, tol: float, refine: int,
-                 timings: dict[str, float], name: str) -> None:
+                 timings: dict[str, float], name: str,
+                 fallback: Callable[[], tuple[RawSolve, str]] | None = None) -> None:
         self.matrix = matrix
         self.solve_raw = solve_raw
         self.tol = tol
         self.refine = refine
         self.timings = timings
         self.name = name
+        self.fallback = fallback
 
     def __call__(self, b: np.ndarray) -> np.ndarray:
-        """``x`` with ``||A x - b|| <= tol ||b||`` (refined if needed), else RuntimeError."""
+        """``x`` with ``||A x - b|| <= tol ||b||`` (refined if needed), else RuntimeError.
+
+        A factor with a ``fallback`` (PARDISO's) whose refined solve misses ``tol``
+        refactorises the matrix with the fallback (SuperLU, partial pivoting) and solves
+        again; it keeps the fallback's factors.
+        """
         b = np.asarray(b, dtype=float)
+        try:
+            return self._solve(b)
+        except _MissedTolerance:
+            if self.fallback is None:
+                raise
+            t0 = time.perf_counter()
+            self.solve_raw, self.name = self.fallback()
+            self.fallback = None
+            acc = self.timings
+            acc["factor"] = acc.get("factor", 0.0) + time.perf_counter() - t0
+            acc["fallbacks"] = acc.get("fallbacks", 0.0) + 1
+            return self._solve(b)
+
+    def _solve(self, b: np.ndarray) -> np.ndarray:
         t0 = time.perf_counter()
         x = self.solve_raw(b)
         t1 = time.perf_counter()
@@ -330,7 +473,7 @@ class Factor:
         acc["backsolve"] = acc.get("backsolve", 0.0) + t1 - t0
         acc["check"] = acc.get("check", 0.0) + t2 - t1
         if not rel <= self.tol:
-            raise RuntimeError(f"{self.name}: relative residual {rel:.2e} after {k} refinement "
+            raise _MissedTolerance(f"{self.name}: relative residual {rel:.2e} after {k} refinement "
                                f"steps exceeds {self.tol:.0e}")
         return x
 
@@ -341,7 +484,8 @@ class LinearSolver:
     Parameters
     ----------
     backend:
-        One of :data:`SOLVERS` (``"superlu"``: SuperLU with NATURAL order).
+        One of :data:`SOLVERS`; None: :func:`default_solver` (PARDISO where MKL is
+        installed, else SuperLU with NATURAL order).
     permutation:
         Optional order of the unknowns for the factorisation (``A[p][:, p]``;
         e.g. the coupled nip's station order, a band). Its size ``n`` also
@@ -356,10 +500,11 @@ class LinearSolver:
     :func:`rollnip.numerics.continuation` take as ``linear_solver``.
     """
 
-    def __init__(self, backend: str = "superlu", *, permutation: np.ndarray | None = None,
+    def __init__(self, backend: str | None = None, *, permutation: np.ndarray | None = None,
                  tol: float = 1e-9, refine: int = 3,
                  timings: dict[str, float] | None = None) -> None:
-        self.backend = backend
+        self.backend = default_solver() if backend is None else backend
+        backend = self.backend
         self._factor = factorizer(backend)
         self.permutation = (None if permutation is None
                             else np.asarray(permutation, dtype=np.int64))
@@ -398,8 +543,17 @@ class LinearSolver:
             raise ValueError(f"matrix of size {m} for a solver ordering {n} unknowns "
                              f"(at most {MAX_BORDER} border rows)")
         self.timings["factor"] = self.timings.get("factor", 0.0) + time.perf_counter() - t0
+        fallback = None
+        if self.backend in SELF_ORDERING:
+            def fallback() -> tuple[RawSolve, str]:
+                # this solver keeps SuperLU from now on: its matrices are PARDISO's hard ones
+                self.backend = "superlu"
+                self._factor = factorizer("superlu")
+                solve = (self._ordered_solve(a) if n is None or m == n
+                         else self._bordered_solve(a, n))
+                return solve, "superlu linear solve (after pardiso's)"
         return Factor(a, raw, tol=self.tol, refine=self.refine, timings=self.timings,
-                      name=f"{self.backend} linear solve")
+                      name=f"{self.backend} linear solve", fallback=fallback)
 
     def ordered(self, a: Any) -> sp.csc_matrix:
         """``a[p][:, p]`` as CSC (``a`` itself, as CSC, without a permutation).
@@ -430,6 +584,8 @@ class LinearSolver:
 
     def _ordered_solve(self, a: sp.csr_matrix) -> RawSolve:
         p = self.permutation
+        if self.backend in SELF_ORDERING:
+            return self._factor(a)
         lu = self._factor(self.ordered(a))
         if p is None:
             return lu
@@ -464,7 +620,7 @@ class LinearSolver:
         return solve
 
 
-def make_linear_solver(name: str = "superlu", *, tol: float = 1e-9, refine: int = 3,
+def make_linear_solver(name: str | None = None, *, tol: float = 1e-9, refine: int = 3,
                        timings: dict[str, float] | None = None) -> LinearSolver:
     """A checked direct solver ``solve(A, b)`` of backend ``name`` (no ordering).
 

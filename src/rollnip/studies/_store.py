@@ -61,7 +61,7 @@ from .._models import available_memory, get_model, independent_points, resume, t
 from .._params import GROUP_NAMES, NipParameters
 from .._result import PROFILES, Result
 from .._version import __version__
-from ..numerics import progress
+from ..numerics import progress, threads
 
 SCALARS = ("q_star", "load", "p_max", "x_p_max", "h_min", "x_h_min", "residual_norm",
            "newton_iterations", "converged", "wall_time")
@@ -624,8 +624,19 @@ def solve_branch(spec_dict: dict[str, Any], indices: Sequence[int],
     ``start``: (index, state) of an already finished point of the branch to continue
     from (one Newton solve confirms it). With ``directory`` each point is written to
     the store as soon as it is solved. Returns the records (also of failed points).
-    Runs in a worker: plain arguments, no shared state.
+    Runs in a worker: plain arguments, no shared state. In a worker process (local or
+    Dask) its solves take one core (:func:`rollnip.numerics.threads.limited`):
+    the other workers have the others.
     """
+    import multiprocessing
+
+    with threads.limited(1 if multiprocessing.parent_process() is not None else None):
+        return _solve_branch(spec_dict, indices, start, directory, run_id)
+
+
+def _solve_branch(spec_dict: dict[str, Any], indices: Sequence[int],
+                  start: tuple[int, np.ndarray] | None, directory: str | None,
+                  run_id: str) -> list[dict[str, Any]]:
     spec = StudySpec.from_dict(spec_dict)
     store = StudyStore(directory) if directory else None
     records: list[dict[str, Any]] = []
