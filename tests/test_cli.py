@@ -63,6 +63,7 @@ def test_solve_writes_results_and_resolved_inputs(tmp_path: Path, capsys):
     assert code == 0
     inputs = json.loads((tmp_path / "r" / "inputs.json").read_text())
     assert inputs["rollnip_version"] and inputs["groups"]["h0"] == -2e-3
+    assert inputs["linear_solver"] in ("pardiso", "superlu")
     assert (tmp_path / "r" / "pressure_gap.png").stat().st_size > 1000
     assert json.loads((tmp_path / "r" / "result.json").read_text())["converged"]
 

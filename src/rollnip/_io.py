@@ -47,7 +47,11 @@ def to_json(obj: Mapping[str, Any]) -> str:
 
 
 def provenance() -> dict[str, Any]:
-    return {"rollnip_version": __version__,
+    """The version, the time, and the sparse solver the 2D models use here (PARDISO where
+    MKL is installed, else SuperLU: the same answers to round-off, not the same speed)."""
+    from .numerics.linear import default_solver
+
+    return {"rollnip_version": __version__, "linear_solver": default_solver(),
             "written": datetime.now(UTC).isoformat(timespec="seconds")}
 
 

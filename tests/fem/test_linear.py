@@ -301,12 +301,15 @@ def test_a_pardiso_solve_that_misses_the_tolerance_is_redone_by_superlu() -> Non
 
 
 @needs_mkl
-def test_pardiso_leaves_the_two_level_factorisation_after_its_internal_error() -> None:
+def test_pardiso_leaves_the_two_level_factorisation_after_its_internal_error(
+        monkeypatch: pytest.MonkeyPatch) -> None:
     """MKL documents error -15 of the improved two-level factorisation (iparm[23] = 10)
     with weighted matching; seen on a thick cover's Jacobian. Here a stand-in raises it:
     the backend analyses again with the classic factorisation, keeps it, and solves."""
+    from rollnip.numerics import linear
     from rollnip.numerics.linear import PardisoError, _Pardiso
 
+    monkeypatch.setattr(linear, "TWO_LEVEL_MIN", 0)  # two-level on this small matrix too
     a = _nip_jacobian()
     b = RNG.standard_normal(a.shape[0])
     backend = _Pardiso()

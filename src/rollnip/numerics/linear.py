@@ -246,12 +246,15 @@ def default_solver() -> str:
 #: user values (0), nested-dissection order from METIS (1), PARDISO's own iterative
 #: refinement only after perturbed pivots (7; :class:`Factor` checks every solve), pivot
 #: perturbation 1e-13 (9), scaling and weighted matching for the saddle-point rows with
-#: zero diagonals (10, 12), report the fill (17), the improved two-level factorisation
-#: (23 = 10: 38k / 154k rigid-nip Jacobians on two threads 0.70x / 0.92x the classic
-#: one's time, medians of 6; with the minimum-degree order it gave garbage, which the
-#: check catches; after its internal error -15 a solver keeps the classic one),
-#: zero-based indices (34)
-PARDISO_IPARM = {0: 1, 1: 2, 7: 0, 9: 13, 10: 1, 12: 1, 17: -1, 23: 10, 34: 1}
+#: zero diagonals (10, 12), report the fill (17), zero-based indices (34)
+PARDISO_IPARM = {0: 1, 1: 2, 7: 0, 9: 13, 10: 1, 12: 1, 17: -1, 34: 1}
+#: from this many unknowns PARDISO's improved two-level factorisation (iparm[23] = 10);
+#: below, the classic one. Medians on two threads, two-level / classic: rigid-nip
+#: Jacobians 1.09x at 9.6k unknowns, 0.87x at 19k, 0.75x at 38k, 0.92x at 154k; the
+#: coupled nip's 8k 1.8x. With the minimum-degree order it gave garbage (which the check
+#: catches); after its internal error -15 (documented by MKL for this setting with
+#: weighted matching; a thick cover's Jacobian raised it) a solver keeps the classic one
+TWO_LEVEL_MIN = 16_000
 class PardisoError(RuntimeError):
     """A PARDISO phase that returned an error code (MKL's ``error`` argument)."""
 
@@ -270,8 +273,10 @@ class _Pardiso:
     :attr:`SLOTS` factor slots sharing the analysis (PARDISO's ``maxfct`` / ``mnum``),
     and solved by phase 33, on :func:`rollnip.numerics.threads.count` MKL threads. The
     scaling and matching belong to the values the analysis
-    saw: a numerical factorisation that has to perturb pivots (the values have moved too
-    far from them) analyses again with the current matrix and refactorises. A solve
+    saw: a numerical factorisation that perturbs more pivots than the first one after
+    the analysis did (the values have moved too far from them) analyses again with the
+    current matrix and refactorises (some matrices need a perturbed pivot even on their
+    own analysis: the coupled nip's base case, 1). A solve
     whose slot has since been refilled (more than :attr:`SLOTS` factorisations alive)
     raises :class:`RuntimeError` instead of using the wrong factors. Measured on the FEM
     Jacobians (``benchmarks/bench_strip_solver.py``, docs/fem.md).
@@ -287,8 +292,9 @@ class _Pardiso:
         self._generation = [0] * self.SLOTS
         self._next = 0
         self.analyses = 0  # phase-11 calls (tests, benchmarks)
-        self.two_level = True  # iparm[23] as PARDISO_IPARM sets it, until error -15
+        self.two_level = True  # the two-level factorisation from TWO_LEVEL_MIN, until -15
         self.perturbed = 0  # pivots perturbed in the last numerical factorisation
+        self._baseline = 0  # ... in the first one after the analysis
 
     def _call(self, phase: int, mnum: int, a: sp.csr_matrix, b: np.ndarray) -> np.ndarray:
         lib = _mkl_runtime()
@@ -337,8 +343,7 @@ class _Pardiso:
         self._iparm[:] = 0
         for k, v in PARDISO_IPARM.items():
             self._iparm[k] = v
-        if not self.two_level:
-            self._iparm[23] = 0
+        self._iparm[23] = 10 if self.two_level and m.shape[0] >= TWO_LEVEL_MIN else 0
         # the pattern (zero-based, 32-bit) and the caller's index array, to know it again
         self._key = (m.shape, m.indptr.astype(np.int32), m.indices.astype(np.int32),
                      m.indices)
@@ -352,7 +357,7 @@ class _Pardiso:
         except PardisoError as exc:
             # -15: the improved two-level factorisation's internal error with weighted
             # matching (MKL's documentation); this solver keeps the classic one
-            if exc.code != -15 or not self.two_level:
+            if exc.code != -15 or not self._iparm[23]:
                 raise
             self.two_level = False
             self._analyse(m)
@@ -380,11 +385,15 @@ class _Pardiso:
         self._next = (slot + 1) % self.SLOTS
         self._generation[slot] += 1
         self._factorise(m, slot)
-        if self.perturbed and not fresh:
-            # the scaling and matching were made for other values: analyse these
+        if fresh:
+            self._baseline = self.perturbed
+        elif self.perturbed > self._baseline:
+            # more perturbed pivots than on the analysed values: the scaling and matching
+            # were made for other values, analyse these
             self._analyse(m)
             self._generation[slot] += 1
             self._factorise(m, slot)
+            self._baseline = self.perturbed
         generation = self._generation[slot]
 
         def solve(b: np.ndarray) -> np.ndarray:
