@@ -11,7 +11,7 @@ each backend the factorisation (best of ``--repeat`` and the range), the
 refactorisation of a second matrix with the same pattern (the next Newton iterate),
 one back-solve, checks every solution (relative residual, and the distance to SuperLU
 NATURAL's solution, which must be <= 1e-10), and prints the ratios to SuperLU NATURAL
-(today's default) measured in the same process.
+(the default without MKL) measured in the same process.
 
 Backends:
 
@@ -35,7 +35,8 @@ Backends:
   analysis (partition, index maps, once per pattern) is timed apart.
 * ``pardiso (fresh)`` (pypardiso as it comes: analysis and factorisation at every
   call), ``pardiso`` (``rollnip.numerics.linear``'s backend: the analysis once per
-  pattern, then numerical factorisations only, MKL at one thread), ``umfpack``
+  pattern, then numerical factorisations only, on ``rollnip.numerics.threads.count()``
+  MKL threads: two here; the default where MKL is installed), ``umfpack``
   (scikit-umfpack), ``mumps`` (python-mumps): if they import.
 
 ``--newton`` measures fewer factorisations instead (``NewtonOptions(chord=True)``,

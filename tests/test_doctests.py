@@ -9,6 +9,7 @@ import pytest
 
 MODULES = [
     "rollnip._case", "rollnip._models", "rollnip.numerics.progress", "rollnip.numerics.linear",
+    "rollnip.numerics.threads",
     "rollnip.fem._assembly", "rollnip.fem._dofs", "rollnip.fem._element", "rollnip.fem._forms",
     "rollnip.fem._io",
     "rollnip.fem._mesh",

@@ -63,3 +63,30 @@ def test_element_kernel_jacobians_match_finite_differences():
     fd = (kern.residual(u, dofs, {"x": xp}, 0.7)
           - kern.residual(u, dofs, {"x": xm}, 0.7)) / (2 * eps)
     assert np.allclose(dx[:, :, 1], fd, atol=1e-7)
+
+
+def test_a_batch_on_two_threads_gives_the_arrays_of_one_thread(monkeypatch):
+    """The element batch split in two halves, the second on the helper thread, against the
+    whole batch on one: every array equal to round-off (the halves are other compiled
+    shapes, whose vectorised sin may differ in the last bit), at odd sizes too."""
+    from rollnip.fem import _assembly
+    from rollnip.numerics import threads
+
+    kernel = ElementKernel(_cubic)
+    for ne in (17, 301, 1000):
+        u = RNG.standard_normal(ne + 1)
+        dofs = np.stack([np.arange(ne), np.arange(1, ne + 1)], axis=1)
+        data = {"x": RNG.standard_normal((ne, 2))}
+        tangents = RNG.standard_normal((ne, 3, 2))
+        with threads.limited(1):
+            one = (kernel.residual(u, dofs, data, 0.5),
+                   *kernel.residual_and_jacobian(u, dofs, data, 0.5),
+                   kernel.data_directional("x", tangents, u, dofs, data, 0.5))
+        monkeypatch.setattr(_assembly, "SPLIT_MIN", 16)
+        monkeypatch.setattr(threads, "SOLVE_THREADS", 2)
+        two = (kernel.residual(u, dofs, data, 0.5),
+               *kernel.residual_and_jacobian(u, dofs, data, 0.5),
+               kernel.data_directional("x", tangents, u, dofs, data, 0.5))
+        for a, b in zip(one, two, strict=True):
+            assert a.shape == b.shape and a.shape[0] == ne
+            np.testing.assert_allclose(a, b, rtol=1e-14, atol=1e-15)

@@ -4,7 +4,9 @@
   of every iteration; optional chord steps on the last factorisation, handed between
   calls by a :class:`FactorReuse`) and :func:`convergence_orders`.
 * :mod:`.continuation`: :func:`continuation` (natural steps to requested values,
-  pseudo-arclength through folds, landing on each value, cut-back on failure).
+  pseudo-arclength through folds, landing on each value, cut-back on failure);
+* :mod:`.linear`: the checked sparse direct solves (PARDISO or SuperLU);
+* :mod:`.threads`: how many cores one solve takes (two alone, one side by side).
 
 They take plain callables ``residual(y)``, ``jacobian(y)`` (or ``F(y, lam)``...) and
 return records; they know nothing about nips.

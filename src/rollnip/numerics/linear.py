@@ -9,18 +9,19 @@ the residual after *every* solve::
     x = f(b)                  # back-solve, ||A x - b|| <= tol ||b|| or refine, else RuntimeError
     x = solver(A, b)          # the same in one call: what rollnip.numerics.newton takes
 
-* **Backends** (:data:`SOLVERS`, :func:`factorizer`): ``"superlu"`` (scipy's
-  SuperLU, NATURAL column order: the FEM models number their unknowns along
-  the strip, so the natural order is a narrow band), ``"banded"`` (LAPACK
-  ``gbtrf``/``gbtrs`` with scipy's OpenBLAS held at one thread, :func:`one_blas_thread`),
-  ``"superlu-colamd"`` (SuperLU's fill-reducing order) and ``"pardiso"`` (MKL
-  through the optional ``pypardiso``; its analysis is done once per sparsity
-  pattern, then numerical factorisations only). SuperLU NATURAL stays the default
-  by measurement (``benchmarks/bench_strip_solver.py``, FEM Jacobians of 38k-600k
-  unknowns, 2 shared cores): the band LU and a station-block LU on dense LAPACK
-  blocks took 0.5-1.2x its factorisation time depending on the run, with equal or
-  slower back-solves; PARDISO's numerical refactorisation 0.4-0.6x, but MKL is an
-  optional dependency.
+* **Backends** (:data:`SOLVERS`, :func:`factorizer`): ``"pardiso"`` (MKL PARDISO
+  through its own binding, the optional ``mkl`` wheel; its analysis is done once per
+  sparsity pattern, then numerical factorisations only; it orders the matrix itself),
+  ``"superlu"`` (scipy's SuperLU, NATURAL column order: the FEM models number their
+  unknowns along the strip, so the natural order is a narrow band), ``"banded"``
+  (LAPACK ``gbtrf``/``gbtrs`` with scipy's OpenBLAS held at one thread,
+  :func:`one_blas_thread`) and ``"superlu-colamd"`` (SuperLU's fill-reducing order).
+  :func:`default_solver` is PARDISO where MKL is installed, else SuperLU NATURAL, by
+  measurement (``benchmarks/bench_strip_solver.py``, FEM Jacobians of 38k-600k
+  unknowns, 2 shared cores, PARDISO on two threads): PARDISO's numerical
+  refactorisation 0.35-0.44x SuperLU's time, its back-solves about half; the band LU
+  0.6-0.8x and a station-block LU on dense LAPACK blocks 0.8-0.9x, with equal or
+  slower back-solves (docs/fem.md).
 * **Ordering**: with ``permutation`` (new position ``k`` holds unknown
   ``permutation[k]``) the matrix is factorised as ``A[perm][:, perm]``. For a
   matrix with the same sparsity pattern as the previous one (a Newton
