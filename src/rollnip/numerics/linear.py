@@ -235,10 +235,10 @@ def pardiso_available() -> bool:
 def default_solver() -> str:
     """The default backend: ``"pardiso"`` where MKL is installed, else ``"superlu"``.
 
-    Chosen by measurement (``benchmarks/bench_strip_solver.py``, docs/fem.md): PARDISO's
-    numerical factorisation with its analysis reused takes about 0.4-0.6x SuperLU
-    NATURAL's time on the FEM Jacobians (8k-600k unknowns) on one thread, and its
-    back-solves about half.
+    Chosen by measurement (``benchmarks/bench_strip_solver.py``, ``bench_ehl.py``,
+    docs/fem.md): PARDISO's numerical factorisation with its analysis reused takes
+    0.35-0.44x SuperLU NATURAL's time on the rigid-nip Jacobians (38k-600k unknowns) and
+    0.27-0.29x on the coupled nip's (8k), on two threads; its back-solves about half.
     """
     return "pardiso" if pardiso_available() else "superlu"
 
@@ -272,15 +272,16 @@ class _Pardiso:
     fill-reducing order, symbolic factorisation) runs once for a pattern; each matrix of
     that pattern is then only factorised numerically (phase 22) into one of
     :attr:`SLOTS` factor slots sharing the analysis (PARDISO's ``maxfct`` / ``mnum``),
-    and solved by phase 33, on :func:`rollnip.numerics.threads.count` MKL threads. The
-    scaling and matching belong to the values the analysis
-    saw: a numerical factorisation that perturbs more pivots than the first one after
-    the analysis did (the values have moved too far from them) analyses again with the
-    current matrix and refactorises (some matrices need a perturbed pivot even on their
-    own analysis: the coupled nip's base case, 1). A solve
-    whose slot has since been refilled (more than :attr:`SLOTS` factorisations alive)
-    raises :class:`RuntimeError` instead of using the wrong factors. Measured on the FEM
-    Jacobians (``benchmarks/bench_strip_solver.py``, docs/fem.md).
+    and solved by phase 33, on :func:`rollnip.numerics.threads.count` MKL threads.
+
+    The scaling and matching belong to the values the analysis saw: a numerical
+    factorisation that perturbs more pivots than the first one after the analysis did
+    (the values have moved too far from them) analyses again with the current matrix and
+    refactorises (some matrices need a perturbed pivot even on their own analysis: the
+    coupled nip's base case, one). A solve whose slot has since been refilled (more than
+    :attr:`SLOTS` factorisations alive) raises :class:`RuntimeError` instead of using the
+    wrong factors. Measured on the FEM Jacobians (``benchmarks/bench_strip_solver.py``,
+    docs/fem.md).
     """
 
     SLOTS = 4
