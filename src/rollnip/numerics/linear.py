@@ -286,8 +286,7 @@ class _Pardiso:
 
     SLOTS = 4
 
-    def __init__(self, threads: int | None = None) -> None:
-        self.threads = threads  # None: threads.count() at each call
+    def __init__(self) -> None:
         self._pt = np.zeros(64, dtype=np.int64)  # PARDISO's internal handle
         self._iparm = np.zeros(64, dtype=np.int32)
         self._key: Any = None  # the analysed pattern (see _analyse)
@@ -307,8 +306,7 @@ class _Pardiso:
         indptr, indices = self._key[1], self._key[2]
         n = a.shape[0]
         set_local = getattr(lib, "MKL_Set_Num_Threads_Local", None)
-        threads = _threads.count() if self.threads is None else self.threads
-        old = set_local(threads) if set_local is not None else None
+        old = set_local(_threads.count()) if set_local is not None else None
         try:
             lib.pardiso(self._pt.ctypes.data_as(ctypes.c_void_p),
                         ctypes.byref(ctypes.c_int32(self.SLOTS)),
@@ -374,14 +372,13 @@ class _Pardiso:
         if not m.has_sorted_indices:
             m = m.copy()
             m.sort_indices()
-        if m.shape[0] != m.shape[1] or not np.all(np.diff(m.indptr)):
-            raise RuntimeError("PARDISO needs a square matrix without empty rows")
-        m = sp.csr_matrix((np.ascontiguousarray(m.data), m.indices, m.indptr), shape=m.shape)
         key = self._key
         fresh = key is None or not (
             m.shape == key[0] and (m.indices is key[3] or (
                 np.array_equal(m.indptr, key[1]) and np.array_equal(m.indices, key[2]))))
         if fresh:
+            if m.shape[0] != m.shape[1] or not np.all(np.diff(m.indptr)):
+                raise RuntimeError("PARDISO needs a square matrix without empty rows")
             self._analyse(m)
         slot = self._next
         self._next = (slot + 1) % self.SLOTS
@@ -391,9 +388,8 @@ class _Pardiso:
             self._baseline = self.perturbed
         elif self.perturbed > self._baseline:
             # more perturbed pivots than on the analysed values: the scaling and matching
-            # were made for other values, analyse these
+            # were made for other values, analyse these (older factors become stale)
             self._analyse(m)
-            self._generation[slot] += 1
             self._factorise(m, slot)
             self._baseline = self.perturbed
         generation = self._generation[slot]
@@ -544,15 +540,7 @@ class LinearSolver:
         """Factorise ``a`` (sparse; ``n`` or, with a permutation, ``n + k`` unknowns)."""
         t0 = time.perf_counter()
         a = sp.csr_matrix(a)
-        n = self.size
-        m = a.shape[0]
-        if n is None or m == n:
-            raw = self._ordered_solve(a)
-        elif n < m <= n + MAX_BORDER:
-            raw = self._bordered_solve(a, n)
-        else:
-            raise ValueError(f"matrix of size {m} for a solver ordering {n} unknowns "
-                             f"(at most {MAX_BORDER} border rows)")
+        raw = self._raw_solve(a)
         self.timings["factor"] = self.timings.get("factor", 0.0) + time.perf_counter() - t0
         fallback = None
         if self.backend in SELF_ORDERING:
@@ -560,11 +548,20 @@ class LinearSolver:
                 # this solver keeps SuperLU from now on: its matrices are PARDISO's hard ones
                 self.backend = "superlu"
                 self._factor = factorizer("superlu")
-                solve = (self._ordered_solve(a) if n is None or m == n
-                         else self._bordered_solve(a, n))
-                return solve, "superlu linear solve (after pardiso's)"
+                return self._raw_solve(a), "superlu linear solve (after pardiso's)"
         return Factor(a, raw, tol=self.tol, refine=self.refine, timings=self.timings,
                       name=f"{self.backend} linear solve", fallback=fallback)
+
+    def _raw_solve(self, a: sp.csr_matrix) -> RawSolve:
+        """The unchecked solve with ``a``'s factors: ordered, or bordered (``n + k``)."""
+        n = self.size
+        m = a.shape[0]
+        if n is None or m == n:
+            return self._ordered_solve(a)
+        if n < m <= n + MAX_BORDER:
+            return self._bordered_solve(a, n)
+        raise ValueError(f"matrix of size {m} for a solver ordering {n} unknowns "
+                         f"(at most {MAX_BORDER} border rows)")
 
     def ordered(self, a: Any) -> sp.csc_matrix:
         """``a[p][:, p]`` as CSC (``a`` itself, as CSC, without a permutation).
