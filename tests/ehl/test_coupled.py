@@ -482,3 +482,13 @@ def test_the_registry_defaults_are_the_coupled_models_and_the_inputs_record_them
     clamped = rollnip.Case(model="fem", numerics={"cover_ends": "clamped"})
     assert clamped.to_dict()["numerics"] == {"cover_ends": "clamped"}
     assert case.replace(model="lubrication", numerics={}).to_dict()["numerics"] == {}
+
+
+def test_a_trace_gives_the_same_state_bit_for_bit_when_run_again():
+    """The default solver is reproducible (PARDISO on two threads, MKL_CBWR strict): the
+    same trace twice, the same state to the last bit (the surface flux's round-off
+    varied 1e-15 .. 1.1e-12 of q* between runs before)."""
+    a, b = (trace_nip([4e-3, 2e-3, 0.0, -1e-3, -2e-3], ES, **BASE).results[-1]
+            for _ in range(2))
+    np.testing.assert_array_equal(a.state, b.state)
+    assert a.surface_flux == b.surface_flux

@@ -206,6 +206,11 @@ def _mkl_runtime() -> Any:
         # that JAX's kernels and the other solve thread want; 5 ms (Fig. 5 curve: 2.4-3.2
         # s against 2.6-3.4 s, and no core lost between solves). A user's value stays.
         os.environ.setdefault("KMP_BLOCKTIME", "5")
+        # the same answer on every run: two MKL threads otherwise sum in the order they
+        # finish (the coupled base case's surface flux / q* varied 1e-15 .. 1.1e-12 from
+        # run to run; the same 2.6e-13 every time with this; Fig. 5 curve 3.2-3.7 s
+        # against 2.9-3.2 s)
+        os.environ.setdefault("MKL_CBWR", "AUTO,STRICT")
         lib = None
         candidates = sorted(glob.glob(os.path.join(sys.prefix, "lib", "libmkl_rt.so*"))
                             + glob.glob(os.path.join(sys.prefix, "Library", "bin",
