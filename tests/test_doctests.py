@@ -10,8 +10,8 @@ import pytest
 MODULES = [
     "rollnip._case", "rollnip._models", "rollnip.numerics.progress", "rollnip.numerics.linear",
     "rollnip.numerics.threads",
-    "rollnip.fem._assembly", "rollnip.fem._dofs", "rollnip.fem._element", "rollnip.fem._forms",
-    "rollnip.fem._io",
+    "rollnip.fem._assembly", "rollnip.fem._compiled", "rollnip.fem._dofs",
+    "rollnip.fem._element", "rollnip.fem._forms", "rollnip.fem._io",
     "rollnip.fem._mesh",
     "rollnip.fem._navier_stokes", "rollnip.fem._rigid",
     "rollnip.cover._christensen", "rollnip.cover._laws", "rollnip.cover._rolling",

@@ -67,6 +67,7 @@ import numpy as np
 
 from .._errors import InputError
 from ..fem._assembly import ElementKernel, assemble_vector, build_scatter
+from ..fem._compiled import cached_jit
 from ..fem._dofs import DofMap
 from ..fem._element import (
     Q2,
@@ -541,7 +542,7 @@ def _fields_function(law: CoverLaw) -> Callable[..., Any]:
     f = _FIELD_FUNCTIONS.get(cls)
     if f is None:
         fields = element_fields_of(cls)
-        f = jax.jit(lambda z, dofs, data, params: jax.vmap(fields, (0, 0, None))(
+        f = cached_jit(lambda z, dofs, data, params: jax.vmap(fields, (0, 0, None))(
             z[dofs], data, params))
         _FIELD_FUNCTIONS[cls] = f
     return f
@@ -586,7 +587,8 @@ def _surface_kinematics_at(xi: tuple[float, ...]) -> Callable[..., dict[str, Arr
     element, compiled once per ``xi`` and shape (a fresh ``vmap`` per call was traced
     again each time: 9 ms a result)."""
     points = np.asarray(xi, dtype=float)
-    return jax.jit(jax.vmap(lambda u, X, s_: element_surface_kinematics(u, X, s_, points)))
+    return cached_jit(lambda u, X, s_: jax.vmap(
+        lambda u1, X1, s1: element_surface_kinematics(u1, X1, s1, points))(u, X, s_))
 
 
 # --------------------------------------------------------------------------- problem

@@ -27,6 +27,7 @@ import scipy.sparse as sp
 
 from .._errors import ConvergenceError, InputError
 from ..fem import gauss_legendre, pressure_basis_physical, shape_q2, shape_q2_grad
+from ..fem._compiled import cached_jit
 from ..numerics import progress
 from ..numerics.continuation import ContinuationOptions, continuation
 from ..numerics.linear import vector_norm
@@ -50,7 +51,7 @@ def _load(pc: Any, xe: Any) -> Any:
     return jnp.sum(_W * pq * dxdxi)
 
 
-_LOAD_GRAD = jax.jit(jax.value_and_grad(_load, argnums=(0, 1)))
+_LOAD_GRAD = cached_jit(lambda pc, xe: jax.value_and_grad(_load, argnums=(0, 1))(pc, xe))
 
 
 def load_and_gradient(problem: CoupledNipProblem, y: np.ndarray, h0: float

@@ -28,6 +28,7 @@ Data flow of one Newton step (any model: liquid, cover, coupled)::
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -39,6 +40,7 @@ import scipy.sparse as sp
 
 from ..numerics import threads
 from . import _jax  # noqa: F401
+from ._compiled import cached_jit
 
 Array = Any
 
@@ -198,10 +200,20 @@ class ElementKernel:
         self._vj_ad = jax.vmap(value_and_jac, in_axes=axes)
         self._vj = (self._vj_ad if value_and_jacobian is None
                     else jax.vmap(value_and_jacobian, in_axes=axes))
-        self._jit_vj_ad = jax.jit(self._gathered(self._vj_ad))
+        # the compiled kernels are named by (kind, fn, value_and_jacobian, CHUNK) and this
+        # module's source (the gathering and the vmaps): that decides their code
+        # (rollnip.fem._compiled)
+        self._identity = (fn, value_and_jacobian, CHUNK, sys.modules[__name__])
+        self._jit_vj_ad = self._compile("vj_ad", self._vj_ad)
         self._dres: dict[tuple[str, str], Callable[..., Any]] = {}
-        self._jit_res = jax.jit(self._gathered(self._res))
-        self._jit_vj = jax.jit(self._gathered(self._vj))
+        self._jit_res = self._compile("res", self._res)
+        self._jit_vj = self._compile("vj", self._vj)
+
+    def _compile(self, kind: str, f: Callable[..., Any]) -> Callable[..., Any]:
+        """The gathered ``f`` compiled, its executables kept across processes."""
+        out: Callable[..., Any] = cached_jit(self._gathered(f),
+                                             identity=(kind, self._identity))
+        return out
 
     @staticmethod
     def _gathered(f: Callable[..., Any]) -> Callable[..., Any]:
@@ -298,8 +310,7 @@ class ElementKernel:
                 def g(value: Array) -> Array:
                     return fn(ue, {**d, name: value}, prm)
                 return jax.vmap(lambda t: jax.jvp(g, (d[name],), (t,))[1], out_axes=-1)(tang)
-            df = jax.vmap(one, in_axes=(0, 0, None))
-            f = jax.jit(self._gathered(df))
+            f = self._compile(f"jvp:{name}", jax.vmap(one, in_axes=(0, 0, None)))
             self._dres[("jvp", name)] = f
         def with_tangents(u: Array, dofs: Array, both: dict[str, Array], params: Any) -> Any:
             rest = dict(both)
@@ -320,7 +331,7 @@ class ElementKernel:
 
             def one(ue: Array, d: Any, prm: Any) -> Array:
                 return jax.jacfwd(lambda value: fn(ue, {**d, name: value}, prm))(d[name])
-            f = jax.jit(self._gathered(jax.vmap(one, in_axes=(0, 0, None))))
+            f = self._compile(f"jac:{name}", jax.vmap(one, in_axes=(0, 0, None)))
             self._dres[("jac", name)] = f
         out: np.ndarray = self._over_batch(f, jnp.asarray(u), dofs, data, params)
         return out

@@ -74,6 +74,7 @@ from ..numerics.linear import vector_norm
 from ..numerics.newton import NewtonOptions, NewtonResult, holding, newton
 from . import _jax  # noqa: F401
 from ._assembly import build_scatter
+from ._compiled import cached_jit
 from ._element import Q2, gauss_legendre, lagrange_1d
 from ._mesh import nip_stations, roll_a_surface, roll_b_surface
 from ._navier_stokes import _VOLUME
@@ -426,7 +427,7 @@ def _kinematic(ue: Any, he: Any, be: Any, de: Any) -> Any:
                       v[:, 0] * t[:, 1] - v[:, 1] * t[:, 0])
 
 
-@jax.jit
+@cached_jit
 def _surface_jac(u_s: Any, h_s: Any, b_s: Any, d_s: Any, inv_ca: Any) -> Any:
     """Every surface edge's rows and their exact derivatives: ``cap, dcap/dh, kin,
     dkin/du, dkin/dh`` (the capillary rows do not depend on the velocity)."""
@@ -439,7 +440,7 @@ def _surface_jac(u_s: Any, h_s: Any, b_s: Any, d_s: Any, inv_ca: Any) -> Any:
     return jax.vmap(one)(u_s, h_s, b_s, d_s)
 
 
-@jax.jit
+@cached_jit
 def _surface_base_jac(u_s: Any, h_s: Any, b_s: Any, d_s: Any, inv_ca: Any) -> Any:
     """The surface rows' derivatives along their spines' bases ``(3, 2)``: ``dcap/db``
     ``(ns, 3, 2, 3, 2)``, ``dkin/db`` ``(ns, 3, 3, 2)`` (a deforming roll B moves them)."""

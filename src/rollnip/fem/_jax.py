@@ -3,7 +3,9 @@
 * float64 everywhere (``jax_enable_x64``): the films are 1e-4 R thin and Newton
   must converge to round-off.
 * persistent compilation cache in ``$ROLLNIP_JAX_CACHE`` or
-  ``~/.cache/rollnip/jax``: a second process reuses the compiled kernels.
+  ``~/.cache/rollnip/jax``: a second process reuses the compiled kernels (and, in its
+  ``executables/`` folder, the kernels' executables: :mod:`._compiled`); an empty
+  ``ROLLNIP_JAX_CACHE`` runs without either.
 
 This is set here, at import of :mod:`rollnip.fem`, never at the package root:
 ``import rollnip`` must not import JAX (the lubrication CLI starts fast).
@@ -19,12 +21,14 @@ jax.config.update("jax_enable_x64", True)
 
 _CACHE = os.environ.get("ROLLNIP_JAX_CACHE",
                         os.path.join(os.path.expanduser("~"), ".cache", "rollnip", "jax"))
-try:
-    os.makedirs(_CACHE, exist_ok=True)
-    jax.config.update("jax_compilation_cache_dir", _CACHE)
-    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
-    jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
-except (OSError, AttributeError):  # read-only home or an older JAX: run without the cache
-    pass
+CACHE_ENABLED = bool(_CACHE)
+if CACHE_ENABLED:
+    try:
+        os.makedirs(_CACHE, exist_ok=True)
+        jax.config.update("jax_compilation_cache_dir", _CACHE)
+        jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
+        jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
+    except (OSError, AttributeError):  # read-only home or an older JAX: no cache
+        CACHE_ENABLED = False
 
 CACHE_DIR = _CACHE
