@@ -207,7 +207,8 @@ class ElementKernel:
         self._jit_vj_ad = self._compile("vj_ad", self._vj_ad)
         self._dres: dict[tuple[str, str], Callable[..., Any]] = {}
         self._jit_res = self._compile("res", self._res)
-        self._jit_vj = self._compile("vj", self._vj)
+        self._jit_vj = (self._jit_vj_ad if value_and_jacobian is None
+                        else self._compile("vj", self._vj))
 
     def _compile(self, kind: str, f: Callable[..., Any]) -> Callable[..., Any]:
         """The gathered ``f`` compiled, its executables kept across processes."""
