@@ -191,3 +191,16 @@ def test_a_repeat_run_reads_every_liquid_kernel_and_gives_the_same_bits(tmp_path
     assert first["compiled"] > 0 and first["loaded"] == 0
     assert second["compiled"] == 0 and second["loaded"] == first["compiled"]
     assert second["q"] == first["q"]
+
+
+def test_an_unusable_cache_directory_is_named_once_and_the_run_goes_on(tmp_path):
+    in_the_way = tmp_path / "a-file"
+    in_the_way.write_text("not a directory")
+    env = {**os.environ, "ROLLNIP_JAX_CACHE": str(in_the_way)}
+    done = subprocess.run(
+        [sys.executable, "-c", "import rollnip.fem._jax as j; print(j.CACHE_ENABLED)"],
+        env=env, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0 and done.stdout.strip() == "False"
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and str(in_the_way) in lines[0], done.stderr
+    assert "ROLLNIP_JAX_CACHE" in lines[0]

@@ -14,6 +14,7 @@ This is set here, at import of :mod:`rollnip.fem`, never at the package root:
 from __future__ import annotations
 
 import os
+import sys
 
 import jax
 
@@ -25,10 +26,17 @@ CACHE_ENABLED = bool(_CACHE)
 if CACHE_ENABLED:
     try:
         os.makedirs(_CACHE, exist_ok=True)
+        if not os.access(_CACHE, os.W_OK | os.X_OK):
+            raise PermissionError(13, "not writable")
         jax.config.update("jax_compilation_cache_dir", _CACHE)
         jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
         jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
-    except (OSError, AttributeError):  # read-only home or an older JAX: no cache
+    except OSError as e:  # a read-only home, a file in the way: run without it
+        CACHE_ENABLED = False
+        print(f"rollnip: note: kernel cache {_CACHE!r} cannot be used ({e.strerror or e}); "
+              "the 2D kernels are compiled afresh in this run (set ROLLNIP_JAX_CACHE to a "
+              "writable directory, or to an empty value to silence this)", file=sys.stderr)
+    except AttributeError:  # an older JAX without these options: no cache
         CACHE_ENABLED = False
 
 CACHE_DIR = _CACHE
