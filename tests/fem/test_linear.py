@@ -153,10 +153,15 @@ def test_every_backend_matches_superlu_on_strip_matrices_and_their_borders(
     a = _block_tridiagonal() if matrix == "block-tridiagonal" else _nip_jacobian()
     n = a.shape[0]
     rng = np.random.default_rng(11)
-    b = a @ rng.standard_normal(n)
+    x_true = rng.standard_normal(n)
+    b = a @ x_true
     ref = LinearSolver("superlu").factor(a)(b)
     x = LinearSolver(backend).factor(a)(b)
-    np.testing.assert_allclose(x, ref, rtol=1e-10, atol=1e-10 * np.abs(ref).max())
+    # backward stable: residual at round-off; forward error within cond(A) eps (the nip's
+    # cond 3.7e6 allows 8e-10: two orderings' answers differ by up to 4e-10 in a component)
+    assert np.linalg.norm(a @ x - b) <= 1e-14 * np.linalg.norm(b)
+    for y in (x, ref):
+        assert np.linalg.norm(y - x_true) <= 1e-9 * np.linalg.norm(x_true)
     # bordered (the arclength row and column, the load equation): block elimination
     for k in (1, 2):
         # border columns in the range of A (like dF/dlam), rows like a unit tangent
