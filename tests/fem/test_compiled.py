@@ -170,6 +170,13 @@ def test_the_least_recently_used_entries_go_once_the_directory_is_full(tmp_path,
     left = sorted(p.name for p in tmp_path.glob("*.exe"))
     assert left == [f"{i}.exe" for i in range(3, 8)]  # down to 3/4 of 700 bytes
     assert (tmp_path / "other.txt").exists()
+    for i in range(4):  # JAX's own entries, under their own limit
+        p = tmp_path / f"jit_f{i}-cache"
+        p.write_bytes(b"z" * 100)
+        os.utime(p, (2000 + i, 2000 + i))
+    _compiled._prune(tmp_path, "-cache", 300)
+    assert sorted(p.name for p in tmp_path.glob("*-cache")) == ["jit_f2-cache", "jit_f3-cache"]
+    assert len(list(tmp_path.glob("*.exe"))) == 5
 
 
 RIGID_SCRIPT = textwrap.dedent("""

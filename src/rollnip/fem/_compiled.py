@@ -31,7 +31,9 @@ Entries live in ``<compilation cache>/executables/`` (``$ROLLNIP_JAX_CACHE`` or
 ``~/.cache/rollnip/jax``; an empty ``ROLLNIP_JAX_CACHE`` turns both caches off), are
 written atomically, are read back with ``pickle`` (the directory is the user's own, as
 JAX's cache is), and the least recently used are removed once the directory holds more
-than :data:`MAX_BYTES`. An entry that cannot be loaded is compiled again and replaced.
+than :data:`MAX_BYTES`; JAX's own entries beside them (which JAX never removes) the
+oldest first beyond :data:`JAX_MAX_BYTES`. An entry that cannot be loaded is compiled
+again and replaced.
 """
 
 from __future__ import annotations
@@ -58,6 +60,8 @@ from . import _jax
 
 #: the executables directory is pruned to 3/4 of this once it holds more [bytes]
 MAX_BYTES = 256 * 2**20
+#: JAX's own persistent-cache entries (``*-cache`` files) are pruned likewise [bytes]
+JAX_MAX_BYTES = 64 * 2**20
 
 _TRUSTED_MODULES = ("rollnip",)
 _NAMED_MODULES = ("rollnip", "builtins", "numpy", "scipy", "jax", "jaxlib", "math",
@@ -256,18 +260,20 @@ def _signature(args: tuple[Any, ...]) -> tuple[Any, ...]:
     return tuple(sig)
 
 
-def _prune(directory: Path) -> None:
-    """Remove the least recently used entries once the directory exceeds MAX_BYTES."""
+def _prune(directory: Path, ending: str = ".exe", limit: int | None = None) -> None:
+    """Remove the least recently used files whose names end in ``ending`` once they hold
+    more than ``limit`` bytes (default :data:`MAX_BYTES`), down to 3/4 of it."""
+    limit = MAX_BYTES if limit is None else limit
     try:
         entries = [(e.stat().st_mtime, e.stat().st_size, e) for e in directory.iterdir()
-                   if e.suffix == ".exe"]
+                   if e.name.endswith(ending)]
     except OSError:
         return
     total = sum(size for _, size, _ in entries)
-    if total <= MAX_BYTES:
+    if total <= limit:
         return
     for _, size, path in sorted(entries, key=lambda e: e[0]):
-        if total <= 0.75 * MAX_BYTES:
+        if total <= 0.75 * limit:
             break
         try:
             path.unlink()
@@ -297,6 +303,7 @@ def _store(path: Path, compiled: Any, args: tuple[Any, ...]) -> bool:
         os.replace(tmp, path)
         tmp = None
         _prune(path.parent)
+        _prune(path.parent.parent, "-cache", JAX_MAX_BYTES)
         return True
     except Exception:  # noqa: BLE001  (no entry this time; the compiled function runs)
         return False
