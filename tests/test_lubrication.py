@@ -128,10 +128,16 @@ def test_jacobian_matches_finite_differences(cover: str):
     y = y * (1 + 0.05 * rng.standard_normal(y.size))
     jac = prob.jacobian(y, params).toarray()
     r0 = prob.residual(y, params)
-    fd = central_difference_jacobian(lambda v: prob.residual(v, params), y, rel_step=1e-6)
     assert np.isfinite(r0).all()
-    err = np.abs(jac - fd).max() / np.abs(fd).max()
-    assert err < 1e-7, err
+    # the best of three steps: the error falls like h^2 until round-off takes over, which
+    # for the thin layer's residual (large terms that cancel) is already at h = 1e-6
+    # (1.6e-7 there, 5e-10 at 1e-4); the sls's truncation error needs the smallest
+    errors = []
+    for rel_step in (1e-4, 1e-5, 1e-6):
+        fd = central_difference_jacobian(lambda v: prob.residual(v, params), y,
+                                         rel_step=rel_step)
+        errors.append(np.abs(jac - fd).max() / np.abs(fd).max())
+    assert min(errors) < 1e-8, errors
     # and the exact derivative with respect to H0
     dh = 1e-9
     fd_h0 = (prob.residual(y, params.replace(h0=params.h0 + dh))

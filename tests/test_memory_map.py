@@ -138,11 +138,16 @@ def test_stored_rows_are_reproduced_by_the_public_api(which):
              "thick-default": LARGE_DE_THICK_DEFAULT_EXTENT, "hand": HAND}[which]
     r, g = stored(point), groups_of(point)
     rel, per = solve("relaxed", **g), solve("periodic", **g)
+    # the ring's history solve, (I - Phi T) h(x_0) = ..., has I - Phi T ~ circumference/De:
+    # it turns round-off into ~1e-16 De (1.4e-8 to 2.3e-8 in load and p_max at De = 1e8,
+    # the elastic-limit rows, between library builds); every other row reproduces to 1e-14
+    per_tol = max(1e-8, 1e-15 * g["de"])
     for name, attr in (("q_star", "q_star"), ("load", "load"), ("p_max", "p_max")):
         assert getattr(rel, attr) == pytest.approx(float(r[f"{name}_relaxed"]), rel=1e-8)
-        assert getattr(per, attr) == pytest.approx(float(r[f"{name}_periodic"]), rel=1e-8)
+        assert getattr(per, attr) == pytest.approx(float(r[f"{name}_periodic"]), rel=per_tol)
     for name, attr in (("q", "q_star"), ("load", "load"), ("p_max", "p_max")):
         change = getattr(per, attr) / getattr(rel, attr) - 1.0
-        assert change == pytest.approx(float(r[f"rel_change_{name}"]), rel=1e-5, abs=1e-10)
+        assert change == pytest.approx(float(r[f"rel_change_{name}"]), rel=1e-5,
+                                       abs=max(1e-10, 2 * 1e-15 * g["de"]))
     d_over_l = float(np.max(np.abs(rel.deflection))) / g["thickness"]
     assert d_over_l == pytest.approx(float(r["max_deflection_over_thickness"]), rel=1e-8)
