@@ -19,11 +19,14 @@ best and the median wall time are printed, in seconds and in yardsticks:
   sweep's default) and with ``--mesh default``.
 
 The JAX compilation cache (``ROLLNIP_JAX_CACHE``) is this user's as it is: the first
-run of a command may compile (it is then the slowest of its runs).
+run of a command may compile (it is then the slowest of its runs). With ``--baseline``
+each 2D command also runs, alternating with it, without the kept executables
+(``rollnip.fem._compiled``), on JAX's persistent cache alone: every kernel traced and
+lowered again to find its compiled code.
 
 Usage::
 
-    python benchmarks/bench_process.py [--repeat 3] [--quick]
+    python benchmarks/bench_process.py [--repeat 3] [--quick] [--baseline]
 """
 
 from __future__ import annotations
@@ -55,7 +58,13 @@ def yardstick() -> float:
     return float(best)
 
 
-def commands(out: Path, quick: bool) -> dict[str, list[str]]:
+#: ``rollnip`` with its kernels' executables not kept (JAX's persistent cache still on)
+WITHOUT_EXECUTABLES = ("import sys; import rollnip.fem._compiled as c; "
+                       "c.executables_dir = lambda: None; from rollnip._cli import main; "
+                       "sys.argv[0] = 'rollnip'; main()")
+
+
+def commands(out: Path, quick: bool, baseline: bool = False) -> dict[str, list[str]]:
     py = sys.executable
     rollnip = [py, "-m", "rollnip"]
     sweep = [*rollnip, "sweep", "--model", "fem", "--cover", "elastic", "--h0",
@@ -71,20 +80,30 @@ def commands(out: Path, quick: bool) -> dict[str, list[str]]:
     if not quick:
         cmds["sweep, Fig. 5 curve (default mesh)"] = [*sweep, "--mesh", "default", "--out",
                                                       str(out / "default")]
-    return cmds
+    if not baseline:
+        return cmds
+    both: dict[str, list[str]] = {}
+    for name, cmd in cmds.items():
+        both[name] = cmd
+        if cmd[:3] == rollnip:
+            both[f"{name}, JAX's cache only"] = \
+                [py, "-c", WITHOUT_EXECUTABLES, *cmd[3:]]
+    return both
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--quick", action="store_true", help="without the default-mesh sweep")
+    ap.add_argument("--baseline", action="store_true",
+                    help="also each 2D command without the kept executables")
     args = ap.parse_args()
     unit = yardstick()
     print(f"yardstick (SuperLU NATURAL, 40k strip Laplacian, best of 7): {unit * 1e3:.1f} ms")
     times: dict[str, list[float]] = {}
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp)
-        cmds = commands(out, args.quick)
+        cmds = commands(out, args.quick, args.baseline)
         for _ in range(args.repeat):
             for name, cmd in cmds.items():
                 for d in out.iterdir():  # a sweep resumes a stored study: start afresh
@@ -96,9 +115,9 @@ def main() -> None:
                 if run.returncode != 0:
                     raise SystemExit(f"{name} failed ({run.returncode}): {run.stderr[-500:]}")
                 times.setdefault(name, []).append(dt)
-    print(f"\n{'process':38s} {'best s':>8s} {'median s':>9s} {'best / yardstick':>17s}")
+    print(f"\n{'process':54s} {'best s':>8s} {'median s':>9s} {'best / yardstick':>17s}")
     for name, ts in times.items():
-        print(f"{name:38s} {min(ts):8.2f} {float(np.median(ts)):9.2f} {min(ts) / unit:17.0f}")
+        print(f"{name:54s} {min(ts):8.2f} {float(np.median(ts)):9.2f} {min(ts) / unit:17.0f}")
 
 
 if __name__ == "__main__":
