@@ -33,7 +33,9 @@ written atomically, are read back with ``pickle`` (the directory is the user's o
 JAX's cache is), and the least recently used are removed once the directory holds more
 than :data:`MAX_BYTES`; JAX's own entries beside them (which JAX never removes) the
 oldest first beyond :data:`JAX_MAX_BYTES`. An entry that cannot be loaded is compiled
-again and replaced.
+again and replaced. A new executable is written in a thread of its own
+(:func:`wait_for_stores`), so that the first run goes on solving meanwhile; the process
+waits for it at exit.
 """
 
 from __future__ import annotations
@@ -382,10 +384,16 @@ class CachedJit:
         # module, its name included) has it only if its entry outlived this one; then
         # that executable is not kept (_store) and a fresh name compiles it afresh
         compiled = self._compile_as("rollnip_" + path.stem, args)
-        if not _store(path, compiled, args):
-            compiled = self._compile_as(f"rollnip_{path.stem}_{os.urandom(4).hex()}", args)
-            _store(path, compiled, args)
+        threading.Thread(target=self._keep, args=(path, compiled, args), name=_STORE_THREAD,
+                         daemon=False).start()
         return compiled
+
+    def _keep(self, path: Path, compiled: Any, args: tuple[Any, ...]) -> None:
+        """Store ``compiled`` (in a thread of its own); if its copy does not run, store
+        the same code compiled afresh under a name of its own."""
+        if not _store(path, compiled, args):
+            fresh = self._compile_as(f"rollnip_{path.stem}_{os.urandom(4).hex()}", args)
+            _store(path, fresh, args)
 
     def _compile_as(self, name: str, args: tuple[Any, ...]) -> Any:
         f = self.f
@@ -394,6 +402,16 @@ class CachedJit:
             return f(*a)
         named.__name__ = named.__qualname__ = name
         return jax.jit(named).lower(*args).compile()
+
+
+_STORE_THREAD = "rollnip-keep-executable"
+
+
+def wait_for_stores() -> None:
+    """Return once every executable this process is writing is on disk (or given up)."""
+    for thread in threading.enumerate():
+        if thread.name == _STORE_THREAD:
+            thread.join()
 
 
 def cached_jit(f: Callable[..., Any] | None = None, *, identity: Any = None) -> Any:
