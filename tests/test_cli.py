@@ -142,6 +142,13 @@ def test_bad_input_ends_with_one_line_naming_the_parameter_and_exit_code_2(args,
     assert err.startswith(f"rollnip: error: {parameter}:"), err
 
 
+def test_a_word_for_one_value_is_asked_for_a_number_and_a_study_offers_its_ranges(capsys):
+    err = run(["solve", "--h0", "abc"], capsys)[2]
+    assert err == "rollnip: error: h0: give a number; got 'abc'\n"
+    code, _, err = run(["sweep", "--h0", "abc", "--out", "x"], capsys)
+    assert code == 2 and "a range START:STOP:N" in err
+
+
 @pytest.mark.parametrize("content, fragment", [
     ("[groups\nh0 = 1", "not valid TOML"),
     ("[groups]\nh00 = 1e-3\n", "groups.h00"),
