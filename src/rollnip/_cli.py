@@ -109,15 +109,9 @@ def _resolve(case: str | None, model: str | None, cover: str | None,
     values: dict[str, list[float]] = {k: parse_values(k, v, limit)
                                       for k, v in tables.get("grid", {}).items()}
     for flag, name in GROUP_FLAGS.items():
-        text = flags.get(flag)
-        if text is None:
-            continue
-        if not grid and isinstance(text, str) and not any(c in text for c in ",:"):
-            try:  # one value: the message need not offer a study's lists and ranges
-                float(text)
-            except ValueError:
-                raise InputError(name, f"give a number; got {text!r}") from None
-        values[name] = parse_values(name, text, limit)
+        if flags.get(flag) is not None:
+            values[name] = parse_values(name, flags[flag], limit,  # type: ignore[arg-type]
+                                        one=not grid)
     if not grid:
         for name, vals in values.items():
             if len(vals) != 1:

@@ -33,9 +33,8 @@ written atomically, are read back with ``pickle`` (the directory is the user's o
 JAX's cache is), and the least recently used are removed once the directory holds more
 than :data:`MAX_BYTES`; JAX's own entries beside them (which JAX never removes) the
 oldest first beyond :data:`JAX_MAX_BYTES`. An entry that cannot be loaded is compiled
-again and replaced. A new executable is written in a thread of its own
-(:func:`wait_for_stores`), so that the first run goes on solving meanwhile; the process
-waits for it at exit.
+again and replaced. A new executable is written in a thread of its own (not a daemon),
+so that the first run goes on solving meanwhile; the process waits for it at exit.
 """
 
 from __future__ import annotations
@@ -405,13 +404,6 @@ class CachedJit:
 
 
 _STORE_THREAD = "rollnip-keep-executable"
-
-
-def wait_for_stores() -> None:
-    """Return once every executable this process is writing is on disk (or given up)."""
-    for thread in threading.enumerate():
-        if thread.name == _STORE_THREAD:
-            thread.join()
 
 
 def cached_jit(f: Callable[..., Any] | None = None, *, identity: Any = None) -> Any:

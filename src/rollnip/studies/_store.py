@@ -76,7 +76,7 @@ STATUS_CODES = {"missing": 0, "done": 1, "failed": 2}
 
 # --------------------------------------------------------------------------- study
 def parse_values(name: str, text: str | float | Sequence[float],
-                 max_values: int | None = None) -> list[float]:
+                 max_values: int | None = None, *, one: bool = False) -> list[float]:
     """The values of one group: a number ``a``, a list ``a,b,c``, a range ``START:STOP:N``
     (N evenly spaced values, ends included) or ``START:STOP:N:log`` (N log-spaced values,
     ends included; both ends > 0, or both < 0).
@@ -85,18 +85,20 @@ def parse_values(name: str, text: str | float | Sequence[float],
     :class:`InputError` naming ``name``. Infinity in a list is left to the group's own
     check (``de = inf`` is an elastic cover). More than ``max_values`` values is an
     :class:`InputError` too, found before any list is built (a range's N is read first).
+    ``one``: the group takes one value (a solve), so a message asks for a number only.
     """
+    usage = "give a number" if one else _USAGE
     if isinstance(text, (int, float)):
         values = [float(text)]
     elif isinstance(text, str):
-        values = _parse_text(name, text, max_values)
+        values = _parse_text(name, text, max_values, usage)
     else:
         try:
             values = [float(v) for v in text]
         except (TypeError, ValueError):
             raise InputError(name, f"expected a list of numbers, got {text!r}") from None
     if not values:
-        raise InputError(name, f"has no value; {_USAGE}")
+        raise InputError(name, f"has no value; {usage}")
     if any(math.isnan(v) for v in values):
         raise InputError(name, f"NaN is not a value; got {text!r}")
     _check_count(name, len(values), max_values)
@@ -235,10 +237,11 @@ def cost_line(model: str, cover: str, numerics: Mapping[str, Any], points: int,
 _USAGE = "give a number, a list a,b,c or a range START:STOP:N (START:STOP:N:log)"
 
 
-def _parse_text(name: str, text: str, max_values: int | None = None) -> list[float]:
+def _parse_text(name: str, text: str, max_values: int | None = None,
+                usage: str = _USAGE) -> list[float]:
     s = text.strip()
     if not s:
-        raise InputError(name, f"is empty; {_USAGE}")
+        raise InputError(name, f"is empty; {usage}")
     if ":" not in s:
         entries = [v.strip() for v in s.split(",")]
         if "" in entries:
@@ -247,7 +250,7 @@ def _parse_text(name: str, text: str, max_values: int | None = None) -> list[flo
         try:
             return [float(v) for v in entries]
         except ValueError:
-            raise InputError(name, f"{_USAGE}; got {text!r}") from None
+            raise InputError(name, f"{usage}; got {text!r}") from None
     parts = [p.strip() for p in s.split(":")]
     if len(parts) not in (3, 4) or (len(parts) == 4 and parts[3].lower() != "log"):
         raise InputError(name, f"a range is START:STOP:N or START:STOP:N:log; got {text!r}")
