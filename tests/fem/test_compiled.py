@@ -165,9 +165,10 @@ def test_the_least_recently_used_entries_go_once_the_directory_is_full(tmp_path,
         p.write_bytes(b"x" * 100)
         os.utime(p, (1000 + i, 1000 + i))
     (tmp_path / "other.txt").write_bytes(b"y" * 10_000)  # not an entry: left alone
+    (tmp_path / "gone.exe").symlink_to(tmp_path / "nowhere")  # removed while listed
     monkeypatch.setattr(_compiled, "MAX_BYTES", 700)
     _compiled._prune(tmp_path)
-    left = sorted(p.name for p in tmp_path.glob("*.exe"))
+    left = sorted(p.name for p in tmp_path.glob("[0-9].exe"))
     assert left == [f"{i}.exe" for i in range(3, 8)]  # down to 3/4 of 700 bytes
     assert (tmp_path / "other.txt").exists()
     for i in range(4):  # JAX's own entries, under their own limit
@@ -176,7 +177,7 @@ def test_the_least_recently_used_entries_go_once_the_directory_is_full(tmp_path,
         os.utime(p, (2000 + i, 2000 + i))
     _compiled._prune(tmp_path, "-cache", 300)
     assert sorted(p.name for p in tmp_path.glob("*-cache")) == ["jit_f2-cache", "jit_f3-cache"]
-    assert len(list(tmp_path.glob("*.exe"))) == 5
+    assert len(list(tmp_path.glob("[0-9].exe"))) == 5
 
 
 RIGID_SCRIPT = textwrap.dedent("""

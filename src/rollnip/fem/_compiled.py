@@ -231,11 +231,10 @@ def _cpu() -> str:
 def environment_digest() -> str:
     """Hash of what an executable is built for: versions, backend, CPU, flags."""
     import jaxlib
+    import scipy
     from jax.extend.backend import get_backend
 
     backend = get_backend()
-    import scipy
-
     parts = [jax.__version__, jaxlib.__version__, np.__version__, scipy.__version__,
              backend.platform,
              backend.platform_version, str(jax.config.read("jax_enable_x64")),
@@ -265,11 +264,17 @@ def _prune(directory: Path, ending: str = ".exe", limit: int | None = None) -> N
     """Remove the least recently used files whose names end in ``ending`` once they hold
     more than ``limit`` bytes (default :data:`MAX_BYTES`), down to 3/4 of it."""
     limit = MAX_BYTES if limit is None else limit
+    entries = []
     try:
-        entries = [(e.stat().st_mtime, e.stat().st_size, e) for e in directory.iterdir()
-                   if e.name.endswith(ending)]
+        names = [e for e in directory.iterdir() if e.name.endswith(ending)]
     except OSError:
         return
+    for e in names:
+        try:  # another process or store thread may have removed it meanwhile
+            st = e.stat()
+        except OSError:
+            continue
+        entries.append((st.st_mtime, st.st_size, e))
     total = sum(size for _, size, _ in entries)
     if total <= limit:
         return
