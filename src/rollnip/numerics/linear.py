@@ -261,6 +261,8 @@ PARDISO_IPARM = {0: 1, 1: 2, 7: 0, 9: 13, 10: 1, 12: 1, 17: -1, 34: 1}
 #: catches); after its internal error -15 (documented by MKL for this setting with
 #: weighted matching; a thick cover's Jacobian raised it) a solver keeps the classic one
 TWO_LEVEL_MIN = 16_000
+
+
 class PardisoError(RuntimeError):
     """A PARDISO phase that returned an error code (MKL's ``error`` argument)."""
 
@@ -485,8 +487,8 @@ class Factor:
         acc["backsolve"] = acc.get("backsolve", 0.0) + t1 - t0
         acc["check"] = acc.get("check", 0.0) + t2 - t1
         if not rel <= self.tol:
-            raise _MissedTolerance(f"{self.name}: relative residual {rel:.2e} after {k} refinement "
-                               f"steps exceeds {self.tol:.0e}")
+            raise _MissedTolerance(f"{self.name}: relative residual {rel:.2e} after {k} "
+                                   f"refinement steps exceeds {self.tol:.0e}")
         return x
 
 
