@@ -276,6 +276,36 @@ def test_pardiso_analyses_again_when_the_values_leave_its_matching() -> None:
     assert stale.perturbed > 0
 
 
+@needs_mkl
+def test_pardiso_analyses_again_for_fewer_threads_than_its_analysis_ran_on() -> None:
+    """MKL's numerical factorisation on fewer threads than its analysis returns wrong
+    factors (a residual of order 1 on this strip Laplacian, unchecked) or crashes: a
+    factorisation inside ``threads.limited(1)`` after an analysis on two threads
+    analyses again, and the unchecked solve is exact; back on two threads, again."""
+    from rollnip.numerics import threads
+    from rollnip.numerics.linear import _Pardiso
+
+    if threads.count() < 2:
+        pytest.skip("one core: every PARDISO call runs on one thread")
+    n_x, n_y = 800, 10  # 8000 unknowns: below this PARDISO factorised on one thread
+    t = sp.diags([-1.0, 2.0, -1.0], [-1, 0, 1], shape=(n_x, n_x))
+    s = sp.diags([-1.0, 2.0, -1.0], [-1, 0, 1], shape=(n_y, n_y))
+    a = sp.csr_matrix(sp.kronsum(s, t) + sp.diags(np.linspace(0.0, 1.0, n_x * n_y))
+                      + sp.diags([0.3], [1], shape=(n_x * n_y, n_x * n_y)))
+    a.sort_indices()
+    b = RNG.standard_normal(a.shape[0])
+    backend = _Pardiso()
+    backend(a)
+    assert backend.analyses == 1 and backend._threads == 2
+    with threads.limited(1):
+        x = backend(a)(b)
+        assert backend.analyses == 2 and backend._threads == 1
+    np.testing.assert_allclose(a @ x, b, rtol=0, atol=1e-12 * np.abs(b).max())
+    x = backend(a)(b)
+    assert backend.analyses == 3 and backend._threads == 2
+    np.testing.assert_allclose(a @ x, b, rtol=0, atol=1e-12 * np.abs(b).max())
+
+
 def test_the_default_solver_is_pardiso_where_mkl_is_installed() -> None:
     assert default_solver() == ("pardiso" if pardiso_available() else "superlu")
     assert LinearSolver().backend == default_solver()

@@ -281,6 +281,13 @@ class _Pardiso:
     :attr:`SLOTS` factor slots sharing the analysis (PARDISO's ``maxfct`` / ``mnum``),
     and solved by phase 33, on :func:`rollnip.numerics.threads.count` MKL threads.
 
+    The analysis belongs to its thread count: a numerical factorisation on fewer MKL
+    threads than the analysis ran on returns wrong factors or crashes the process (MKL
+    2026.2, measured: a strip Laplacian analysed on two threads and factorised on one
+    solved with residual 1.9), so a factorisation under another
+    :func:`rollnip.numerics.threads.limited` count analyses again; solves run on at
+    most the analysis' count.
+
     The scaling and matching belong to the values the analysis saw: a numerical
     factorisation that perturbs more pivots than the first one after the analysis did
     (the values have moved too far from them) analyses again with the current matrix and
@@ -303,9 +310,11 @@ class _Pardiso:
         self.two_level = True  # the two-level factorisation from TWO_LEVEL_MIN, until -15
         self.perturbed = 0  # pivots perturbed in the last numerical factorisation
         self._baseline = 0  # ... in the first one after the analysis
+        self._threads = 0  # MKL threads of the analysis (see the class docstring)
 
     def _call(self, phase: int, mnum: int, a: sp.csr_matrix, b: np.ndarray) -> np.ndarray:
         lib = _mkl_runtime()
+        threads = min(self._threads, _threads.count()) if phase == 33 else self._threads
         x = np.zeros_like(b)
         err = ctypes.c_int32(0)
         i32 = ctypes.POINTER(ctypes.c_int32)
@@ -313,7 +322,7 @@ class _Pardiso:
         indptr, indices = self._key[1], self._key[2]
         n = a.shape[0]
         set_local = getattr(lib, "MKL_Set_Num_Threads_Local", None)
-        old = set_local(_threads.count()) if set_local is not None else None
+        old = set_local(threads) if set_local is not None else None
         try:
             lib.pardiso(self._pt.ctypes.data_as(ctypes.c_void_p),
                         ctypes.byref(ctypes.c_int32(self.SLOTS)),
@@ -355,6 +364,7 @@ class _Pardiso:
         self._key = (m.shape, m.indptr.astype(np.int32), m.indices.astype(np.int32),
                      m.indices)
         self._generation = [g + 1 for g in self._generation]  # old factors are stale
+        self._threads = _threads.count()
         self._call(11, 1, m, np.zeros(m.shape[0]))
         self.analyses += 1
 
@@ -380,7 +390,7 @@ class _Pardiso:
             m = m.copy()
             m.sort_indices()
         key = self._key
-        fresh = key is None or not (
+        fresh = key is None or self._threads != _threads.count() or not (
             m.shape == key[0] and (m.indices is key[3] or (
                 np.array_equal(m.indptr, key[1]) and np.array_equal(m.indices, key[2]))))
         if fresh:
