@@ -136,6 +136,37 @@ def _chord(**kw):
     return ContinuationOptions(newton=NewtonOptions(chord=True, **kw))
 
 
+def test_a_quadratic_branch_is_predicted_exactly_after_two_natural_steps():
+    """y(lam) = a + b lam + c lam^2: the quadratic predictor through the last three
+    points is the branch itself, so from the third natural step on the corrector starts
+    on the solution (0 iterations); the linear predictor is off by c dlam^2 there."""
+    a, b, c = np.array([1.0, -2.0]), np.array([1.0, 0.5]), np.array([0.8, -0.6])
+    F = lambda y, lam: y - (a + b * lam + c * lam**2)  # noqa: E731
+    J = lambda y, lam: sp.identity(2, format="csr")  # noqa: E731
+    F_lam = lambda y, lam: -(b + 2 * c * lam)  # noqa: E731
+    targets = [0.1 * k for k in range(1, 9)]
+    res = continuation(F, J, F_lam, a.copy(), 0.0, targets,
+                       ContinuationOptions(max_step=0.25), y_scale=1.0)
+    assert res.completed and [p.lam for p in res.points] == targets
+    iterations = [p.newton.iterations for p in res.points]
+    assert iterations[:2] == [1, 1] and iterations[2:] == [0] * 6, iterations
+    for p in res.points:
+        np.testing.assert_allclose(p.y, a + b * p.lam + c * p.lam**2, rtol=0, atol=1e-12)
+
+
+def test_the_curvature_term_is_left_out_where_the_points_do_not_resolve_the_bend():
+    from rollnip.numerics.continuation import _curvature_term
+
+    # y = lam^2 through lam = 0, 1, 2, predicted at 3: the term is d2 (3 - 2)(3 - 1) = 2
+    pts = [(0.0, np.array([0.0])), (1.0, np.array([1.0])), (2.0, np.array([4.0]))]
+    assert _curvature_term(pts, 3.0, np.array([4.01]))[0] == pytest.approx(2.0)
+    assert _curvature_term(pts, 3.0, np.array([4.0]))[0] == 0.0  # not below half the step
+    assert _curvature_term(pts[1:], 3.0, np.array([4.01]))[0] == 0.0  # two points
+    assert _curvature_term(pts, 1.5, np.array([4.01]))[0] == 0.0  # not beyond the last
+    back = [pts[0], pts[2], pts[1]]  # lam turns back: a fold between the points
+    assert _curvature_term(back, 0.5, np.array([4.01]))[0] == 0.0
+
+
 def test_chord_correctors_land_on_the_same_points_with_fewer_jacobians():
     from rollnip.numerics.linear import LinearSolver
 

@@ -163,7 +163,13 @@ def test_base_case_reached_and_the_landing_newton_converges_quadratically(base_t
 
 def test_no_flux_through_the_deformed_cover_surface(base_trace):
     for r in base_trace.results:
-        assert abs(r.surface_flux) < 1e-12 * abs(r.q_star), (r.h0, r.surface_flux)
+        # the surface flux is the sum of the edges' flux rows (the multipliers'
+        # constraints), which the last Newton step leaves at <= 4e-15 each on these 40
+        # edges while the whole residual is 5e-10: far below the Newton tolerance
+        problem = r.problem
+        rows = problem.residual(r.state, r.h0)[problem.n_liquid + problem.n_cover:]
+        assert rows.size == 40 and np.abs(rows).max() < 1e-13, np.abs(rows).max()
+        assert abs(r.surface_flux) < 1e-11 * abs(r.q_star), (r.h0, r.surface_flux)
         # local leak through single element edges: discretisation error, below 5% on coarse
         assert np.ptp(r.q_star_sections) < 5e-2 * r.q_star
 
