@@ -56,7 +56,9 @@ Jacobians with their histories (for Christensen's law the hand-written chain rul
 ``rollnip.cover._rolling._element_residual_and_jacobian``, checked against ``jacfwd``
 of the same residual; for any other law ``jacfwd``), and the constant ``M`` and
 ``D``. ``dF/dH0`` is the shape Jacobian times the rigid shift ``(0, -2)`` of roll
-B's nodes. Linear solves: :meth:`CoupledNipProblem.linear_solver`
+B's nodes. The liquid's kernels and the cover's run at once, the cover's on the helper
+thread, where a solve has two threads (:func:`rollnip.numerics.threads.on_two_threads`;
+the two depend only on the state). Linear solves: :meth:`CoupledNipProblem.linear_solver`
 (:mod:`rollnip.numerics.linear`, station order). Measurements: docs/ehl.md.
 """
 
@@ -76,6 +78,7 @@ from ..cover import CoverLaw, CoverLoading, PronySeries, RollingCoverProblem, as
 from ..fem import FlowOptions, GapMesh, nip_stations
 from ..fem._assembly import ScatterMap, build_scatter
 from ..fem._dofs import DofMap
+from ..numerics import threads
 from ..numerics.linear import LinearSolver
 from ._interface import EdgeFluxConstraint, interface_matrices, line_flux
 from ._liquid import SlidingGapProblem
@@ -411,10 +414,12 @@ class CoupledNipProblem:
         u_liquid, x_cover = self.split(y)
         u_surface = self.surface_displacement(x_cover)
         bottom = self._bottom(u_surface, at.h0)
-        r_liquid = self.liquid.residual(u_liquid, bottom)
-        r_liquid, r_cover = self._couple_residuals(
-            r_liquid, self.cover.residual(x_cover, self._cover_at(at)), u_liquid, u_surface,
-            at.es, self.multipliers(y))
+        loading = self._cover_at(at)
+        r_liquid, r_cover = threads.on_two_threads(
+            lambda: self.liquid.residual(u_liquid, bottom),
+            lambda: self.cover.residual(x_cover, loading))
+        r_liquid, r_cover = self._couple_residuals(r_liquid, r_cover, u_liquid, u_surface,
+                                                   at.es, self.multipliers(y))
         return np.concatenate([r_liquid, r_cover, self._flux_rows(u_liquid, u_surface)])
 
     def residual_and_jacobian(self, y: np.ndarray, at: At) -> tuple[np.ndarray, Any]:
@@ -435,12 +440,16 @@ class CoupledNipProblem:
         u_surface = self.surface_displacement(x_cover)
         bottom = self._bottom(u_surface, at.h0)
         liquid, cover = self.liquid, self.cover
-        r_liquid, k_volume, k_edge = liquid.residual_and_element_jacobians(u_liquid, bottom)
-        k_shape = liquid.shape_element_jacobians(u_liquid, bottom)
+        loading = self._cover_at(at)
+
+        def liquid_arrays() -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray], np.ndarray]:
+            return (liquid.residual_and_element_jacobians(u_liquid, bottom),
+                    liquid.shape_element_jacobians(u_liquid, bottom))
+        ((r_liquid, k_volume, k_edge), k_shape), (r_cover_e, k_cover) = threads.on_two_threads(
+            liquid_arrays, lambda: cover.element_arrays(x_cover, loading))
         # dF/dH0 at this point reuses the shape matrices
         self._last_shape = (self._state_key(u_liquid, bottom), k_shape)
         roll_a_shape_values = liquid.shape_dirichlet(bottom)[2]
-        r_cover_e, k_cover = cover.element_arrays(x_cover, self._cover_at(at))
         t1 = time.perf_counter()
         r_cover = cover.assembled_residual(x_cover, r_cover_e)
         mu = self.multipliers(y)

@@ -39,6 +39,7 @@ leading axes, e.g. ``(element, quadrature point, ...)``.
 
 from __future__ import annotations
 
+import functools
 from types import ModuleType
 from typing import Any
 
@@ -70,7 +71,16 @@ def gauss_legendre(n: int = 3) -> tuple[np.ndarray, np.ndarray]:
     >>> round(float(w.sum()), 12), round(float(w @ p**4), 12)
     (2.0, 0.4)
     """
+    return _gauss_legendre(int(n))
+
+
+@functools.lru_cache(maxsize=8)
+def _gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
+    # computed once per order (leggauss solves an eigenproblem: 0.4 ms, which the
+    # outputs paid several times per continuation point), shared read-only
     pts, wts = np.polynomial.legendre.leggauss(n)
+    pts.setflags(write=False)
+    wts.setflags(write=False)
     return pts, wts
 
 

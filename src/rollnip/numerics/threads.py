@@ -12,7 +12,9 @@ on two MKL threads. Where several solves run side by side (a study's worker proc
 * :func:`limited` ``(n)``: a block in which every solve takes ``n`` threads.
 * :func:`count`: the current number.
 * :func:`on_two_threads` ``(first, second)``: ``first()`` here and ``second()`` on the
-  helper thread at once; their results.
+  helper thread at once; their results (one after the other where a solve has one
+  thread, or inside another ``on_two_threads``: both cores are already busy, and the
+  one helper thread must not wait for itself).
 
 >>> with limited(1):
 ...     count()
@@ -25,6 +27,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import threading
 from collections.abc import Callable, Iterator
 from concurrent.futures import ThreadPoolExecutor
 from typing import TypeVar
@@ -46,6 +49,7 @@ def _cores() -> int:
 SOLVE_THREADS = max(1, min(2, _cores()))
 
 _HELPER: list[ThreadPoolExecutor] = []  # one helper thread, started on first use
+_INSIDE = threading.local()  # .busy: this thread is inside on_two_threads
 
 
 def count() -> int:
@@ -73,13 +77,27 @@ def limited(n: int | None) -> Iterator[None]:
 def on_two_threads(first: Callable[[], T], second: Callable[[], U]) -> tuple[T, U]:
     """``(first(), second())``, ``second`` on the helper thread while ``first`` runs here.
 
-    Only worth it for calls that release the GIL (compiled JAX kernels, LAPACK).
+    Only worth it for calls that release the GIL (compiled JAX kernels, LAPACK). Runs
+    both here in turn where :func:`count` is 1 or inside another call (either thread).
     """
+    if count() < 2 or getattr(_INSIDE, "busy", False):
+        return first(), second()
     if not _HELPER:
         _HELPER.append(ThreadPoolExecutor(max_workers=1, thread_name_prefix="rollnip-solve"))
-    future = _HELPER[0].submit(second)
+    future = _HELPER[0].submit(_inside, second)
+    _INSIDE.busy = True
     try:
         a = first()
     finally:
+        _INSIDE.busy = False
         b = future.result()
     return a, b
+
+
+def _inside(fn: Callable[[], T]) -> T:
+    """``fn()`` on the helper thread, marked as inside :func:`on_two_threads`."""
+    _INSIDE.busy = True
+    try:
+        return fn()
+    finally:
+        _INSIDE.busy = False
