@@ -90,3 +90,35 @@ def test_a_batch_on_two_threads_gives_the_arrays_of_one_thread(monkeypatch):
         for a, b in zip(one, two, strict=True):
             assert a.shape == b.shape and a.shape[0] == ne
             np.testing.assert_allclose(a, b, rtol=1e-14, atol=1e-15)
+
+
+def test_on_two_threads_inside_itself_runs_in_turn(monkeypatch):
+    """The coupled nip's liquid and cover parts run on the two threads, and each may split
+    its own kernel with ``on_two_threads`` (fine meshes): inside, the halves run in turn
+    on that thread; the one helper thread never waits for itself (a deadlock)."""
+    import threading
+
+    from rollnip.numerics import threads
+
+    monkeypatch.setattr(threads, "SOLVE_THREADS", 2)
+
+    def part(tag: str):
+        def halves():
+            return threads.on_two_threads(lambda: (tag, threading.current_thread().name),
+                                          lambda: (tag, threading.current_thread().name))
+        return halves
+
+    out: dict[str, object] = {}
+    runner = threading.Thread(
+        target=lambda: out.setdefault("both", threads.on_two_threads(part("a"), part("b"))),
+        daemon=True)
+    runner.start()
+    runner.join(timeout=60)
+    assert not runner.is_alive(), "on_two_threads waited for its own helper thread"
+    (a1, a2), (b1, b2) = out["both"]
+    assert a1 == a2 == ("a", runner.name)
+    assert b1 == b2 and b1[1] != runner.name and b1[1].startswith("rollnip-solve")
+    with threads.limited(1):
+        assert threads.on_two_threads(part("c"), part("d")) == (
+            (("c", threading.current_thread().name),) * 2,
+            (("d", threading.current_thread().name),) * 2)
