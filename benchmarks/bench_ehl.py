@@ -11,7 +11,10 @@ interleaved repeats: the machine is shared);
 then the cover's element arrays at the same state for each cover law (Christensen's
 hand-written Jacobian, the jacfwd path of Christensen, neo-Hookean and
 Mooney-Rivlin laws) and the Mooney-Rivlin base case; then the elastic Fig. 5 curve
-(q* vs H0/R from 5e-3 to -5e-3, Es = 1e-4) and the peak memory.
+(q* vs H0/R from 5e-3 to -5e-3, Es = 1e-4) three times, in seconds and in yardsticks
+(``bench_process.py``'s bare SuperLU factorisation of the 40k strip Laplacian, best of
+the ones measured before each run: the machine's speed here varies by 1.5x between
+hours), with its Newton iterations, and the peak memory.
 """
 
 from __future__ import annotations
@@ -19,15 +22,20 @@ from __future__ import annotations
 import resource
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import scipy.sparse.linalg as spla
+
+sys.path.insert(0, str(Path(__file__).parent))
+from bench_process import yardstick  # noqa: E402
 
 from rollnip.cover import MooneyRivlin, NeoHookean, RollingCoverProblem
 from rollnip.ehl import solve_nip, trace_nip
 from rollnip.numerics.linear import SELF_ORDERING, default_solver, factorizer
 
 REPEAT = 25
+CURVE_REPEAT = 3
 
 
 def _median_ms(fn, repeat: int = 15) -> tuple[float, float]:
@@ -134,12 +142,21 @@ def main() -> None:
           f"{best['step'] / best['default_factor']:.2f}")
     if "--no-laws" not in sys.argv:
         cover_laws(problem, x_cover, mesh)
-    t2 = time.perf_counter()
     gaps = np.linspace(5e-3, -5e-3, n_gaps)
-    curve = trace_nip(gaps, 1e-4, ratio=0.0, mesh=mesh)
-    t3 = time.perf_counter()
-    print(f"Fig. 5 curve ({n_gaps} gaps, elastic, Es = 1e-4): {t3 - t2:.1f} s, "
-          f"{curve.steps} steps, {curve.rejected_steps} rejected")
+    times, units = [], []
+    for _ in range(CURVE_REPEAT):  # the first run compiles the elastic cover's kernels
+        units.append(yardstick())
+        t2 = time.perf_counter()
+        curve = trace_nip(gaps, 1e-4, ratio=0.0, mesh=mesh)
+        times.append(time.perf_counter() - t2)
+    unit = min(units)
+    pts = curve.results
+    print(f"Fig. 5 curve ({n_gaps} gaps, elastic, Es = 1e-4): runs "
+          f"{', '.join(f'{t:.2f}' for t in times)} s (the first compiles), best "
+          f"{min(times):.2f} s = {min(times) / unit:.0f} yardsticks of {1e3 * unit:.1f} ms; "
+          f"{curve.steps} steps, {curve.rejected_steps} rejected, "
+          f"{sum(r.newton.iterations for r in pts)} Newton iterations, "
+          f"{sum(r.newton.factorizations for r in pts)} of them with a fresh Jacobian")
     for rr in curve.results:
         print(f"  H0/R = {rr.h0:+.5f}  q* = {rr.q_star:.6e}")
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6
