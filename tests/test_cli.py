@@ -217,6 +217,10 @@ def test_fem_viscoelastic_base_case_json_and_elastic_limit_ordering(capsys, tmp_
                 "converged", "newton_iterations"):
         assert key in ve
     assert ve["converged"] and ve["h0"] == -2e-3
+    from rollnip.numerics.linear import default_solver
+
+    # the backend that solved it, beside inputs.json's default (the same here)
+    assert ve["linear_solver"] == default_solver()
     for name in ("inputs.json", "result.json", "profile.csv", "nip_liquid.vtu",
                  "nip_cover.vtu", "pressure_gap.png"):
         assert (tmp_path / name).exists(), name

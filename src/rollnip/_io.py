@@ -47,8 +47,10 @@ def to_json(obj: Mapping[str, Any]) -> str:
 
 
 def provenance() -> dict[str, Any]:
-    """The version, the time, and the sparse solver the 2D models use here (PARDISO where
-    MKL is installed, else SuperLU: the same answers to round-off, not the same speed)."""
+    """The version, the time, and the default sparse solver of the 2D models here
+    (PARDISO where MKL is installed, else SuperLU: the same answers to round-off, not the
+    same speed); a 2D result names the one that solved it (``linear_solver`` in
+    ``result.json``: the film split always factorises with SuperLU)."""
     from .numerics.linear import default_solver
 
     return {"rollnip_version": __version__, "linear_solver": default_solver(),

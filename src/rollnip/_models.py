@@ -533,6 +533,16 @@ class FemModel(_Described):
         return ("h0",) if case.cover == "rigid" else ("h0", "es", "ratio", "de")
 
     def _result(self, case: Case, nip: Any, wall: float) -> Result:
+        result = self._result_of(case, nip, wall)
+        # the sparse backend that solved it (inputs.json names the default; the film
+        # split factorises with SuperLU, and a PARDISO solve that missed its tolerance
+        # hands its solver over to SuperLU)
+        solver = nip.newton.linear_solver
+        if solver:
+            result.extras["linear_solver"] = solver
+        return result
+
+    def _result_of(self, case: Case, nip: Any, wall: float) -> Result:
         if hasattr(nip, "film_a") and hasattr(nip, "es"):  # the film split on a cover
             extras = {"outlet": "film-split", "p_min": nip.p_min, "x_p_min": nip.x_p_min,
                       "film_a": nip.film_a, "film_b": nip.film_b,

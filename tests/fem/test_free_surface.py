@@ -168,6 +168,7 @@ def test_the_case_interface_solves_traces_and_reports_si():
     res = rollnip.solve(case)
     s = res.summary()
     assert s["outlet"] == "film-split" and s["p_min"] < 0.0 < s["x_meniscus"]
+    assert s["linear_solver"] == "superlu"  # the film split's own, whatever the default
     assert s["si"]["film_a"] == pytest.approx(res.extras["film_a"] * 0.1, rel=1e-12)
     assert s["film_a"] + s["film_b"] == pytest.approx(2 * s["q_star"], rel=1e-10)
     tr = rollnip.trace(case, "ca", [2.0, 1.0])

@@ -99,6 +99,10 @@ class NewtonResult:
     factorizations: int = 0
     #: steps solved with an earlier factorisation (``NewtonOptions.chord``)
     chord_steps: int = 0
+    #: the backend that solved the last linear system (a
+    #: :class:`~rollnip.numerics.linear.LinearSolver`'s ``backend``, which becomes
+    #: ``"superlu"`` after a PARDISO solve missed its tolerance); "" for other solvers
+    linear_solver: str = ""
 
     @property
     def residual_norm(self) -> float:
@@ -204,7 +208,8 @@ def newton(
 
     def result(x: Array, converged: bool, iterations: int, message: str) -> NewtonResult:
         return NewtonResult(x, converged, iterations, tuple(res_norms), tuple(step_norms),
-                            tuple(damping), message, timings, counts[0], counts[1])
+                            tuple(damping), message, timings, counts[0], counts[1],
+                            str(getattr(linear_solver, "backend", "") or ""))
 
     x = np.array(x0, dtype=float)
     if admissible is not None and not admissible(x):
