@@ -88,6 +88,20 @@ def test_sweep_writes_csv_netcdf_and_plot(tmp_path: Path, capsys):
     assert json.loads((out / "inputs.json").read_text())["grid"]["h0"][0] == 4e-3
 
 
+def test_sweep_csv_leaves_the_groups_a_cover_does_not_use_empty(tmp_path: Path, capsys):
+    out = tmp_path / "rigid"
+    code, stdout, _ = run(["sweep", "--cover", "rigid", "--h0", "4e-3:1e-3:4", "--out",
+                           str(out), "--no-progress"], capsys)
+    assert code == 0, stdout
+    with (out / "sweep.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 4
+    for name in ("es", "ratio", "de", "thickness", "re"):  # no cover, no inertia here
+        assert {r[name] for r in rows} == {""}, name
+    assert {float(r["extent"]) for r in rows} == {0.25}  # the groups it uses are there
+    np.testing.assert_allclose([float(r["h0"]) for r in rows], [4e-3, 3e-3, 2e-3, 1e-3])
+
+
 def test_sweep_over_a_grid_of_two_groups(tmp_path: Path, capsys):
     out = tmp_path / "grid"
     code, _, _ = run(["sweep", "--cover", "sls", "--h0", "1e-3:-1e-3:3", "--de", "1e-3,1e-1",

@@ -1342,8 +1342,11 @@ def _write_tables(spec: StudySpec, data: dict[str, np.ndarray], reasons: dict[in
     # CSV: one row per stored point, grid order
     flat = [i for i in range(spec.size) if data["status"].flat[i]]
     cols: dict[str, list[Any]] = {"index": flat}
+    # a group the model and cover do not use (De of an elastic cover, Es of rigid rolls)
+    # is left empty: its base value had no effect on these points
+    used = set(spec.case(0).used_groups)
     for name in GROUP_NAMES:
-        cols[name] = [getattr(spec.params(i), name) for i in flat]
+        cols[name] = [getattr(spec.params(i), name) if name in used else "" for i in flat]
     cols["status"] = [("", "done", "failed")[int(data["status"].flat[i])] for i in flat]
     for k in (*SCALARS, *(k for k in OPTIONAL_SCALARS if k in data)):
         cols[k] = [data[k].flat[i] for i in flat]
