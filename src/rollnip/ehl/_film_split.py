@@ -56,6 +56,7 @@ from ..fem._film_split import (
     solve_film_split_fem,
     wall_and_meniscus,
 )
+from ..numerics import threads
 from ..numerics.linear import LinearSolver, vector_norm
 from ..numerics.newton import NewtonOptions, NewtonResult, holding, newton
 from ._coupled import DEFAULT_COVER_ENDS
@@ -139,8 +140,10 @@ class DeformableFilmSplitProblem:
         """Residual and exact Jacobian (CSR) at the elasticity number ``es``."""
         u, z, mu = self.split(y)
         b = self.bottom(z)
-        r_l, j_l, j_b = self.liquid.residual_and_jacobians(u, b)
-        r_c, j_c = self.cover.residual_and_jacobian(z)
+        # the liquid's and the cover's arrays at once where a solve has two threads
+        (r_l, j_l, j_b), (r_c, j_c) = threads.on_two_threads(
+            lambda: self.liquid.residual_and_jacobians(u, b),
+            lambda: self.cover.residual_and_jacobian(z))
         keep = self.surface_rows >= 0
         r_B = r_l[self.b_dofs]
         np.add.at(r_c, self.surface_rows[keep], es * r_B[keep])
