@@ -100,6 +100,13 @@ def test_sweep_csv_leaves_the_groups_a_cover_does_not_use_empty(tmp_path: Path, 
         assert {r[name] for r in rows} == {""}, name
     assert {float(r["extent"]) for r in rows} == {0.25}  # the groups it uses are there
     np.testing.assert_allclose([float(r["h0"]) for r in rows], [4e-3, 3e-3, 2e-3, 1e-3])
+    # a group swept although it has no effect (a note says so) keeps its grid values
+    code, _, err = run(["sweep", "--cover", "rigid", "--h0", "4e-3:3e-3:2", "--de",
+                        "1e-3,1e-2", "--out", str(tmp_path / "de"), "--no-progress"], capsys)
+    assert code == 0 and "de has no effect" in err
+    with (tmp_path / "de" / "sweep.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert {float(r["de"]) for r in rows} == {1e-3, 1e-2} and {r["es"] for r in rows} == {""}
 
 
 def test_sweep_over_a_grid_of_two_groups(tmp_path: Path, capsys):

@@ -1343,8 +1343,9 @@ def _write_tables(spec: StudySpec, data: dict[str, np.ndarray], reasons: dict[in
     flat = [i for i in range(spec.size) if data["status"].flat[i]]
     cols: dict[str, list[Any]] = {"index": flat}
     # a group the model and cover do not use (De of an elastic cover, Es of rigid rolls)
-    # is left empty: its base value had no effect on these points
-    used = set(spec.case(0).used_groups)
+    # is left empty: its base value had no effect on these points (a swept one is kept,
+    # its values are the grid's)
+    used = set(spec.case(0).used_groups) | set(spec.grid)
     for name in GROUP_NAMES:
         cols[name] = [getattr(spec.params(i), name) if name in used else "" for i in flat]
     cols["status"] = [("", "done", "failed")[int(data["status"].flat[i])] for i in flat]
