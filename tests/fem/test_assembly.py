@@ -118,6 +118,9 @@ def test_on_two_threads_inside_itself_runs_in_turn(monkeypatch):
     (a1, a2), (b1, b2) = out["both"]
     assert a1 == a2 == ("a", runner.name)
     assert b1 == b2 and b1[1] != runner.name and b1[1].startswith("rollnip-solve")
+    # a batch inside one of the two parts is not split into halves run in turn
+    inside = threads.on_two_threads(threads.available, threads.available)
+    assert threads.available() == 2 and inside == (1, 1)
     with threads.limited(1):
         assert threads.on_two_threads(part("c"), part("d")) == (
             (("c", threading.current_thread().name),) * 2,

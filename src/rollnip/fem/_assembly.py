@@ -255,10 +255,11 @@ class ElementKernel:
                     data: dict[str, Array], params: Any) -> Any:
         """``f(u, dofs, data, params)`` over the element batch, as numpy arrays.
 
-        The batch is padded to a bucket size (:meth:`_padded`); with two threads for a
-        solve (:func:`rollnip.numerics.threads.count`) a batch of at least
-        :data:`SPLIT_MIN` elements runs as two halves at once, the second on the helper
-        thread (the compiled kernel releases the GIL).
+        The batch is padded to a bucket size (:meth:`_padded`); with two threads free
+        (:func:`rollnip.numerics.threads.available`: not inside another part's
+        ``on_two_threads``) a batch of at least :data:`SPLIT_MIN` elements runs as two
+        halves at once, the second on the helper thread (the compiled kernel releases
+        the GIL); else whole.
         """
         def run(lo: int, hi: int) -> Any:
             part = {k: v[lo:hi] for k, v in data.items()}
@@ -266,7 +267,7 @@ class ElementKernel:
             return jax.tree_util.tree_map(lambda o: np.asarray(o)[:ne], f(u, d, p, params))
 
         ne = int(np.shape(dofs)[0])
-        if ne < SPLIT_MIN or threads.count() < 2:
+        if ne < SPLIT_MIN or threads.available() < 2:  # (not two halves in turn)
             return run(0, ne)
         half = ne // 2
         first, second = threads.on_two_threads(lambda: run(0, half), lambda: run(half, ne))

@@ -13,7 +13,7 @@ Each step, with the unit tangent t = (t_y, t_lam) in scaled variables
   with their divided differences d1, d2 (the tangent after a natural step is their
   secant, so this adds the curvature term to it; its error is O(dlam^3) instead of
   O(dlam^2): on the Fig. 5 curve of the coupled nip the predicted state is 4-5x closer,
-  160 corrector iterations instead of 173). The curvature term is used only while it is
+  159 corrector iterations instead of 173). The curvature term is used only while it is
   smaller than half the linear step (where it is not, the points do not resolve the
   branch's bend and the linear predictor is the safer guess);
 * otherwise, or when that fails, **pseudo-arclength steps** of length ds (corrected

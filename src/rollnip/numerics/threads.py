@@ -11,6 +11,8 @@ on two MKL threads. Where several solves run side by side (a study's worker proc
   the cores this process may run on).
 * :func:`limited` ``(n)``: a block in which every solve takes ``n`` threads.
 * :func:`count`: the current number.
+* :func:`available`: the threads a call may spread over here: :func:`count`, or 1 inside
+  :func:`on_two_threads` (both cores are busy).
 * :func:`on_two_threads` ``(first, second)``: ``first()`` here and ``second()`` on the
   helper thread at once; their results (one after the other where a solve has one
   thread, or inside another ``on_two_threads``: both cores are already busy, and the
@@ -32,7 +34,7 @@ from collections.abc import Callable, Iterator
 from concurrent.futures import ThreadPoolExecutor
 from typing import TypeVar
 
-__all__ = ["SOLVE_THREADS", "count", "limited", "on_two_threads"]
+__all__ = ["SOLVE_THREADS", "available", "count", "limited", "on_two_threads"]
 
 T = TypeVar("T")
 U = TypeVar("U")
@@ -55,6 +57,12 @@ _INSIDE = threading.local()  # .busy: this thread is inside on_two_threads
 def count() -> int:
     """Threads one solve may use now (1 or 2)."""
     return SOLVE_THREADS
+
+
+def available() -> int:
+    """Threads a call may spread over from this thread: :func:`count`, but 1 inside
+    :func:`on_two_threads` (on either of its threads)."""
+    return 1 if getattr(_INSIDE, "busy", False) else count()
 
 
 @contextlib.contextmanager
@@ -80,7 +88,7 @@ def on_two_threads(first: Callable[[], T], second: Callable[[], U]) -> tuple[T, 
     Only worth it for calls that release the GIL (compiled JAX kernels, LAPACK). Runs
     both here in turn where :func:`count` is 1 or inside another call (either thread).
     """
-    if count() < 2 or getattr(_INSIDE, "busy", False):
+    if available() < 2:
         return first(), second()
     if not _HELPER:
         _HELPER.append(ThreadPoolExecutor(max_workers=1, thread_name_prefix="rollnip-solve"))
