@@ -107,6 +107,14 @@ def test_sweep_csv_leaves_the_groups_a_cover_does_not_use_empty(tmp_path: Path, 
     with (tmp_path / "de" / "sweep.csv").open() as fh:
         rows = list(csv.DictReader(fh))
     assert {float(r["de"]) for r in rows} == {1e-3, 1e-2} and {r["es"] for r in rows} == {""}
+    # Ca: empty in a submerged nip, given (and no note) with the film-split outlet
+    assert {r["ca"] for r in rows} == {""}
+    code, _, err = run(["sweep", "--cover", "sls", "--h0", "4e-3:3e-3:2", "--outlet",
+                        "film-split", "--ca", "1", "--extent", "0.5", "--out",
+                        str(tmp_path / "ca"), "--no-progress"], capsys)
+    assert code == 0 and "no effect" not in err, err
+    with (tmp_path / "ca" / "sweep.csv").open() as fh:
+        assert {float(r["ca"]) for r in csv.DictReader(fh)} == {1.0}
 
 
 def test_sweep_over_a_grid_of_two_groups(tmp_path: Path, capsys):

@@ -59,6 +59,15 @@ def test_used_groups_leave_out_what_a_cover_ignores():
     assert set(rollnip.Case(cover="spring").groups()) >= {"h0", "es"}
     assert "de" not in rollnip.Case(cover="spring").groups()
     assert "re" in rollnip.Case(model="fem").groups() and "re" not in rollnip.Case().groups()
+    # Ca sets the meniscus of the film-split outlet, on every cover that takes one at a
+    # finite Ca (the lubrication model's rigid, spring and sls covers; the 2D model's),
+    # and nothing in a submerged nip
+    split = {"outlet": "film-split"}
+    for model, cover in (("lubrication", "rigid"), ("lubrication", "spring"),
+                         ("lubrication", "sls"), ("fem", "rigid"), ("fem", "elastic")):
+        case = rollnip.Case(model=model, cover=cover, h0=1e-3, ca=1.0, numerics=split)
+        assert "ca" in case.used_groups and case.groups()["ca"] == 1.0, (model, cover)
+        assert "ca" not in rollnip.Case(model=model, cover=cover, h0=1e-3).used_groups
 
 
 def test_from_si_gives_the_groups_of_each_cover():

@@ -132,10 +132,13 @@ class Case:
 
     @property
     def used_groups(self) -> tuple[str, ...]:
-        """The groups this model and cover use (the others have no effect)."""
+        """The groups this model and cover use (the others have no effect): Ca only with
+        the film-split outlet (a submerged nip has no free surface)."""
         used = _models.get_model(self.model).uses(str(self.cover))
         if self.modes is not None or self.law is not None:
             used = tuple(g for g in used if g not in ("ratio", "de"))
+        if self.numerics.get("outlet", "submerged") != "film-split":
+            used = tuple(g for g in used if g != "ca")
         return used
 
     def groups(self) -> dict[str, float]:

@@ -238,9 +238,10 @@ class LubricationModel(_Described):
                  "outlet": str}
     _uses = {
         "rigid": ("h0", "speed_ratio", "radius_ratio", "extent", "ca"),
-        "spring": ("h0", "es", "thickness", "speed_ratio", "radius_ratio", "extent"),
+        # ca with the film-split outlet only (Case.used_groups): lubrication.FINITE_CA_COVERS
+        "spring": ("h0", "es", "thickness", "speed_ratio", "radius_ratio", "extent", "ca"),
         "sls": ("h0", "es", "ratio", "de", "thickness", "speed_ratio", "radius_ratio",
-                "extent"),
+                "extent", "ca"),
         "thin-layer": ("h0", "es", "thickness", "speed_ratio", "radius_ratio", "extent"),
         # the 2D cover linearised: the 2D model's Es, ratio, De (or a spectrum) and L/R
         "layer": ("h0", "es", "ratio", "de", "thickness", "speed_ratio", "radius_ratio",
