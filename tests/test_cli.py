@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from cli_helpers import run
 
+import rollnip
 from rollnip import NipParameters, solve_lubrication
 
 
@@ -80,6 +81,10 @@ def test_sweep_writes_csv_netcdf_and_plot(tmp_path: Path, capsys):
     q = np.array([float(r["q_star"]) for r in rows])
     np.testing.assert_allclose(h0, np.linspace(4e-3, -4e-3, 9))
     assert np.all(np.diff(q) < 0)  # q* falls as the rolls are pressed together
+    # the pressure the synthetic inlet cuts off, per point, as `solve` reports it
+    share = np.array([float(r["inlet_pressure_share"]) for r in rows])
+    one = rollnip.solve(rollnip.Case(cover="sls", h0=float(h0[-1])))
+    assert share[-1] == pytest.approx(one.inlet_pressure_share, rel=1e-9) and share.max() > 0.01
     from scipy.io import netcdf_file
 
     with netcdf_file(out / "sweep.nc", "r", mmap=False) as nc:

@@ -67,9 +67,11 @@ SCALARS = ("q_star", "load", "p_max", "x_p_max", "h_min", "x_h_min", "residual_n
            "newton_iterations", "converged", "wall_time")
 #: scalars written as integers in sweep.csv (True/False as 1/0)
 INTEGER_SCALARS = ("newton_iterations", "converged")
-#: scalars a model reports for some cases only (the outlet's: docs/guide.md, "Outputs"):
-#: stored where present, collected (NaN elsewhere) when any point has them
-OPTIONAL_SCALARS = ("p_min", "x_p_min", "film_a", "film_b", "x_meniscus")
+#: scalars a model reports for some cases only (the outlet's: docs/guide.md, "Outputs"),
+#: or that older stores lack (the inlet's pressure share): stored where present,
+#: collected (NaN elsewhere) when any point has them
+OPTIONAL_SCALARS = ("p_min", "x_p_min", "film_a", "film_b", "x_meniscus",
+                    "inlet_pressure_share")
 ENGINES = ("serial", "processes", "dask")
 STATUS_CODES = {"missing": 0, "done": 1, "failed": 2}
 
