@@ -30,19 +30,14 @@ def test_the_result_names_the_backend_that_solved_the_last_step():
     """A checked solver's backend (SuperLU once a PARDISO solve missed its tolerance: a
     stand-in for PARDISO whose solves are off by 10%, no MKL needed); "" for a plain
     callable."""
+    from solver_helpers import pardiso_off_by_ten_percent
+
     from rollnip.numerics.linear import LinearSolver
 
     x0 = np.array([1.0, -1.5])
     assert newton(F, J, x0).linear_solver == ""
     assert newton(F, J, x0, linear_solver=LinearSolver("superlu")).linear_solver == "superlu"
-    off = LinearSolver("superlu")
-    off.backend = "pardiso"  # what a PARDISO solver looks like to factor()
-
-    def off_by_ten_percent(m):
-        true = LinearSolver("superlu").factor(m)
-        return lambda rhs: 0.9 * true(rhs)
-
-    off._factor = off_by_ten_percent
+    off = pardiso_off_by_ten_percent()
     res = newton(F, J, x0, linear_solver=off)
     assert res.converged and res.linear_solver == "superlu" and off.timings["fallbacks"] == 1
 

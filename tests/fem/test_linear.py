@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import scipy.sparse as sp
+from solver_helpers import pardiso_off_by_ten_percent
 
 from rollnip import InputError
 from rollnip.numerics.linear import (
@@ -320,14 +321,7 @@ def test_a_pardiso_solve_that_misses_the_tolerance_is_redone_by_superlu() -> Non
     b = RNG.standard_normal(a.shape[0])
     exact = LinearSolver("superlu").factor(a)(b)
     for order in (None, np.arange(a.shape[0])[::-1]):
-        solver = LinearSolver("superlu", permutation=order)
-        solver.backend = "pardiso"  # what a PARDISO solver looks like to factor()
-
-        def off_by_ten_percent(m: sp.spmatrix) -> object:
-            true = LinearSolver("superlu").factor(m)
-            return lambda rhs: 0.9 * true(rhs)
-
-        solver._factor = off_by_ten_percent
+        solver = pardiso_off_by_ten_percent(order)
         x = solver.factor(a)(b)
         np.testing.assert_allclose(x, exact, rtol=1e-12, atol=1e-12)
         assert solver.timings["fallbacks"] == 1 and solver.backend == "superlu"
