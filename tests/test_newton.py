@@ -222,3 +222,50 @@ def test_chord_options_are_validated():
         NewtonOptions(chord=True, chord_rate=1.0)
     with pytest.raises(InputError, match="chord_max"):
         NewtonOptions(chord_max=0)
+
+
+def test_a_chord_step_at_round_off_converges_without_another_factorisation():
+    """A linear system whose residual has a noise floor that rises with each evaluation
+    (round-off that the steps cannot beat: 3e-14 times a fixed vector after the first
+    step, 5e-14 after the next), the target below it: the first step solves
+    the system, the chord step after it is at round-off (below ``step_tol``) and ends the
+    iteration, as a full step there would. Without that rule the chord step, which
+    cannot lower such a residual, was replaced by a second factorisation."""
+    rng = np.random.default_rng(0)
+    a = sp.csr_matrix(np.eye(40) * 4.0 + rng.standard_normal((40, 40)))
+    b = rng.standard_normal(40)
+    noise = rng.standard_normal(40)
+    calls = [0]
+
+    def f(x):
+        calls[0] += 1
+        return a @ x - b + 1e-14 * calls[0] ** 2 * noise
+
+    res = newton(f, lambda x: a, np.zeros(40), NewtonOptions(atol=0.0, rtol=0.0, chord=True))
+    assert res.converged and res.message == "converged (step below tolerance)"
+    assert (res.factorizations, res.chord_steps) == (1, 1)
+    np.testing.assert_allclose(a @ res.x, b, atol=1e-10)
+
+
+def test_held_unknowns_have_identity_columns_and_chord_steps_converge():
+    """``holding``: the held unknowns' rows become ``y - values`` and their columns the
+    identity's (their state-dependent entries would turn round-off in a held unknown
+    into steps of the others); Newton with chord steps on it reaches the root of the
+    free unknowns' equations at the held values."""
+    from rollnip.numerics.newton import holding
+
+    def both(y):
+        a, c = y
+        r = np.array([a**2 * (1.0 + c**2) - 4.0, c - a])
+        jac = sp.csr_matrix([[2.0 * a * (1.0 + c**2), 2.0 * a**2 * c], [-1.0, 1.0]])
+        return r, jac
+
+    held, held_r = holding(both, np.array([1]), np.array([3.0]),
+                           residual=lambda y: both(y)[0])
+    y0 = np.array([1.0, 3.0])
+    r, jac = held(y0)
+    np.testing.assert_array_equal(jac.toarray()[:, 1], [0.0, 1.0])
+    np.testing.assert_array_equal(held_r(y0), r)
+    res = newton(held_r, lambda y: held(y)[1], y0, NewtonOptions(chord=True))
+    assert res.converged and res.chord_steps >= 1
+    np.testing.assert_allclose(res.x, [2.0 / np.sqrt(10.0), 3.0], rtol=1e-12)

@@ -151,6 +151,31 @@ def test_newton_converges_quadratically(rigid, problem):
     assert c.max() < 1.0, (norms, c)
 
 
+def test_the_residual_alone_is_the_residual_of_the_residual_and_jacobian(rigid, problem):
+    """The whole residual without the Jacobian's kernels (chord steps, line searches):
+    the full evaluation's to round-off at a state off the solution, with a loaded cover
+    and edge multipliers."""
+    rng = np.random.default_rng(5)
+    y = problem.initial_state(rigid.state)
+    y = y + 1e-6 * rng.standard_normal(y.size)
+    for es in (0.0, 1e-5):
+        r_full = problem.residual_and_jacobian(y, es)[0]
+        r = problem.residual(y, es)
+        assert np.abs(r_full).max() > 1e-3
+        assert np.abs(r - r_full).max() <= 1e-12 * np.abs(r_full).max()
+
+
+def test_chord_steps_give_the_films_of_full_newton_on_a_cover():
+    """The default Newton (chord steps with the residual alone) and full Newton at
+    Es = 1e-6: the same films, meniscus and deflection to 1e-9 (measured 7e-14)."""
+    kw = {"mesh": "coarse", "material": ELASTIC}
+    chord = solve_film_split_nip(H0, CA, 1e-6, **kw)
+    full = solve_film_split_nip(H0, CA, 1e-6, options=NewtonOptions(), **kw)
+    for name in ("film_a", "film_b", "x_meniscus", "q_star", "max_deflection"):
+        a, b = getattr(chord, name), getattr(full, name)
+        assert abs(a - b) <= 1e-9 * abs(b), (name, a, b)
+
+
 def test_soft_cover_opens_the_gap_and_lifts_under_the_meniscus():
     """An elastic cover at Es = 1e-6 (a deflection a tenth of H0): more flux than rigid
     rolls, the cover pressed in under the pressure peak and lifted under the meniscus's

@@ -23,6 +23,7 @@ from rollnip.fem._film_split import (
     reynolds_guess,
     solve_film_split_fem,
 )
+from rollnip.numerics.newton import NewtonOptions
 
 H0 = 1e-3
 
@@ -92,9 +93,10 @@ def test_jacobian_matches_central_differences():
 
 
 def test_newton_converges_quadratically(base):
-    # from the films-and-half-circle shape of the base case's meniscus, on its mesh
+    # full Newton (the default takes chord steps) from the films-and-half-circle shape of
+    # the base case's meniscus, on its mesh
     guess = Meniscus(base.x_meniscus, base.thickness_a, base.thickness_b)
-    res = solve_film_split_fem(H0, 1.0, guess=guess, remesh=0)
+    res = solve_film_split_fem(H0, 1.0, guess=guess, remesh=0, options=NewtonOptions())
     norms = np.asarray(res.newton.residual_norms)
     assert res.converged and norms[-1] < 1e-9
     # the steps from r < 1 that end above round-off (~1e-12 here): r_{k+1} <= C r_k^2
@@ -267,3 +269,40 @@ def test_a_wide_nip_keeps_radial_outflow_lines_and_its_mass_balance():
     b = solve_film_split_fem(5e-3, 0.1, mesh="coarse", film_length=1.0)
     assert abs(a.mass_balance) < 1e-12 * a.flux and abs(b.mass_balance) < 1e-12 * b.flux
     assert a.film_a == pytest.approx(b.film_a, rel=1e-4)  # measured 1.5e-5 (coarse)
+
+
+def test_the_residual_alone_is_the_residual_of_the_residual_and_jacobian(base):
+    """The residual without the Jacobian's kernels (chord steps, line searches) equals the
+    full evaluation's to round-off, at a state off the solution, with roll B's wall nodes
+    at the mesh's and moved."""
+    prob = base.problem
+    rng = np.random.default_rng(3)
+    y = base.state * (1.0 + 1e-3 * rng.standard_normal(base.state.size))
+    moved = prob.bottom0 + 1e-5 * rng.standard_normal(prob.bottom0.shape)
+    for bottom in (None, moved):
+        r_full = prob.residual_and_jacobian(y, bottom)[0]
+        r = prob.residual(y, bottom)
+        assert np.abs(r_full).max() > 0.1  # off the solution (its residual ~1e-10)
+        assert np.abs(r - r_full).max() <= 1e-13 * np.abs(r_full).max()
+
+
+def test_chord_steps_give_the_films_of_full_newton(monkeypatch):
+    """The default Newton (chord steps on the last factorisation) and full Newton: the
+    same films and meniscus to 1e-9, with fewer factorisations (measured 4e-14; 21
+    against 32 over the start and the mesh rebuilds)."""
+    from rollnip.numerics.linear import LinearSolver
+
+    count = [0]
+    factor = LinearSolver.factor
+
+    def counted(self, a):
+        count[0] += 1
+        return factor(self, a)
+    monkeypatch.setattr(LinearSolver, "factor", counted)
+    chord = solve_film_split_fem(H0, 1.0)
+    n_chord, count[0] = count[0], 0
+    full = solve_film_split_fem(H0, 1.0, options=NewtonOptions())
+    assert n_chord < 0.8 * count[0], (n_chord, count[0])
+    for name in ("film_a", "film_b", "x_meniscus", "q_star"):
+        a, b = getattr(chord, name), getattr(full, name)
+        assert abs(a - b) <= 1e-9 * abs(b), (name, a, b)

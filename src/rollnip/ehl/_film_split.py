@@ -46,6 +46,7 @@ import scipy.sparse as sp
 from .._errors import ConvergenceError, InputError
 from ..cover import CoverLaw, PronySeries, RollingCoverProblem, as_law, cover_mesh
 from ..fem._film_split import (
+    FILM_SPLIT_NEWTON,
     REMESH_TOL,
     FilmSplitMesh,
     FilmSplitOutputs,
@@ -144,13 +145,8 @@ class DeformableFilmSplitProblem:
         (r_l, j_l, j_b), (r_c, j_c) = threads.on_two_threads(
             lambda: self.liquid.residual_and_jacobians(u, b),
             lambda: self.cover.residual_and_jacobian(z))
-        keep = self.surface_rows >= 0
-        r_B = r_l[self.b_dofs]
-        np.add.at(r_c, self.surface_rows[keep], es * r_B[keep])
+        r = self._coupled_residual(u, b, mu, r_l, r_c, es)
         v_B = u[self.b_dofs].reshape(-1, 2)
-        r_l[self.b_dofs] = (self._mass_xy @ u[self.b_dofs] - self._tangent_xy @ b.reshape(-1)
-                            + self.flux.velocity_rows(b, mu).reshape(-1))
-        r_f = self.flux.fluxes(v_B, b)
         # Jacobian: the liquid's columns, the cover's through its surface displacement
         j_lc = (j_b @ self._P).tocsr()
         E, P = self._E_B, self._P
@@ -169,10 +165,28 @@ class DeformableFilmSplitProblem:
                   [f_v @ E, f_x @ P, sp.csr_matrix((self.n_edges, self.n_edges))]]
         jac = sp.bmat(blocks, format="csr")
         assert jac.shape == (self.n, self.n)
-        return np.concatenate([r_l, r_c, r_f]), jac
+        return r, jac
+
+    def _coupled_residual(self, u: np.ndarray, b: np.ndarray, mu: np.ndarray,
+                          r_l: np.ndarray, r_c: np.ndarray, es: float) -> np.ndarray:
+        """The whole residual from the liquid's ``r_l`` and the cover's ``r_c`` (both
+        changed): the cover loaded by ``es`` times roll B's rows, which become the weak
+        no-slip rows, and the edges' flux rows."""
+        keep = self.surface_rows >= 0
+        r_B = r_l[self.b_dofs]
+        np.add.at(r_c, self.surface_rows[keep], es * r_B[keep])
+        r_l[self.b_dofs] = (self._mass_xy @ u[self.b_dofs] - self._tangent_xy @ b.reshape(-1)
+                            + self.flux.velocity_rows(b, mu).reshape(-1))
+        r_f = self.flux.fluxes(u[self.b_dofs].reshape(-1, 2), b)
+        return np.concatenate([r_l, r_c, r_f])
 
     def residual(self, y: np.ndarray, es: float) -> np.ndarray:
-        return self.residual_and_jacobian(y, es)[0]
+        """The residual alone (no Jacobian kernels: a chord step's, a line search's)."""
+        u, z, mu = self.split(y)
+        b = self.bottom(z)
+        r_l, r_c = threads.on_two_threads(lambda: self.liquid.residual(u, b),
+                                          lambda: self.cover.residual(z))
+        return self._coupled_residual(u, b, mu, np.array(r_l), np.array(r_c), es)
 
     def scaled(self, es: float) -> tuple[Any, Any]:
         """``residual_and_jacobian`` and ``residual`` at ``es`` with the cover's rows
@@ -187,7 +201,7 @@ class DeformableFilmSplitProblem:
         def both(y: np.ndarray) -> tuple[np.ndarray, sp.csr_matrix]:
             r, jac = self.residual_and_jacobian(y, es)
             return w * r, (scale @ jac).tocsr()
-        return both, (lambda y: both(y)[0])
+        return both, (lambda y: w * self.residual(y, es))
 
     def on(self, mesh: FilmSplitMesh, **changes: Any) -> DeformableFilmSplitProblem:
         """The same nip (cover, groups; ``changes`` to the constructor's keywords, e.g.
@@ -202,7 +216,8 @@ class DeformableFilmSplitProblem:
     def holding(self, es: float, y_fixed: np.ndarray, hold: np.ndarray) -> tuple[Any, Any]:
         """:meth:`scaled` with the unknowns ``hold`` kept at their values in ``y_fixed``
         (rows ``y - y_fixed``): e.g. the flow in a given domain on a given cover."""
-        return holding(self.scaled(es)[0], hold, np.asarray(y_fixed)[hold])
+        both, resid = self.scaled(es)
+        return holding(both, hold, np.asarray(y_fixed)[hold], residual=resid)
 
     def meniscus(self, y: np.ndarray) -> Meniscus:
         """The meniscus of a state: its free surface, tip and films (a new mesh's guess)."""
@@ -328,7 +343,7 @@ def _newton(prob: DeformableFilmSplitProblem, es: float, y: np.ndarray, opts: Ne
             equations: tuple[Any, Any] | None = None) -> NewtonResult:
     both, resid = prob.scaled(es) if equations is None else equations
     return newton(resid, lambda v: both(v)[1], y, opts, linear_solver=prob.linear_solver(),
-                  norm=vector_norm, residual_and_jacobian=both, admissible=prob.admissible)
+                  norm=vector_norm, admissible=prob.admissible)
 
 
 def cover_state_on(old: RollingCoverProblem, z: np.ndarray, new: RollingCoverProblem
@@ -541,7 +556,7 @@ def solve_film_split_nip(h0: float, ca: float, es: float, *, thickness: float = 
         material = PronySeries.from_ratio(0.0, np.inf)
     if n_r is None:
         n_r = COVER_ELEMENTS.get(mesh, 3) if isinstance(mesh, str) else 3
-    opts = options or NewtonOptions()
+    opts = options or FILM_SPLIT_NEWTON
     t0 = time.perf_counter()
     kw: dict[str, Any] = {"thickness": thickness, "material": material,
                           "speed_ratio": speed_ratio,

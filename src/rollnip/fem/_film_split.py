@@ -103,6 +103,9 @@ START_MESH = (24, 3, 12, 3)
 #: stay at 1e-7-2e-6), and the result reached from a start at another gap is the same to
 #: 1e-8 in x_meniscus and 4e-10 in q*
 REMESH_TOL = 1e-5
+#: the film split's Newton: chord steps on the last factorisation while each cuts the
+#: residual tenfold, their residuals without the Jacobian's kernels (docs/fem.md)
+FILM_SPLIT_NEWTON = NewtonOptions(chord=True)
 
 
 # ----------------------------------------------------------------------------- mesh
@@ -428,6 +431,14 @@ def _kinematic(ue: Any, he: Any, be: Any, de: Any) -> Any:
 
 
 @cached_jit
+def _surface_rows(u_s: Any, h_s: Any, b_s: Any, d_s: Any, inv_ca: Any) -> Any:
+    """Every surface edge's capillary rows ``(ns, 3, 2)`` and kinematic rows ``(ns, 3)``."""
+    def one(ue: Any, he: Any, be: Any, de: Any) -> Any:
+        return _capillary(he, be, de, inv_ca), _kinematic(ue, he, be, de)
+    return jax.vmap(one)(u_s, h_s, b_s, d_s)
+
+
+@cached_jit
 def _surface_jac(u_s: Any, h_s: Any, b_s: Any, d_s: Any, inv_ca: Any) -> Any:
     """Every surface edge's rows and their exact derivatives: ``cap, dcap/dh, kin,
     dkin/du, dkin/dh`` (the capillary rows do not depend on the velocity)."""
@@ -727,14 +738,7 @@ class FilmSplitProblem:
         k_h = _VOLUME.data_directional("x", self._tangents, y, self.dofs[em], data_m,
                                        self._params)
         cap, kin, dcap_dh, dkin_du, dkin_dh = self._surface(y, bottom)
-        n = self.n_dofs
-        r = np.bincount(self._rows[self._rows >= 0].reshape(-1),
-                        weights=r_e[self._rows >= 0].reshape(-1), minlength=n)
-        keep = self._surf_rows >= 0
-        r += np.bincount(self._surf_rows[keep], weights=cap.reshape(-1, 6)[keep], minlength=n)
-        r += np.bincount(self._kin_rows.reshape(-1), weights=self.kinematic_scale * kin.reshape(-1),
-                         minlength=n)
-        r[self.prescribed] = y[self.prescribed] - self.wall_velocity(x)
+        r = self._global_residual(y, x, r_e, cap, kin)
         vals = [k_e.reshape(-1), k_h.reshape(-1), dcap_dh.reshape(-1),
                 self.kinematic_scale * dkin_du.reshape(-1),
                 self.kinematic_scale * dkin_dh.reshape(-1),
@@ -744,6 +748,20 @@ class FilmSplitProblem:
             return r, jac, None
         assert bottom is not None
         return r, jac, self._bottom_jacobian(y, np.asarray(bottom, dtype=float), data)
+
+    def _global_residual(self, y: np.ndarray, x: np.ndarray, r_e: np.ndarray,
+                         cap: np.ndarray, kin: np.ndarray) -> np.ndarray:
+        """The global residual from the element rows ``r_e``, the surface's capillary
+        ``cap`` and kinematic ``kin`` rows and the prescribed rows at the nodes ``x``."""
+        n = self.n_dofs
+        r = np.bincount(self._rows[self._rows >= 0].reshape(-1),
+                        weights=r_e[self._rows >= 0].reshape(-1), minlength=n)
+        keep = self._surf_rows >= 0
+        r += np.bincount(self._surf_rows[keep], weights=cap.reshape(-1, 6)[keep], minlength=n)
+        r += np.bincount(self._kin_rows.reshape(-1), weights=self.kinematic_scale * kin.reshape(-1),
+                         minlength=n)
+        r[self.prescribed] = y[self.prescribed] - self.wall_velocity(x)
+        return r
 
     def _bottom_jacobian(self, y: np.ndarray, bottom: np.ndarray,
                          data: dict[str, np.ndarray]) -> sp.csr_matrix:
@@ -808,8 +826,15 @@ class FilmSplitProblem:
         return tuple(np.asarray(a) for a in (cap, kin, dcap_dh.reshape(-1, 6, 3),
                                              dkin_du.reshape(-1, 3, 6), dkin_dh))
 
-    def residual(self, y: np.ndarray) -> np.ndarray:
-        return self.residual_and_jacobian(y)[0]
+    def residual(self, y: np.ndarray, bottom: np.ndarray | None = None) -> np.ndarray:
+        """The residual alone (no Jacobian kernels: a chord step's, a line search's)."""
+        y = np.asarray(y, dtype=float)
+        x = self.nodes(y, bottom)
+        xe = x[self.mesh.elements]
+        data = {"x": xe, "force": np.zeros((xe.shape[0], Q2.n_points, 2))}
+        r_e = _VOLUME.residual(y, self.dofs, data, self._params)
+        cap, kin = (np.asarray(a) for a in _surface_rows(*self._surface_data(y, bottom)))
+        return self._global_residual(y, x, r_e, cap, kin)
 
     def jacobian(self, y: np.ndarray) -> sp.csr_matrix:
         return self.residual_and_jacobian(y)[1]
@@ -818,7 +843,8 @@ class FilmSplitProblem:
                            ) -> tuple[Any, Any]:
         """Residual-and-Jacobian with the kinematic rows replaced by ``h - h_fixed``: the
         flow in a given domain (the start of the free-surface solve)."""
-        return holding(self.residual_and_jacobian, self.height_dofs, h_fixed)
+        return holding(self.residual_and_jacobian, self.height_dofs, h_fixed,
+                       residual=self.residual)
 
     def initial_state(self, h: np.ndarray) -> np.ndarray:
         """Liquid at rest, the walls' velocities prescribed, spine lengths ``h``."""
@@ -982,11 +1008,9 @@ def _solve_on(setup: _Setup, ca: float, counts: tuple[int, int, int, int],
     lin = prob.linear_solver()
     fixed, fixed_r = prob.with_fixed_heights(h_guess)
     start = newton(fixed_r, lambda y: fixed(y)[1], prob.initial_state(h_guess),
-                   setup.options, linear_solver=lin, norm=vector_norm,
-                   residual_and_jacobian=fixed)
+                   setup.options, linear_solver=lin, norm=vector_norm)
     res = newton(prob.residual, prob.jacobian, start.x, setup.options, linear_solver=lin,
-                 norm=vector_norm, residual_and_jacobian=prob.residual_and_jacobian,
-                 admissible=prob.admissible)
+                 norm=vector_norm, admissible=prob.admissible)
     return prob, res
 
 
@@ -1078,7 +1102,7 @@ def solve_film_split_fem(h0: float, ca: float, *, speed_ratio: float = 1.0, re: 
     if not (np.isfinite(ca) and ca > 0.0):
         raise InputError("ca", f"the capillary number must be > 0 and finite, got {ca}")
     setup = _Setup(float(h0), float(speed_ratio), float(re), float(extent), film_length,
-                   options or NewtonOptions())
+                   options or FILM_SPLIT_NEWTON)
     t0 = time.perf_counter()
     given = guess
     if guess is None:

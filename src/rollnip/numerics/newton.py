@@ -23,7 +23,8 @@ fresh Jacobian. A chord step is taken whole if it lowers the residual; while eac
 cuts it by ``chord_rate`` or more the factorisation is kept (at most ``chord_max`` in
 a row), otherwise the next step is a full Newton step again; a chord step that does
 not lower the residual is discarded and replaced by a full Newton step from the same
-point. The residual check of a checked solver (:class:`rollnip.numerics.linear.Factor`)
+point, unless it is at round-off (the step-size test above: it converges). The
+residual check of a checked solver (:class:`rollnip.numerics.linear.Factor`)
 still runs after every solve, now against the matrix that was factorised. With
 ``reuse=FactorReuse()`` the last factorisation is also handed from one call to the
 next (a continuation's correctors), and the first step of the next call may be a
@@ -246,13 +247,22 @@ def newton(
                 if admissible is None or admissible(x_try):
                     r_try = timed_residual(x_try)
                     n_try = norm(r_try)
+                    dnorm = norm(dxc)
+                    if np.isfinite(n_try) and dnorm <= opts.step_tol * (1.0 + norm(x)):
+                        # at round-off, as a full step's below (the residual at its floor
+                        # no longer decreases): a factorisation that has just cut the
+                        # residual tenfold is as good a measure of the error
+                        counts[1] += 1
+                        res_norms.append(n_try)
+                        step_norms.append(dnorm)
+                        damping.append(1.0)
+                        return result(x_try, True, it, "converged (step below tolerance)")
                     if np.isfinite(n_try) and (n_try < rnorm or n_try <= target):
                         counts[1] += 1
                         run += 1
                         rho = n_try / rnorm
                         x, r, rnorm = x_try, r_try, n_try
                         jac_x, kept[0] = kept[0], None
-                        dnorm = norm(dxc)
                         res_norms.append(rnorm)
                         step_norms.append(dnorm)
                         damping.append(1.0)
@@ -338,13 +348,26 @@ def convergence_orders(residual_norms: tuple[float, ...] | list[float]) -> Array
 
 
 def holding(residual_and_jacobian: Callable[[Array], tuple[Array, Any]], hold: Array,
-            values: Array) -> tuple[Callable[[Array], tuple[Array, Any]],
-                                    Callable[[Array], Array]]:
+            values: Array, residual: Residual | None = None
+            ) -> tuple[Callable[[Array], tuple[Array, Any]], Callable[[Array], Array]]:
     """A system with the unknowns ``hold`` kept at ``values`` (their rows replaced by ``y -
     values``, identity rows in the Jacobian): e.g. the flow in a given domain before the
-    domain is an unknown. Returns ``(residual_and_jacobian, residual)``."""
+    domain is an unknown. Returns ``(residual_and_jacobian, residual)``; the residual is
+    ``residual``'s where given (one that skips the Jacobian), else the first's.
+
+    The Jacobian's columns of ``hold`` are zero off the identity: the held unknowns sit at
+    ``values`` (up to round-off), and their columns, which change with the state (a
+    domain's shape derivatives grow with the flow), would otherwise turn a held
+    unknown's round-off into steps of the others (a chord step with an earlier
+    factorisation then fails: measured, 7.4e-10 with the exact columns against 4.7e-13)."""
     hold = np.asarray(hold)
     values = np.asarray(values, dtype=float)
+
+    def held_residual(y: Array) -> Array:
+        assert residual is not None
+        r = np.array(residual(y), dtype=float)
+        r[hold] = np.asarray(y)[hold] - values
+        return r
 
     def held(y: Array) -> tuple[Array, Any]:
         r, jac = residual_and_jacobian(y)
@@ -354,5 +377,6 @@ def holding(residual_and_jacobian: Callable[[Array], tuple[Array, Any]], hold: A
         eye = sp.csr_matrix((np.ones(hold.size), (hold, hold)), shape=(n, n))
         r = np.array(r, dtype=float)
         r[hold] = np.asarray(y)[hold] - values
-        return r, (sp.diags(mask) @ jac + eye).tocsr()
-    return held, (lambda y: held(y)[0])
+        keep = sp.diags(mask)
+        return r, (keep @ jac @ keep + eye).tocsr()
+    return held, (held_residual if residual is not None else (lambda y: held(y)[0]))
