@@ -89,3 +89,41 @@ def test_the_cost_estimate_tells_the_2d_outlets_and_covers_apart():
     # the default mesh costs more than the coarse one
     assert estimate_seconds("fem", "elastic", {"mesh": "default"}, 31, 1) > cost(
         "elastic", "submerged")
+
+
+def test_the_kernel_cache_is_found_without_jax_and_tells_whether_it_holds_kernels(
+        tmp_path: Path, monkeypatch):
+    """``holds_executables``: False for a missing or empty cache and with the cache off
+    (``ROLLNIP_JAX_CACHE=""``), True once an executable is kept."""
+    from rollnip._kernel_cache import holds_executables, kernel_cache_dir
+
+    monkeypatch.setenv("ROLLNIP_JAX_CACHE", str(tmp_path / "cache"))
+    assert kernel_cache_dir() == str(tmp_path / "cache") and not holds_executables()
+    (tmp_path / "cache" / "executables").mkdir(parents=True)
+    assert not holds_executables()
+    (tmp_path / "cache" / "executables" / "a.exe").write_bytes(b"")
+    assert holds_executables()
+    monkeypatch.setenv("ROLLNIP_JAX_CACHE", "")
+    assert kernel_cache_dir() == "" and not holds_executables()
+
+
+def test_a_first_2d_sweep_says_that_it_compiles_the_kernels(tmp_path: Path, monkeypatch,
+                                                           capsys):
+    """With no kernels kept, the estimate adds FEM_COMPILE and says what it is for;
+    with them, it does not (the kernels are warm here either way)."""
+    from cli_helpers import run
+
+    import rollnip._kernel_cache as kc
+    from rollnip.studies._store import FEM_COMPILE, cost_line
+
+    line = cost_line("fem", "rigid", {}, 3, 1, 3, 1, compiling=FEM_COMPILE)
+    assert line.endswith(f"({FEM_COMPILE:.0f} s of it compiling the 2D kernels, once)")
+    assert "compiling" not in cost_line("fem", "rigid", {}, 3, 1, 3, 1)
+    args = ["sweep", "--model", "fem", "--cover", "rigid", "--h0", "2e-3:1e-3:2"]
+    monkeypatch.setattr(kc, "holds_executables", lambda: False)
+    code, _, err = run([*args, "--out", str(tmp_path / "a")], capsys)
+    assert code == 0 and "s of it compiling the 2D kernels, once)" in err, err
+    monkeypatch.setattr(kc, "holds_executables", lambda: True)
+    code, _, err = run([*args, "--out", str(tmp_path / "b")], capsys)
+    assert code == 0 and "rollnip: 2 points in 1 branch, about" in err
+    assert "compiling" not in err, err

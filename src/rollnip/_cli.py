@@ -339,10 +339,12 @@ def sweep(case: str | None, model: str | None, cover: str | None, n_cells: int |
     again resumes); the exit code is then 130 (SIGINT) or 143 (SIGTERM).
     """
     from ._errors import ConvergenceError, InputError
+    from ._kernel_cache import holds_executables
     from ._models import check_memory
     from .studies import StudySpec, run_study
     from .studies._store import (
         DASK_LOCAL_START,
+        FEM_COMPILE,
         StudyInterrupted,
         check_grid,
         check_scheduler,
@@ -395,9 +397,11 @@ def sweep(case: str | None, model: str | None, cover: str | None, n_cells: int |
         if progress:
             shown = min(processes, todo_branches)
             local_dask = engine == "dask" and scheduler is None
+            compiling = FEM_COMPILE if base.model == "fem" and not holds_executables() \
+                else 0.0
             cost = cost_line(base.model, str(base.cover), base.numerics, points, branches,
                              todo, todo_branches, processes,
-                             DASK_LOCAL_START if local_dask else 0.0)
+                             DASK_LOCAL_START if local_dask else 0.0, compiling)
             where = "Dask workers" if engine == "dask" else "processes"
             click.echo(f"rollnip: {cost}" + (f" on {shown} {where}" if shown > 1 else ""),
                        err=True)

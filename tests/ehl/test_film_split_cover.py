@@ -165,6 +165,23 @@ def test_the_residual_alone_is_the_residual_of_the_residual_and_jacobian(rigid, 
         assert np.abs(r - r_full).max() <= 1e-12 * np.abs(r_full).max()
 
 
+def test_one_thread_or_two_give_the_same_equations_bit_for_bit(rigid, problem):
+    """The liquid's and the cover's arrays side by side (two threads) or in turn (one):
+    the same residual and Jacobian bit for bit, so the film split on a cover (SuperLU)
+    solves the same on either."""
+    from rollnip.numerics import threads
+
+    y = problem.initial_state(rigid.state)
+    y = y + 1e-6 * np.random.default_rng(7).standard_normal(y.size)
+    r2, j2 = problem.residual_and_jacobian(y, 1e-5)
+    with threads.limited(1):
+        r1, j1 = problem.residual_and_jacobian(y, 1e-5)
+        assert threads.available() == 1
+    assert np.array_equal(r1, r2)
+    assert np.array_equal(j1.indptr, j2.indptr) and np.array_equal(j1.indices, j2.indices)
+    assert np.array_equal(j1.data, j2.data)
+
+
 def test_chord_steps_give_the_films_of_full_newton_on_a_cover():
     """The default Newton (chord steps with the residual alone) and full Newton at
     Es = 1e-6: the same films, meniscus and deflection to 1e-9 (measured 7e-14)."""

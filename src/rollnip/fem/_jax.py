@@ -18,10 +18,11 @@ import sys
 
 import jax
 
+from .._kernel_cache import kernel_cache_dir
+
 jax.config.update("jax_enable_x64", True)
 
-_CACHE = os.environ.get("ROLLNIP_JAX_CACHE",
-                        os.path.join(os.path.expanduser("~"), ".cache", "rollnip", "jax"))
+_CACHE = kernel_cache_dir()
 CACHE_ENABLED = bool(_CACHE)
 if CACHE_ENABLED:
     try:

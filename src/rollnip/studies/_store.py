@@ -118,22 +118,31 @@ def _check_count(name: str, n: int, max_values: int | None) -> None:
 
 #: the most values :func:`parse_values` makes when no limit is given
 MAX_VALUES = 10_000_000
-#: the largest study of each model unless ``--max-points`` says otherwise: about an hour
-#: on 2 cores at the measured cost per point (:data:`COSTS`)
+#: the largest study of each model unless ``--max-points`` says otherwise (on 2 cores at
+#: the measured cost per point, :data:`COSTS`: a few minutes of the submerged 2D nip on
+#: its coarse mesh, half an hour of the film split on a cover)
 MAX_POINTS = {"lubrication": 100_000, "fem": 2_000}
 #: measured cost of a study on this project's 2-core machine (shared, so +-2x), per
-#: process [s]: start (the process, imports, the first solve's compilation, tables and
-#: plot), each branch's first point (a continuation from a start gap), each further
-#: point, and writing the tables per point. Lubrication: 5-17 ms per point along a
-#: branch (164 to 10,000 sls points), 0.2 s per branch start, 3.5 s of tables for 10,000
-#: points. 2D model, coarse mesh, whole ``rollnip sweep`` processes: the coupled nip
-#: over 31 gaps 7.3-7.6 s (elastic and viscoelastic), 13 Deborah numbers 8.5 s; rigid
-#: rolls over 31 gaps 7.8 s; the film split over 7 gaps 9.2 s (rigid rolls) and 12.8 s
-#: (elastic cover). The default mesh costs ~2.5x, the fine ~10x
-COSTS = {"lubrication": (1.5, 0.2, 0.008, 3.5e-4), "fem": (4.5, 2.0, 0.15, 1e-3),
-         "fem-rigid": (4.5, 0.5, 0.1, 1e-3), "fem-film-split": (4.5, 2.0, 0.5, 1e-3),
-         "fem-film-split-cover": (4.5, 3.5, 0.8, 1e-3)}
+#: process [s]: start (imports, loading the kept kernels, tables and plot), each
+#: branch's first point (a continuation from a start gap), each further point, and
+#: writing the tables per point. Lubrication: 5-17 ms per point along a branch (164 to
+#: 10,000 sls points), 0.2 s per branch start, 3.5 s of tables for 10,000
+#: points. 2D model, coarse mesh, ``rollnip sweep`` after its first line (the kernels'
+#: executables kept): the coupled nip over 31 gaps 3.3-4.6 s (elastic), rigid rolls over
+#: 5 gaps 2.3 s, the film split over 4 gaps 5.3 s (rigid rolls) and 7.1 s (elastic
+#: cover); the first 2D run compiles the kernels (:data:`FEM_COMPILE`). The default mesh
+#: costs ~2.5x, the fine ~10x
+COSTS = {"lubrication": (1.5, 0.2, 0.008, 3.5e-4), "fem": (2.0, 1.0, 0.05, 1e-3),
+         "fem-rigid": (2.0, 0.3, 0.05, 1e-3), "fem-film-split": (2.0, 2.0, 0.5, 1e-3),
+         "fem-film-split-cover": (2.0, 3.5, 0.8, 1e-3)}
 FEM_MESH_COST = {"coarse": 1.0, "default": 2.5, "fine": 10.0}
+#: compiling the 2D model's kernels where the kernel cache keeps none (the first 2D run
+#: on a machine, or with another cache) [s]; each process compiles them at once.
+#: Measured with the COSTS above (coarse mesh, whole sweeps after the first line, kept
+#: executables): the elastic Fig. 5 curve (31 points) 12.9 s with an empty cache against
+#: 3.3 s, rigid rolls (5 points) 15.7 s against 2.3 s; the rigid and the elastic film
+#: split (4 points) 5.3 and 7.1 s warm
+FEM_COMPILE = 12.0
 #: starting a local Dask cluster of 2 workers [s] (measured: the 63-point sls study took
 #: 4.4 s with ``--workers 2`` against 2.0 s in local processes)
 DASK_LOCAL_START = 2.5
@@ -220,20 +229,23 @@ def check_grid(model: str, cover: str, numerics: Mapping[str, Any],
 
 def cost_line(model: str, cover: str, numerics: Mapping[str, Any], points: int,
               branches: int, todo: int, todo_branches: int, processes: int = 1,
-              start: float = 0.0) -> str:
+              start: float = 0.0, compiling: float = 0.0) -> str:
     """What a study costs, e.g. ``51 points in 3 branches, about 2 s``: the estimate for
     the ``todo`` points (in ``todo_branches`` branches) still to solve, plus ``start``
-    seconds (a local Dask cluster's, :data:`DASK_LOCAL_START`), and how many of the
-    ``points`` are stored already."""
+    seconds (a local Dask cluster's, :data:`DASK_LOCAL_START`) and ``compiling`` seconds
+    (the 2D kernels', :data:`FEM_COMPILE`, said so), and how many of the ``points`` are
+    stored already."""
     head = (f"{points} point{'s' if points != 1 else ''} in {branches} "
             f"branch{'es' if branches != 1 else ''}")
     if todo == 0:
         return f"{head}, all stored already: nothing to solve"
     if todo < points:
         head += f", {points - todo} stored already"
-    seconds = start + estimate_seconds(model, cover, numerics, todo, todo_branches,
-                                       processes)
-    return f"{head}, {describe_seconds(seconds)}"
+    seconds = start + compiling + estimate_seconds(model, cover, numerics, todo,
+                                                   todo_branches, processes)
+    first = f" ({describe_seconds(compiling)[6:]} of it compiling the 2D kernels, once)" \
+        if compiling > 0.0 else ""
+    return f"{head}, {describe_seconds(seconds)}{first}"
 
 
 _USAGE = "give a number, a list a,b,c or a range START:STOP:N (START:STOP:N:log)"
