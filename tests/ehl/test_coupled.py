@@ -381,6 +381,26 @@ def test_inertia_and_speed_ratio_match_the_rigid_fem_at_es_zero_and_converge_def
     assert r.converged and r.q_star > r0.q_star
 
 
+def test_the_results_forces_share_one_residual_and_equal_their_own_evaluations(
+        base_trace):
+    """A result's roll A force and the cover's traction come from one assembly of the
+    liquid's element residuals: each equals its own evaluation (the liquid's residual on
+    its rows) to round-off."""
+    from rollnip.fem import _outputs as outputs
+
+    r = base_trace.results[-1]
+    P = r.problem
+    u, _ = P.split(r.state)
+    b = P.bottom(r.state, r.h0)
+    full = outputs.reactions(P.liquid, u, b)
+    assert np.allclose(P.liquid.residual(u, b)[P.b_dofs], full[P.b_dofs], rtol=0,
+                       atol=1e-13 * np.abs(full[P.b_dofs]).max())
+    np.testing.assert_allclose(r.traction, P.interface_traction(r.state, r.h0),
+                               rtol=1e-13, atol=1e-13 * np.abs(r.traction).max())
+    np.testing.assert_allclose(r.force_a, outputs.wall_force(P.liquid, u, "a", b),
+                               rtol=1e-13)
+
+
 def test_interface_traction_balances_the_force_on_roll_a(base_trace):
     r = base_trace.results[-1]
     P = r.problem

@@ -665,17 +665,23 @@ class CoupledNipProblem:
         return solver
 
     # ------------------------------------------------------------------ outputs
-    def interface_force(self, y: np.ndarray, at: At) -> np.ndarray:
-        """Consistent nodal force ``(ncol, 2)`` of the liquid on the cover (liquid units)."""
-        u_liquid, x_cover = self.split(y)
-        r_liquid = self.liquid.residual(u_liquid, self._bottom(
-            self.surface_displacement(x_cover), self._at(at).h0))
-        return -r_liquid[self.b_dofs].reshape(-1, 2)
+    def interface_force(self, y: np.ndarray, at: At, full: np.ndarray | None = None
+                        ) -> np.ndarray:
+        """Consistent nodal force ``(ncol, 2)`` of the liquid on the cover (liquid units);
+        ``full``: the liquid's :func:`~rollnip.fem._outputs.reactions` at this state, if
+        already evaluated (roll B's rows are free rows of the liquid's residual)."""
+        if full is None:
+            u_liquid, x_cover = self.split(y)
+            full = self.liquid.residual(u_liquid, self._bottom(
+                self.surface_displacement(x_cover), self._at(at).h0))
+        return -full[self.b_dofs].reshape(-1, 2)
 
-    def interface_traction(self, y: np.ndarray, at: At) -> np.ndarray:
+    def interface_traction(self, y: np.ndarray, at: At, full: np.ndarray | None = None
+                           ) -> np.ndarray:
         """The multiplier ``lambda (ncol, 2)``: traction on the cover per reference length
-        (liquid units, ``mu V / R``; the cover carries ``Es`` times it)."""
-        f = self.interface_force(y, at)
+        (liquid units, ``mu V / R``; the cover carries ``Es`` times it); ``full`` as for
+        :meth:`interface_force`."""
+        f = self.interface_force(y, at, full)
         mass = self.interface_mass.tocsc()
         return np.column_stack([spla.spsolve(mass, f[:, c]) for c in range(2)])
 

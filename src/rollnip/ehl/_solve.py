@@ -341,6 +341,7 @@ def _result(problem: CoupledNipProblem, y: np.ndarray, at: At, res: NewtonResult
     x_pk, p_pk = wall_pressure_peak(x_w, p_w)
     x_hk, h_mn = film_minimum(x_w, film)
     cover_result = problem.cover.result(x_cover, res, law=at.law)
+    full = outputs.reactions(liquid, u_liquid, b)  # roll A's force and the cover's load
     spec = problem.spec
     material = at.law.series if isinstance(at.law, Christensen) else None
     return NipResult(
@@ -349,13 +350,13 @@ def _result(problem: CoupledNipProblem, y: np.ndarray, at: At, res: NewtonResult
         speed_ratio=problem.speed_ratio, mesh=(spec.n_x, spec.n_y, spec.n_r),
         q_star=float(q[nip_section]), q_star_sections=q,
         load=outputs.load_a(liquid, u_liquid, b),
-        force_a=outputs.wall_force(liquid, u_liquid, "a", b),
+        force_a=outputs.wall_force(liquid, u_liquid, "a", b, full),
         p_max=p_pk, x_p_max=x_pk, h_min=h_mn, x_h_min=x_hk,
         nip_width=_nip_width(x_w, p_w, p_max=p_pk), surface_flux=problem.surface_flux(y, at),
         max_strain=cover_result.max_strain, converged=res.converged,
         newton_iterations=res.iterations, newton=res, x=x_w, pressure=p_w, film=film,
         surface=b, surface_normal_displacement=cover_result.surface_normal_displacement,
-        traction=problem.interface_traction(y, at), n_unknowns=problem.n,
+        traction=problem.interface_traction(y, at, full), n_unknowns=problem.n,
         timings=dict(timings), state=y.copy(), problem=problem, law=at.law,
         cover_ends=problem.cover.ends, radial_ratio=spec.radial_ratio)
 

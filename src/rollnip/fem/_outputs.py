@@ -92,13 +92,23 @@ def load_a(problem: NavierStokesProblem, u: np.ndarray,
     return float(np.sum(w * pq * dxdxi))
 
 
-def wall_force(problem: NavierStokesProblem, u: np.ndarray, wall: Literal["a", "b"] = "a",
-               bottom: np.ndarray | None = None) -> np.ndarray:
-    """Net force ``(F_x, F_y)`` of the liquid on a roll from the consistent reactions."""
+def reactions(problem: NavierStokesProblem, u: np.ndarray,
+              bottom: np.ndarray | None = None) -> np.ndarray:
+    """The element residuals assembled into every row, the prescribed ones too: on a
+    wall's rows, the consistent nodal reactions (the liquid's force on it, negated)."""
     rv, rb = problem.element_residuals(u, bottom)
-    full = assemble_vector(np.concatenate([rv, rb]),
+    return assemble_vector(np.concatenate([rv, rb]),
                            np.concatenate([problem.dofs, problem.dofs[problem.edge_elements]]),
                            problem.n_dofs)
+
+
+def wall_force(problem: NavierStokesProblem, u: np.ndarray, wall: Literal["a", "b"] = "a",
+               bottom: np.ndarray | None = None, full: np.ndarray | None = None
+               ) -> np.ndarray:
+    """Net force ``(F_x, F_y)`` of the liquid on a roll from the consistent reactions
+    (``full``: :func:`reactions` at this state, if already evaluated)."""
+    if full is None:
+        full = reactions(problem, u, bottom)
     nodes = problem.mesh.roll_a_nodes if wall == "a" else problem.mesh.roll_b_nodes
     return -full[problem.velocity_dofs[nodes]].sum(axis=0)
 
