@@ -727,10 +727,7 @@ class FilmSplitProblem:
     def _assembled(self, y: np.ndarray, bottom: np.ndarray | None, with_bottom: bool
                    ) -> tuple[np.ndarray, sp.csr_matrix, sp.csr_matrix | None]:
         y = np.asarray(y, dtype=float)
-        m = self.mesh
-        x = self.nodes(y, bottom)
-        xe = x[m.elements]
-        data = {"x": xe, "force": np.zeros((xe.shape[0], Q2.n_points, 2))}
+        x, data = self._volume_data(y, bottom)
         r_e, k_e = _VOLUME.residual_and_jacobian(y, self.dofs, data, self._params)
         # shape derivatives of the meniscus block's elements along their 3 spines
         em = self._moving
@@ -748,6 +745,13 @@ class FilmSplitProblem:
             return r, jac, None
         assert bottom is not None
         return r, jac, self._bottom_jacobian(y, np.asarray(bottom, dtype=float), data)
+
+    def _volume_data(self, y: np.ndarray, bottom: np.ndarray | None
+                     ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """The nodes and the volume kernel's element data (no body force) at a state."""
+        x = self.nodes(y, bottom)
+        xe = x[self.mesh.elements]
+        return x, {"x": xe, "force": np.zeros((xe.shape[0], Q2.n_points, 2))}
 
     def _global_residual(self, y: np.ndarray, x: np.ndarray, r_e: np.ndarray,
                          cap: np.ndarray, kin: np.ndarray) -> np.ndarray:
@@ -829,9 +833,7 @@ class FilmSplitProblem:
     def residual(self, y: np.ndarray, bottom: np.ndarray | None = None) -> np.ndarray:
         """The residual alone (no Jacobian kernels: a chord step's, a line search's)."""
         y = np.asarray(y, dtype=float)
-        x = self.nodes(y, bottom)
-        xe = x[self.mesh.elements]
-        data = {"x": xe, "force": np.zeros((xe.shape[0], Q2.n_points, 2))}
+        x, data = self._volume_data(y, bottom)
         r_e = _VOLUME.residual(y, self.dofs, data, self._params)
         cap, kin = (np.asarray(a) for a in _surface_rows(*self._surface_data(y, bottom)))
         return self._global_residual(y, x, r_e, cap, kin)
