@@ -363,9 +363,8 @@ def holding(residual_and_jacobian: Callable[[Array], tuple[Array, Any]], hold: A
     hold = np.asarray(hold)
     values = np.asarray(values, dtype=float)
 
-    def held_residual(y: Array) -> Array:
-        assert residual is not None
-        r = np.array(residual(y), dtype=float)
+    def held_rows(r: Array, y: Array) -> Array:
+        r = np.array(r, dtype=float)
         r[hold] = np.asarray(y)[hold] - values
         return r
 
@@ -375,8 +374,9 @@ def holding(residual_and_jacobian: Callable[[Array], tuple[Array, Any]], hold: A
         mask = np.ones(n)
         mask[hold] = 0.0
         eye = sp.csr_matrix((np.ones(hold.size), (hold, hold)), shape=(n, n))
-        r = np.array(r, dtype=float)
-        r[hold] = np.asarray(y)[hold] - values
         keep = sp.diags(mask)
-        return r, (keep @ jac @ keep + eye).tocsr()
-    return held, (held_residual if residual is not None else (lambda y: held(y)[0]))
+        return held_rows(r, y), (keep @ jac @ keep + eye).tocsr()
+
+    if residual is None:
+        return held, (lambda y: held(y)[0])
+    return held, (lambda y: held_rows(residual(y), y))

@@ -243,8 +243,9 @@ def cost_line(model: str, cover: str, numerics: Mapping[str, Any], points: int,
         head += f", {points - todo} stored already"
     seconds = start + compiling + estimate_seconds(model, cover, numerics, todo,
                                                    todo_branches, processes)
-    first = f" ({describe_seconds(compiling)[6:]} of it compiling the 2D kernels, once)" \
-        if compiling > 0.0 else ""
+    compile_time = describe_seconds(compiling).removeprefix("about ")
+    first = f" ({compile_time} of it compiling the 2D kernels, once)" if compiling > 0.0 \
+        else ""
     return f"{head}, {describe_seconds(seconds)}{first}"
 
 
