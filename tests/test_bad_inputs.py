@@ -143,6 +143,9 @@ ROWS: list[tuple[str, str, Build] | Any] = [
                                           "--extent", "1e-300")),
     ("extent-beyond-roll", "extent", flags("solve", "--extent", "2")),
     ("radius-ratio-zero", "radius_ratio", flags("solve", "--radius-ratio", "0")),
+    # the default extent 0.25 no longer fits on roll A: the ratio is the input to blame
+    ("radius-ratio-below-default-extent", "radius_ratio", flags(
+        "solve", "--cover", "rigid", "--h0", "1e-3", "--radius-ratio", "1e-3")),
     ("radius-ratio-2d", "radius_ratio", flags("solve", "--model", "fem", "--radius-ratio",
                                               "2")),
     ("load-zero", "load", flags("solve", "--load", "0")),
@@ -211,10 +214,17 @@ ROWS: list[tuple[str, str, Build] | Any] = [
     ("toml-groups-and-si", "case [dimensional]", toml("[groups]\nh0 = 1e-3\n"
                                                       "[dimensional]\nviscosity = 1.0\n")),
     ("toml-table-not-a-table", "groups", toml("groups = 3\n")),
-    ("toml-grid-not-numbers", "h0", toml("[grid]\nh0 = [1e-3, 'x']\n", "sweep", "--out",
-                                         "unused")),
-    ("toml-grid-huge-range", "h0", toml("[grid]\nh0 = '2e-3:1e-3:100000000'\n", "sweep",
-                                        "--out", "unused")),
+    ("toml-grid-not-numbers", "grid.h0", toml("[grid]\nh0 = [1e-3, 'x']\n", "sweep",
+                                              "--out", "unused")),
+    ("toml-grid-huge-range", "grid.h0", toml("[grid]\nh0 = '2e-3:1e-3:100000000'\n",
+                                             "sweep", "--out", "unused")),
+    ("toml-grid-boolean", "grid.ratio", toml("[grid]\nh0 = [4e-3, 2e-3]\nratio = false\n",
+                                             "sweep", "--out", "unused")),
+    ("toml-grid-boolean-in-a-list", "grid.de", toml("[grid]\nh0 = [4e-3, 2e-3]\n"
+                                                    "de = [true, 2]\n", "sweep", "--out",
+                                                    "unused")),
+    ("toml-grid-boolean-alone", "grid.h0", toml("[grid]\nh0 = true\n", "sweep", "--out",
+                                                "unused")),
     # -- spectrum files
     ("modes-do-not-add-up", "modes.betas", modes("beta0 = 0.5\nbetas = [0.3]\n"
                                                  "times = [1e-2]\n")),

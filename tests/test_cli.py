@@ -65,6 +65,8 @@ def test_solve_writes_results_and_resolved_inputs(tmp_path: Path, capsys):
     inputs = json.loads((tmp_path / "r" / "inputs.json").read_text())
     assert inputs["rollnip_version"] and inputs["groups"]["h0"] == -2e-3
     assert inputs["linear_solver"] in ("pardiso", "superlu")
+    # the numerics in force, defaults included (none was given)
+    assert inputs["numerics"]["n_cells"] == 400 and inputs["numerics"]["outlet"] == "submerged"
     assert (tmp_path / "r" / "pressure_gap.png").stat().st_size > 1000
     assert json.loads((tmp_path / "r" / "result.json").read_text())["converged"]
 
@@ -90,7 +92,8 @@ def test_sweep_writes_csv_netcdf_and_plot(tmp_path: Path, capsys):
     with netcdf_file(out / "sweep.nc", "r", mmap=False) as nc:
         np.testing.assert_allclose(nc.variables["q_star"][:], q)
     assert (out / "q_star.png").stat().st_size > 1000
-    assert json.loads((out / "inputs.json").read_text())["grid"]["h0"][0] == 4e-3
+    inputs = json.loads((out / "inputs.json").read_text())
+    assert inputs["grid"]["h0"][0] == 4e-3 and inputs["numerics"]["n_cells"] == 400
 
 
 def test_sweep_csv_leaves_the_groups_a_cover_does_not_use_empty(tmp_path: Path, capsys):
@@ -140,7 +143,7 @@ def test_failing_sweep_keeps_every_point_it_finished(tmp_path: Path, capsys):
                               "5e-3:1e-4:25", "--out", str(out), "--no-progress"], capsys)
     assert code == 2
     assert err.startswith("rollnip: error: ") and err.count("\n") == 1
-    assert "points kept" in err
+    assert "failed (each point stored in" in err
     with (out / "sweep.csv").open() as fh:
         rows = list(csv.DictReader(fh))
     assert len(rows) == 25
@@ -258,6 +261,10 @@ def test_fem_viscoelastic_base_case_json_and_elastic_limit_ordering(capsys, tmp_
     for name in ("inputs.json", "result.json", "profile.csv", "nip_liquid.vtu",
                  "nip_cover.vtu", "pressure_gap.png"):
         assert (tmp_path / name).exists(), name
+    # the largest deflection, as the demo prints it, is the profile's largest magnitude
+    with (tmp_path / "profile.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert ve["max_deflection"] == max(abs(float(r["deflection"])) for r in rows) > 0
     code, out, _ = run(FEM_BASE + ["--cover", "elastic"], capsys)
     el = json.loads(out)
     # a cover that relaxes in the nip lets more liquid through (paper, Fig. 8)

@@ -208,3 +208,33 @@ def test_an_error_in_a_curve_worked_ahead_reaches_the_caller(tmp_path, monkeypat
     monkeypatch.setattr(_Figures, "fig5_trace", failing)
     with pytest.raises(RuntimeError, match="a curve failed"):
         make_figures(tmp_path, echo=lambda _: None, jobs=2, which=("fig5",))
+
+
+def test_the_second_thread_takes_the_last_curve_first_and_leaves_the_rest_to_the_figures():
+    import threading
+
+    from rollnip._figures import _Ahead
+
+    pool = _Ahead()
+    hold, ran = threading.Event(), []
+
+    def job(name):
+        def run():
+            ran.append((name, threading.current_thread().name))
+            if name == "blocker":
+                hold.wait(10)
+            return name
+        return run
+
+    blocker = pool.submit(job("blocker"))
+    while not ran:  # the second thread is busy with it
+        threading.Event().wait(0.01)
+    futures = {name: pool.submit(job(name)) for name in ("first", "second", "third")}
+    # a curve not started yet is the main thread's as soon as a figure needs it
+    assert futures["first"].cancel()
+    hold.set()
+    assert [futures[n].result(10) for n in ("third", "second")] == ["third", "second"]
+    assert blocker.result(10) == "blocker"
+    # the last submitted first; the cancelled one never ran there
+    assert [name for name, _ in ran] == ["blocker", "third", "second"]
+    assert {thread for _, thread in ran} == {"rollnip-figures-ahead"}

@@ -90,6 +90,16 @@ def test_from_si_gives_the_groups_of_each_cover():
         rollnip.Case.from_si(visc=1.0, **{k: v for k, v in si.items() if k != "viscosity"})
 
 
+def test_a_case_in_si_solved_at_a_load_reports_the_gap_it_found_in_metres():
+    case = rollnip.Case.from_si(cover="spring", viscosity=0.05, speed_b=1.0, radius_b=0.1,
+                                gap=-2e-4, spring_stiffness=5e9, cover_thickness=0.005)
+    res = rollnip.solve(case, load=1000.0)
+    si = res.si()
+    assert si["gap"] == pytest.approx(2.0 * res.case.h0 * 0.1, rel=1e-14)
+    assert res.case.h0 != case.h0  # the gap was found, not the one given
+    assert si["load"] == pytest.approx(1000.0 * 0.05 * 1.0, rel=1e-9)
+
+
 # ------------------------------------------------------------------ TOML edge
 @pytest.mark.parametrize("text, parameter", [
     ('[model]\ncovr = "sls"\n', "model.covr"),

@@ -90,7 +90,8 @@ class Case:
                                       f"{', '.join(model.covers)}, not {cover!r}"
                              + _models.cover_hint(cover, model.name))
         object.__setattr__(self, "cover", cover)
-        if self.extent is None:
+        defaulted = self.extent is None
+        if defaulted:
             object.__setattr__(self, "extent", model.default_extent)
         if not isinstance(self.numerics, Mapping):
             raise InputError("numerics", f"must be a table of options, got {self.numerics!r}")
@@ -100,7 +101,17 @@ class Case:
             value = getattr(self, name)
             if isinstance(value, bool):
                 raise InputError(name, f"expected a number, got {value!r}")
-        params = self.params  # validates every group
+        try:
+            params = self.params  # validates every group
+        except InputError as exc:
+            if exc.parameter == "extent" and defaulted and 0.0 < self.radius_ratio:
+                # the default domain does not fit on roll A: the ratio is the input to blame
+                raise InputError("radius_ratio", f"R_A/R_B = {self.radius_ratio:g} is no "
+                                 f"larger than the {model.name} model's default extent "
+                                 f"{model.default_extent:g} (the inlet at x = "
+                                 f"-{model.default_extent:g} R must lie on roll A); give "
+                                 f"--extent below {self.radius_ratio:g}") from None
+            raise
         if self.modes is not None:
             if not model.takes_modes(cover):
                 raise InputError("modes", "a relaxation spectrum needs the 2D viscoelastic "

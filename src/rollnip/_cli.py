@@ -106,7 +106,7 @@ def _resolve(case: str | None, model: str | None, cover: str | None,
     chosen = model or tables.get("model", {}).get("name", "lubrication")
     limit = max_points if max_points is not None else MAX_POINTS.get(
         chosen, min(MAX_POINTS.values()))
-    values: dict[str, list[float]] = {k: parse_values(k, v, limit)
+    values: dict[str, list[float]] = {k: parse_values(f"grid.{k}", v, limit)
                                       for k, v in tables.get("grid", {}).items()}
     for flag, name in GROUP_FLAGS.items():
         if flags.get(flag) is not None:
@@ -422,8 +422,9 @@ def sweep(case: str | None, model: str | None, cover: str | None, n_cells: int |
                + f") in {res.wall_time:.2f} s; study in {out}")
     if res.failed:
         first = min(res.failures)
-        raise ConvergenceError(f"{res.failed} point{'s' if res.failed != 1 else ''} failed "
-                               f"({res.done} point{'s' if res.done != 1 else ''} kept in {out}); "
+        raise ConvergenceError(f"{res.failed} of {res.total} point"
+                               f"{'s' if res.total != 1 else ''} failed (each point stored in "
+                               f"{out}, a failed one with why); "
                                f"first failure, point {first}: {res.failures[first]}")
 
 
@@ -455,7 +456,7 @@ def demo(out: str) -> None:
     run_demo(directory, echo=click.echo)
 
 
-@cli.command()
+@cli.command(short_help="Recompute the paper's Figs. 5-9 and the other figures (PNG + CSV).")
 @click.option("--out", default="rollnip-figures",
               show_default=True, help="Directory for the PNGs and their CSV data.")
 @click.option("--model", type=click.Choice(MODEL_CHOICES), default="fem", show_default=True,
@@ -512,8 +513,8 @@ def main(argv: list[str] | None = None) -> None:
 def _run(argv: list[str] | None) -> None:
     try:
         cli.main(args=argv, prog_name="rollnip", standalone_mode=False)
-    except click.exceptions.Abort:
-        click.echo("rollnip: aborted", err=True)
+    except click.exceptions.Abort:  # click's form of Ctrl-C
+        click.echo("rollnip: interrupted", err=True)
         sys.exit(130)
     except _NO_ARGS as exc:  # plain ``rollnip``: the help text
         exc.show()

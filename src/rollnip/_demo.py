@@ -52,7 +52,7 @@ def run_demo(out: Path, echo: Callable[[str], None] = print, mesh: str = "defaul
     echo(f"  load W/(mu V) = {nip.load:.6g}, p_max = {nip.p_max:.6g} at x/R = "
          f"{nip.x_p_max:.4g}, minimum film h/R = {nip.h_min:.4g}, nip width "
          f"{nip.extras['nip_width']:.4g} R, max cover deflection "
-         f"{float(nip.deflection.max()):.3g} R")
+         f"{nip.extras['max_deflection']:.3g} R")
     echo(f"  (lubrication sls model, its own Es = mu V/(K R^2): q* = {lub['sls'].q_star:.6g})")
     files = nip.write(out, plot=False, inputs={"command": "demo"})
     atomic_write_text(out / "lubrication.json",

@@ -36,7 +36,6 @@ from __future__ import annotations
 import contextvars
 import math
 import os
-import queue
 import threading
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -394,34 +393,46 @@ class _Figures:
         return out
 
     def work_ahead(self, which: Sequence[str], pool: _Ahead) -> None:
-        """Start, in ``pool``, curves that share no solver with what the main thread draws
-        meanwhile: Fig. 5's curves after the first (their own problems), Fig. 8's De curve
-        at a ratio no other figure traces from (its own base case), the cross-model
-        view's 2D curve. The figures wait for them where they need them."""
+        """Hand ``pool`` the curves that share no solver with any other, in the order the
+        figures need them: Fig. 5's curves and the 2D rigid line, Fig. 8's De curve at a
+        ratio no other figure traces from (its own base case), the cross-model view's 2D
+        curves, the 2D meniscus' three traces. The figures wait for them where they need
+        them, or trace them there if the pool has not started them (:class:`_Ahead`).
+        The base case at the template's ratio stays on the main thread: Figs. 7-9 trace
+        from its problem one after the other."""
         v = self.v
 
-        def submit(fn: Callable[..., Any], *args: Any) -> Future[Any]:
+        def submit(key: tuple[Any, ...], fn: Callable[..., Any], *args: Any) -> None:
             # in a copy of this context: the curves report progress where the figures do
-            return pool.submit(partial(contextvars.copy_context().run, fn, *args))
+            self.ahead[key] = pool.submit(partial(contextvars.copy_context().run, fn, *args))
 
+        fem = self.t.model == "fem"
         if "fig5" in which:
-            for es in v.fig5_es[1:]:
-                self.ahead["fig5", es] = submit(self.fig5_trace, es)
+            for es in v.fig5_es:
+                submit(("fig5", es), self.fig5_trace, es)
+            if fem:
+                submit(("rigid", "fig5: rigid rolls"), self.rigid_line, self.t, v.fig5_h0,
+                       "fig5: rigid rolls")
         shared = {self.t.ratio} | ({v.fig9_ratio} if "fig9" in which else set())
         if "fig8" in which:
             for ratio in v.fig8_ratio:
                 if ratio not in shared:
-                    self.ahead["de", ratio] = submit(self._de_curve, ratio, "fig8")
-        if "models" in which and self.t.model == "fem":
+                    submit(("de", ratio), self._de_curve, ratio, "fig8")
+        if "models" in which and fem:
             case, name, _ = self.model_cases()[0]
-            self.ahead["models", name] = submit(self.model_trace, case, name)
+            submit(("models", name), self.model_trace, case, name)
+            what = f"models: {_curve_name(self.rigid(v.models_h0[0], self.t))}"
+            submit(("rigid", what), self.rigid_line, self.t, v.models_h0, what)
         if "meniscus" in which:
-            self.ahead["meniscus",] = submit(self._meniscus_traces)
+            submit(("meniscus", "cover"), self._meniscus_cover_trace)
+            submit(("meniscus", "ca"), self._meniscus_ca_trace)
+            submit(("meniscus", "h0"), self._meniscus_h0_trace)
 
     def awaited(self, key: tuple[Any, ...], compute: Callable[[], Any]) -> Any:
-        """The curve computed ahead under ``key``, else ``compute()`` here."""
+        """The curve computed ahead under ``key``, else ``compute()`` here: also where
+        the second thread has not started it yet (its Future is cancelled)."""
         future = self.ahead.pop(key, None)
-        return compute() if future is None else future.result()
+        return compute() if future is None or future.cancel() else future.result()
 
     def fig5_trace(self, es: float) -> Trace:
         gaps = self.v.fig5_h0
@@ -484,7 +495,8 @@ class _Figures:
             columns[f"q_star_es_{es:g}"] = _padded(tr.q_star, len(gaps))
             ax.plot(tr.column("h0"), tr.q_star, "o-", ms=3,
                     label=reached_label(f"Es = {es:g}", tr))
-        h, q = self.rigid_line(self.t, gaps, "fig5: rigid rolls")
+        h, q = self.awaited(("rigid", "fig5: rigid rolls"),
+                            partial(self.rigid_line, self.t, gaps, "fig5: rigid rolls"))
         columns["q_star_rigid"] = _padded(q, len(gaps))  # the positive gaps come first
         ax.plot(h, q, "k-", label="rigid rolls")
         ax.set_xlabel("$H_0/R$")
@@ -644,7 +656,8 @@ class _Figures:
             ax.plot(tr.column("h0"), tr.q_star, "o-", ms=3, label=reached_label(name, tr))
         for case, style in zip(self.rigid_models(), ("k-", "k--"), strict=False):
             name = _curve_name(self.rigid(h0[0], case))
-            h, q = self.rigid_line(case, h0, f"models: {name}")
+            what = f"models: {name}"
+            h, q = self.awaited(("rigid", what), partial(self.rigid_line, case, h0, what))
             columns[f"q_star_{case.model}_rigid"] = _padded(q, len(h0))
             ax.plot(h, q, style, lw=1.2, label=name)
         ax.set_xlabel("$H_0/R$")
@@ -710,7 +723,7 @@ class _Figures:
         return self.save("films", fig, columns)
 
 
-    def _meniscus_traces(self) -> tuple[Trace, Trace]:
+    def _meniscus_ca_trace(self) -> Trace:
         v = self.v
         case = self.meniscus_case()
         self.note(f"meniscus: Ca from {max(v.meniscus_ca):g} down to {min(v.meniscus_ca):g} "
@@ -718,11 +731,21 @@ class _Figures:
         # from large Ca down: the meniscus then moves away from the nip at every step,
         # and each point's mesh, built around the previous meniscus, holds the next one
         down = sorted(v.meniscus_ca, reverse=True)
-        by_ca = self.branch(case.replace(ca=down[0]), "ca", down, "meniscus: Ca")
+        return self.branch(case.replace(ca=down[0]), "ca", down, "meniscus: Ca")
+
+    def _meniscus_h0_trace(self) -> Trace:
+        v = self.v
+        case = self.meniscus_case()
         self.note(f"meniscus: {len(v.meniscus_gaps)} gaps at Ca = {case.ca:g}")
-        by_h0 = self.branch(case.replace(h0=v.meniscus_gaps[0]), "h0", v.meniscus_gaps,
-                            "meniscus: H0/R")
-        return by_ca, by_h0
+        return self.branch(case.replace(h0=v.meniscus_gaps[0]), "h0", v.meniscus_gaps,
+                           "meniscus: H0/R")
+
+    def _meniscus_cover_trace(self) -> Trace:
+        v = self.v
+        self.note(f"meniscus: elastic cover, Es = {v.meniscus_cover_es:g}, "
+                  f"{len(v.meniscus_cover_gaps)} gaps")
+        return self.branch(self.meniscus_cover_case(), "h0", v.meniscus_cover_gaps,
+                           "meniscus: elastic cover")
 
     def meniscus(self) -> Path:
         """The 2D film split: film against Ca and H0/R (rigid rolls, an elastic cover),
@@ -732,13 +755,9 @@ class _Figures:
         from ._plotting import _figure
 
         v = self.v
-        # the elastic cover's curve here while the rigid rolls' traces are worked ahead
-        # (measured: the figure set 66.6 s with all three ahead, the ahead thread last)
-        self.note(f"meniscus: elastic cover, Es = {v.meniscus_cover_es:g}, "
-                  f"{len(v.meniscus_cover_gaps)} gaps")
-        on_cover = self.branch(self.meniscus_cover_case(), "h0", v.meniscus_cover_gaps,
-                               "meniscus: elastic cover")
-        by_ca, by_h0 = self.awaited(("meniscus",), self._meniscus_traces)
+        on_cover = self.awaited(("meniscus", "cover"), self._meniscus_cover_trace)
+        by_ca = self.awaited(("meniscus", "ca"), self._meniscus_ca_trace)
+        by_h0 = self.awaited(("meniscus", "h0"), self._meniscus_h0_trace)
         lub = []
         for h in v.meniscus_gaps:
             try:
@@ -864,23 +883,35 @@ def make_figures(out: Path, template: Case | None = None, which: Sequence[str] |
 
 
 class _Ahead:
-    """One daemon thread running submitted calls in order, each into a Future (a daemon,
-    so Ctrl-C or an error in the figures never waits for a curve computed ahead)."""
+    """One daemon thread running submitted calls, each into a Future, the last submitted
+    first (a daemon, so Ctrl-C or an error in the figures never waits for a curve
+    computed ahead).
+
+    The figures are drawn in the order their curves were submitted, so this thread works
+    from the far end while the main thread draws from the near one, and a call it has
+    not started by the time a figure needs it is run there instead (:meth:`_Figures.
+    awaited` cancels its Future): the two threads meet in the middle, each busy until
+    the work runs out."""
 
     def __init__(self) -> None:
-        self.jobs: queue.SimpleQueue[tuple[Callable[[], Any], Future[Any]] | None] = (
-            queue.SimpleQueue())
+        self.jobs: list[tuple[Callable[[], Any], Future[Any]]] = []
+        self.ready = threading.Condition()
         threading.Thread(target=self._run, name="rollnip-figures-ahead", daemon=True).start()
 
     def submit(self, fn: Callable[[], Any]) -> Future[Any]:
         future: Future[Any] = Future()
-        self.jobs.put((fn, future))
+        with self.ready:
+            self.jobs.append((fn, future))
+            self.ready.notify()
         return future
 
     def _run(self) -> None:
-        while (job := self.jobs.get()) is not None:
-            fn, future = job
-            if future.set_running_or_notify_cancel():
+        while True:
+            with self.ready:
+                while not self.jobs:
+                    self.ready.wait()
+                fn, future = self.jobs.pop()
+            if future.set_running_or_notify_cancel():  # False: taken by the main thread
                 try:
                     future.set_result(fn())
                 except BaseException as exc:  # handed to whoever awaits it

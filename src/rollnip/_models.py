@@ -46,8 +46,9 @@ class Model(Protocol):
     default_extent: float
     #: groups a trace may follow
     continuable: tuple[str, ...]
-    #: the numerics options a run's inputs record when the case does not give them
-    numerics_defaults: dict[str, Any]
+    @property
+    def numerics_defaults(self) -> dict[str, Any]:
+        """The numerics options a run's inputs record when the case does not give them."""
 
     def uses(self, cover: str) -> tuple[str, ...]: ...
     def continuable_for(self, case: Case) -> tuple[str, ...]: ...
@@ -249,6 +250,15 @@ class LubricationModel(_Described):
     }
     _modes_covers = ("layer",)
 
+    @property
+    def numerics_defaults(self) -> dict[str, Any]:  # type: ignore[override]
+        """Every option's default (``grading``'s, automatic, left out: it depends on the
+        nip): what a run's inputs record where the case does not give them."""
+        from .lubrication import LubricationOptions
+
+        defaults = LubricationOptions()
+        return {k: getattr(defaults, k) for k in self._numerics
+                if getattr(defaults, k) is not None}
 
     def check_numerics(self, numerics: dict[str, Any]) -> dict[str, Any]:
         for key, value in numerics.items():
@@ -599,13 +609,15 @@ class FemModel(_Described):
         extras = {k: s[k] for k in ("nip_width", "mesh", "radial_ratio", "cover_ends",
                                     "n_unknowns", "q_star_spread", "surface_flux",
                                     "max_strain", "law")}
+        deflection = -np.asarray(nip.surface_normal_displacement)
+        extras["max_deflection"] = float(np.max(np.abs(deflection)))
         return Result(case=_groups_of(case, **solved), q_star=nip.q_star, load=nip.load,
                       p_max=nip.p_max, x_p_max=nip.x_p_max, h_min=nip.h_min,
                       x_h_min=nip.x_h_min, converged=nip.converged,
                       newton_iterations=nip.newton_iterations,
                       residual_norm=nip.newton.residual_norm, x=nip.x, p=nip.pressure,
-                      h=nip.film, deflection=-np.asarray(nip.surface_normal_displacement),
-                      extras=extras, state=nip.state, native=nip, wall_time=wall)
+                      h=nip.film, deflection=deflection, extras=extras, state=nip.state,
+                      native=nip, wall_time=wall)
 
     def solve(self, case: Case, load: float | None, start: Result | None) -> Result:
         t0 = time.perf_counter()

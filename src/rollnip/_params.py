@@ -93,7 +93,8 @@ class NipParameters:
             raise InputError("de", f"the Deborah number must be > 0 (inf for an elastic cover), "
                                    f"got {self.de}")
         if not 0.0 < self.thickness < 1.0:
-            raise InputError("thickness", f"L/R must be in (0, 1), got {self.thickness}")
+            raise InputError("thickness", f"L/R must be in (0, 1) (the 2D model's cover: (0, "
+                                          f"0.5)), got {self.thickness}")
         if not 0.0 <= self.speed_ratio < math.inf:
             raise InputError("speed_ratio", f"S = V_A/V_B must be >= 0 (forward roll), "
                                             f"got {self.speed_ratio}")
@@ -108,7 +109,10 @@ class NipParameters:
         if not 0.0 < self.radius_ratio < math.inf:
             raise InputError("radius_ratio", f"R_A/R_B must be > 0, got {self.radius_ratio}")
         if not 0.0 < self.extent < min(1.0, self.radius_ratio):
-            raise InputError("extent", f"must be in (0, min(1, R_A/R_B)), got {self.extent}")
+            raise InputError("extent", f"X must be in (0, min(1, R_A/R_B)) = (0, "
+                                       f"{min(1.0, self.radius_ratio):g}): the inlet and "
+                                       f"outlet at x = -/+X R lie on both rolls, got "
+                                       f"{self.extent}")
         if not self.ca > 0.0:
             raise InputError("ca", f"the capillary number mu V/sigma must be > 0 ('inf': no "
                                    f"surface tension), got {self.ca}")

@@ -33,7 +33,7 @@ if TYPE_CHECKING:
 #: profiles every model reports, on the stations x
 PROFILES = ("x", "p", "h", "deflection")
 #: units of each output in SI (what the "si" object and the CSV headers carry)
-SI_UNITS = {"flow_rate": "m^2/s", "load": "N/m", "p_max": "Pa", "x_p_max": "m",
+SI_UNITS = {"gap": "m", "flow_rate": "m^2/s", "load": "N/m", "p_max": "Pa", "x_p_max": "m",
             "h_min": "m", "x_h_min": "m", "film_thickness": "m", "x": "m", "p": "Pa",
             "h": "m", "deflection": "m", "p_min": "Pa", "x_p_min": "m", "film_a": "m",
             "film_b": "m", "x_meniscus": "m"}
@@ -91,6 +91,7 @@ class Result:
     def si(self) -> dict[str, float] | None:
         """The results in SI units, when the case was given in SI (else None).
 
+        ``gap`` 2 H0 [m] (the solved one: found by a solve at a given load),
         ``flow_rate`` Q = 2 q* V R [m^2/s per unit width], ``load`` W mu V [N/m],
         ``p_max`` [Pa], ``x_p_max``, ``h_min``, ``x_h_min`` [m], ``film_thickness``
         Q/(V_A + V_B) [m] (the film the rolls carry away, split by their speeds); with the
@@ -103,9 +104,10 @@ class Result:
             return None
         mu, v, r = dim.viscosity, dim.speed_b, dim.radius_b
         q = 2.0 * self.q_star * v * r
-        out = {"flow_rate": q, "load": self.load * mu * v, "p_max": self.p_max * mu * v / r,
-               "x_p_max": self.x_p_max * r, "h_min": self.h_min * r,
-               "x_h_min": self.x_h_min * r}
+        # the gap first: a case solved at a given load found it
+        out = {"gap": 2.0 * self.case.h0 * r, "flow_rate": q, "load": self.load * mu * v,
+               "p_max": self.p_max * mu * v / r, "x_p_max": self.x_p_max * r,
+               "h_min": self.h_min * r, "x_h_min": self.x_h_min * r}
         if self.extras.get("film_a") is None:  # (film-split: the films themselves)
             out["film_thickness"] = q / (dim.speed_a_value + v)
         scale = {"p_min": mu * v / r, "x_p_min": r, "film_a": r, "film_b": r, "x_meniscus": r}

@@ -507,7 +507,9 @@ def test_the_registry_defaults_are_the_coupled_models_and_the_inputs_record_them
     assert case.to_dict()["numerics"] == {"cover_ends": "free", "mesh": "coarse"}  # resolved
     clamped = rollnip.Case(model="fem", numerics={"cover_ends": "clamped"})
     assert clamped.to_dict()["numerics"] == {"cover_ends": "clamped"}
-    assert case.replace(model="lubrication", numerics={}).to_dict()["numerics"] == {}
+    # the lubrication model's own defaults, none of the 2D model's
+    lub = case.replace(model="lubrication", numerics={}).to_dict()["numerics"]
+    assert lub["n_cells"] == 400 and lub["outlet"] == "submerged" and "cover_ends" not in lub
 
 
 def test_a_trace_gives_the_same_state_bit_for_bit_when_run_again():

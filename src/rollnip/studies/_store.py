@@ -90,6 +90,10 @@ def parse_values(name: str, text: str | float | Sequence[float],
     ``one``: the group takes one value (a solve), so a message asks for a number only.
     """
     usage = "give a number" if one else _USAGE
+    items = text if isinstance(text, (list, tuple)) else [text]
+    for v in items:
+        if isinstance(v, bool):  # TOML's true / false are no numbers here
+            raise InputError(name, f"expected a number, got {v!r}")
     if isinstance(text, (int, float)):
         values = [float(text)]
     elif isinstance(text, str):
@@ -899,7 +903,9 @@ def _run_locked(spec: StudySpec, store: StudyStore, engine: str, workers: int | 
         on_start(n_todo, len(tasks))
     # the store is readable: this run's inputs (a refused run leaves those of the last)
     try:
-        write_inputs(store.directory, {"command": "sweep", **spec.to_dict(), "engine": engine,
+        spec_inputs = spec.to_dict()  # the numerics in force, defaults included
+        spec_inputs["numerics"] = {**get_model(spec.model).numerics_defaults, **spec.numerics}
+        write_inputs(store.directory, {"command": "sweep", **spec_inputs, "engine": engine,
                                        "workers": workers, "scheduler": scheduler,
                                        "retry_failed": retry_failed})
     except OSError as exc:
