@@ -216,6 +216,19 @@ def test_flags_a_cover_does_not_use_get_a_notice(capsys):
     assert code == 0 and "de has no effect" in err
 
 
+def test_si_inputs_a_cover_does_not_use_get_a_notice(capsys, tmp_path):
+    case = tmp_path / "si.toml"
+    case.write_text("[model]\ncover = 'spring'\n[dimensional]\nviscosity = 0.05\n"
+                    "speed_b = 1.0\nradius_b = 0.1\ngap = 2e-4\ncover_thickness = 0.005\n"
+                    "spring_stiffness = 5e9\nrelaxation_time = 1e-3\n")
+    code, _, err = run(["solve", str(case), "--json"], capsys)
+    assert code == 0 and "dimensional.relaxation_time has no effect" in err
+    assert err.count("has no effect") == 1  # the inputs the spring cover uses: none
+    code, _, err = run(["solve", str(case), "--cover", "rigid", "--json"], capsys)
+    assert code == 0 and "dimensional.spring_stiffness has no effect" in err
+    assert "dimensional.cover_thickness has no effect" in err
+
+
 def test_a_gap_given_with_a_load_gets_a_notice(capsys):
     code, out, err = run(["solve", "--cover", "spring", "--load", "80", "--h0", "1e-3",
                           "--json"], capsys)

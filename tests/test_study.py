@@ -55,6 +55,10 @@ def test_the_study_matches_independent_solves_and_opens_with_xarray(tmp_path: Pa
             direct = solve_lubrication(SPEC.base.replace(h0=h0, de=de), "sls").q_star
             assert float(ds["q_star"].sel(h0=h0, de=de)) == pytest.approx(direct, rel=1e-9)
     assert int(ds["status"].min()) == 1
+    # every variable and coordinate says what it is and in which unit
+    for name in [*ds.data_vars, *ds.coords]:
+        assert ds[name].attrs["long_name"] and ds[name].attrs["units"], name
+    assert ds["wall_time"].attrs["units"] == "s" and ds["q_star"].attrs["units"] == "1"
     ds.close()
 
 

@@ -9,6 +9,7 @@ need them, so a lubrication job starts fast.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import os
 import sys
 from collections.abc import Callable
@@ -137,15 +138,37 @@ def _resolve(case: str | None, model: str | None, cover: str | None,
     return base, values
 
 
+#: the group each SI input of a ``[dimensional]`` table sets (viscosity, speed_b and
+#: radius_b scale every group; the cover's stiffness sets Es)
+SI_GROUP = {"gap": "h0", "cover_thickness": "thickness", "speed_a": "speed_ratio",
+            "radius_a": "radius_ratio", "shear_modulus": "es", "shore_a": "es",
+            "spring_stiffness": "es", "ratio": "ratio", "relaxation_time": "de",
+            "density": "re", "extent": "extent", "surface_tension": "ca"}
+
+
 def _notices(case: Any, given: set[str]) -> list[str]:
-    """One line for each input given that this model and cover do not use."""
+    """One line for each input given (a flag, or an SI input of the case file) that this
+    model and cover do not use."""
+    from ._params import DimensionalCase
+
+    named = {name: name for name in given}
+    dim = case.dimensional
+    if dim is not None:  # the SI inputs the file gave (those that differ from the defaults)
+        blank = {f.name: f.default for f in dataclasses.fields(DimensionalCase)}
+        for key, group in SI_GROUP.items():
+            value = getattr(dim, key)
+            if value is not None and value != blank.get(key) and group not in named:
+                named[group] = f"dimensional.{key}"
     out = []
-    for name in sorted(given):
-        if name not in case.used_groups:
-            why = ("the relaxation spectrum (--modes) replaces it" if case.modes is not None
-                   and name in ("ratio", "de") else
-                   f"the {case.model} model's {case.cover} cover does not use it")
-            out.append(f"rollnip: note: {name} has no effect here ({why})")
+    for group, name in sorted(named.items(), key=lambda item: item[1]):
+        if group in case.used_groups:
+            continue
+        spectrum = case.modes is not None and group in ("ratio", "de")
+        if spectrum and name == "dimensional.relaxation_time":
+            continue  # its times are the spectrum
+        why = ("the relaxation spectrum replaces it" if spectrum else
+               f"the {case.model} model's {case.cover} cover does not use it")
+        out.append(f"rollnip: note: {name} has no effect here ({why})")
     return out
 
 

@@ -140,9 +140,17 @@ def _csv_cell(v: Any) -> Any:
 
 
 def write_netcdf_grid(path: Path, dims: Sequence[str], coords: Mapping[str, Sequence[float]],
-                      data: Mapping[str, np.ndarray], attrs: Mapping[str, Any]) -> None:
+                      data: Mapping[str, np.ndarray], attrs: Mapping[str, Any],
+                      variables: Mapping[str, tuple[str, str]] | None = None) -> None:
     """A netCDF-3 file of variables on a grid: ``dims`` with coordinate variables, and
-    a trailing ``node`` dimension for profiles. Written atomically."""
+    a trailing ``node`` dimension for profiles. ``variables``: a variable's (or a
+    coordinate's) ``long_name`` and ``units`` attributes, by name. Written atomically."""
+    described = variables or {}
+
+    def describe(var: Any, name: str) -> None:
+        if name in described:
+            var.long_name, var.units = described[name]
+
     from scipy.io import netcdf_file
 
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -157,6 +165,7 @@ def write_netcdf_grid(path: Path, dims: Sequence[str], coords: Mapping[str, Sequ
                 nc.createDimension(name, len(coords[name]))
                 var = nc.createVariable(name, "f8", (name,))
                 var[:] = np.asarray(coords[name], dtype=float)
+                describe(var, name)
             for name, arr in data.items():
                 a = np.asarray(arr)
                 extra = a.shape[ndim:]
@@ -168,6 +177,7 @@ def write_netcdf_grid(path: Path, dims: Sequence[str], coords: Mapping[str, Sequ
                 kind = "b" if a.dtype == np.int8 else "f8"
                 var = nc.createVariable(name, kind, vdims)
                 var[...] = a
+                describe(var, name)
         os.chmod(tmp, _file_mode())
         os.replace(tmp, path)
     except BaseException:

@@ -103,9 +103,9 @@ def _check_capacity(case: Case, load: float | None) -> None:
         raise InputError("load", f"W/(mu V) = {load:g} is more than the {case.cover} cover can "
                                  f"carry: pressed in by its whole thickness L/R = "
                                  f"{case.thickness:g} over the width 2 sqrt(2 L R) it carries "
-                                 f"about {capacity:.3g} at Es = {case.es:g} (the most reached "
-                                 f"is below that); give a load <= {capacity:.3g} or a stiffer "
-                                 "or thicker cover")
+                                 f"at most about {capacity:.3g} at Es = {case.es:g} (a bound: "
+                                 f"the solutions end below it); give a smaller load or a "
+                                 "stiffer or thicker cover")
 
 
 def _numeric_option(key: str, value: Any, kind: type) -> Any:

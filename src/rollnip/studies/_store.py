@@ -72,6 +72,32 @@ INTEGER_SCALARS = ("newton_iterations", "converged")
 #: collected (NaN elsewhere) when any point has them
 OPTIONAL_SCALARS = ("p_min", "x_p_min", "film_a", "film_b", "x_meniscus",
                     "inlet_pressure_share")
+#: ``long_name`` and ``units`` of each variable of ``sweep.nc``: lengths in R, pressures
+#: in mu V/R, the load in mu V, time in seconds; "1" is a pure number (docs/guide.md,
+#: "Outputs")
+NETCDF_VARIABLES = {
+    "h0": ("H0/R: half the rolls' clearance (negative: an interference)", "1"),
+    "es": ("elasticity number Es", "1"), "ratio": ("beta1/(beta0+beta1)", "1"),
+    "de": ("Deborah number lambda V/R", "1"), "thickness": ("cover thickness L/R", "1"),
+    "speed_ratio": ("speed ratio S = V_A/V_B", "1"),
+    "re": ("Reynolds number rho V R/mu", "1"), "radius_ratio": ("R_A/R_B", "1"),
+    "extent": ("inlet and outlet at x/R = -/+ extent", "1"),
+    "ca": ("capillary number mu V/sigma", "1"),
+    "status": ("0: not solved yet, 1: done, 2: failed", "1"),
+    "q_star": ("flow q* = Q/(2 V R)", "1"), "load": ("load per unit width W/(mu V)", "1"),
+    "p_max": ("peak pressure p R/(mu V)", "1"), "x_p_max": ("x/R of the peak pressure", "1"),
+    "h_min": ("thinnest film h/R", "1"), "x_h_min": ("x/R of the thinnest film", "1"),
+    "residual_norm": ("Newton's last residual norm", "1"),
+    "newton_iterations": ("Newton iterations", "1"), "converged": ("1: converged", "1"),
+    "wall_time": ("solve time", "s"),
+    "p_min": ("smallest pressure p R/(mu V)", "1"), "x_p_min": ("x/R of p_min", "1"),
+    "film_a": ("film on roll A far downstream, h/R", "1"),
+    "film_b": ("film on roll B far downstream, h/R", "1"),
+    "x_meniscus": ("x/R of the meniscus", "1"),
+    "inlet_pressure_share": ("pressure at x = -0.9 extent over p_max", "1"),
+    "x": ("x/R along the nip", "1"), "p": ("pressure on roll A, p R/(mu V)", "1"),
+    "h": ("film thickness h/R", "1"), "deflection": ("cover deflection / R", "1"),
+}
 ENGINES = ("serial", "processes", "dask")
 STATUS_CODES = {"missing": 0, "done": 1, "failed": 2}
 
@@ -1359,7 +1385,7 @@ def _write_tables(spec: StudySpec, data: dict[str, np.ndarray], reasons: dict[in
                   attrs: dict[str, str], files: dict[str, Path]) -> None:
     """``sweep.nc`` and ``sweep.csv`` (:func:`write_tables`)."""
     d = files["netcdf"].parent
-    write_netcdf_grid(files["netcdf"], spec.dims, spec.grid, data, attrs)
+    write_netcdf_grid(files["netcdf"], spec.dims, spec.grid, data, attrs, NETCDF_VARIABLES)
     # CSV: one row per stored point, grid order
     flat = [i for i in range(spec.size) if data["status"].flat[i]]
     cols: dict[str, list[Any]] = {"index": flat}
