@@ -73,8 +73,8 @@ def test_solve_writes_results_and_resolved_inputs(tmp_path: Path, capsys):
 
 def test_sweep_writes_csv_netcdf_and_plot(tmp_path: Path, capsys):
     out = tmp_path / "study"
-    code, stdout, _ = run(["sweep", "--cover", "sls", "--h0", "4e-3:-4e-3:9", "--out", str(out),
-                           "--no-progress"], capsys)
+    code, stdout, err = run(["sweep", "--cover", "sls", "--h0", "4e-3:-4e-3:9", "--out",
+                             str(out), "--no-progress"], capsys)
     assert code == 0, stdout
     with (out / "sweep.csv").open() as fh:
         rows = list(csv.DictReader(fh))
@@ -87,6 +87,10 @@ def test_sweep_writes_csv_netcdf_and_plot(tmp_path: Path, capsys):
     share = np.array([float(r["inlet_pressure_share"]) for r in rows])
     one = rollnip.solve(rollnip.Case(cover="sls", h0=float(h0[-1])))
     assert share[-1] == pytest.approx(one.inlet_pressure_share, rel=1e-9) and share.max() > 0.01
+    # ... and the sweep's note names the point with the largest share
+    k = int(np.argmax(share))
+    assert f"note: at point {k} (h0 = {h0[k]:g}), the largest share" in err
+    assert f"{share[k]:.1%} of p_max" in err
     from scipy.io import netcdf_file
 
     with netcdf_file(out / "sweep.nc", "r", mmap=False) as nc:
@@ -142,8 +146,11 @@ def test_failing_sweep_keeps_every_point_it_finished(tmp_path: Path, capsys):
     code, summary, err = run(["sweep", "--cover", "thin-layer", "--es", "1e-6", "--h0",
                               "5e-3:1e-4:25", "--out", str(out), "--no-progress"], capsys)
     assert code == 2
-    assert err.startswith("rollnip: error: ") and err.count("\n") == 1
-    assert "failed (each point stored in" in err
+    # one error line, last (after the notes on what was stored: here the inlet's share)
+    lines = err.splitlines()
+    assert lines[-1].startswith("rollnip: error: ") and err.count("rollnip: error") == 1
+    assert all(line.startswith("rollnip: note: ") for line in lines[:-1])
+    assert "failed (each point stored in" in lines[-1]
     with (out / "sweep.csv").open() as fh:
         rows = list(csv.DictReader(fh))
     assert len(rows) == 25

@@ -146,6 +146,14 @@ SI_GROUP = {"gap": "h0", "cover_thickness": "thickness", "speed_a": "speed_ratio
             "density": "re", "extent": "extent", "surface_tension": "ca"}
 
 
+def _inlet_note(share: float, extent: float, where: str = "") -> str:
+    """The note for a synthetic inlet that cuts the nip off (``share`` above INLET_NOTE)."""
+    return (f"rollnip: note: {where}the pressure at x = -0.9 X is {share:.1%} of p_max: the "
+            f"synthetic inlet at x = -{extent:g} R cuts the nip off and q* depends on it "
+            "about as much; give a larger --extent until this note goes (the share fell "
+            "about 5x per doubling of X, measured)")
+
+
 def _notices(case: Any, given: set[str]) -> list[str]:
     """One line for each input given (a flag, or an SI input of the case file) that this
     model and cover do not use."""
@@ -250,10 +258,7 @@ def solve(case: str | None, model: str | None, cover: str | None, n_cells: int |
         raise
     share = res.inlet_pressure_share
     if share > INLET_NOTE:
-        click.echo(f"rollnip: note: the pressure at x = -0.9 X is {share:.1%} of p_max: the "
-                   f"synthetic inlet at x = -{res.case.extent:g} R cuts the nip off and q* "
-                   "depends on it about as much; give a larger --extent until this note goes "
-                   "(the share fell about 5x per doubling of X, measured)", err=True)
+        click.echo(_inlet_note(share, res.case.params.extent), err=True)
     change = res.extras.get("remesh_change")
     if isinstance(change, float) and change > REMESH_NOTE:
         click.echo(f"rollnip: note: the mesh rebuilt around the meniscus still moved the films "
@@ -443,6 +448,12 @@ def sweep(case: str | None, model: str | None, cover: str | None, n_cells: int |
                + (f", {res.skipped_failed} failed before (--retry-failed tries them again)"
                   if res.skipped_failed else "")
                + f") in {res.wall_time:.2f} s; study in {out}")
+    if res.inlet_share is not None and res.inlet_share[0] > INLET_NOTE:
+        share, k = res.inlet_share
+        point = spec.case(k)
+        at = ", ".join(f"{name} = {getattr(point, name):g}" for name in spec.grid)
+        click.echo(_inlet_note(share, point.params.extent, f"at point {k} ({at}), the "
+                               "largest share of the study: "), err=True)
     if res.failed:
         first = min(res.failures)
         raise ConvergenceError(f"{res.failed} of {res.total} point"

@@ -770,6 +770,9 @@ class StudyResult:
     solved: int = 0
     #: of the ``skipped`` points, those stored as failed (not retried)
     skipped_failed: int = 0
+    #: the largest inlet pressure share of the stored points (``Result.
+    #: inlet_pressure_share``) and its point index; None where no point reports one
+    inlet_share: tuple[float, int] | None = None
 
     @property
     def completed(self) -> bool:
@@ -968,13 +971,18 @@ def _run_locked(spec: StudySpec, store: StudyStore, engine: str, workers: int | 
     collected = collect(store)
     files = write_tables(store, plot=plot, collected=collected)
     _, data, reasons = collected
+    shares = data.get("inlet_pressure_share")
+    inlet_share = None
+    if shares is not None and np.any(np.isfinite(shares)):
+        k = int(np.nanargmax(shares))
+        inlet_share = (float(shares.flat[k]), k)
     return StudyResult(
         directory=store.directory, total=spec.size,
         done=int(np.sum(data["status"] == STATUS_CODES["done"])),
         failed=int(np.sum(data["status"] == STATUS_CODES["failed"])),
         skipped=len(skip), computed=computed, wall_time=time.perf_counter() - t0,
         files=files, failures=reasons, solved=solved,
-        skipped_failed=sum(status.get(i) == "failed" for i in skip))
+        skipped_failed=sum(status.get(i) == "failed" for i in skip), inlet_share=inlet_share)
 
 
 # called with each record this process writes (the serial engine reports per point)
