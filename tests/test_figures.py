@@ -238,3 +238,35 @@ def test_the_second_thread_takes_the_last_curve_first_and_leaves_the_rest_to_the
     # the last submitted first; the cancelled one never ran there
     assert [name for name, _ in ran] == ["blocker", "third", "second"]
     assert {thread for _, thread in ran} == {"rollnip-figures-ahead"}
+
+
+def test_a_figure_that_fails_leaves_no_curve_to_trace_behind(tmp_path, monkeypatch):
+    import threading
+
+    from rollnip._figures import _Figures
+
+    runs, started, failed = [], threading.Event(), threading.Event()
+    real = _Figures.work_ahead
+
+    def spy(self, which, pool):
+        runs.append(self)
+        real(self, which, pool)
+
+    def fig5_fails(self):
+        started.wait(10)  # once the second thread holds its first curve
+        raise RuntimeError("a figure failed")
+
+    def slow_de_curve(self, ratio, fig):  # the second thread's first curve: held
+        started.set()
+        failed.wait(10)
+        return {}
+
+    monkeypatch.setattr(_Figures, "work_ahead", spy)
+    monkeypatch.setattr(_Figures, "fig5", fig5_fails)
+    monkeypatch.setattr(_Figures, "_de_curve", slow_de_curve)
+    with pytest.raises(RuntimeError, match="a figure failed"):
+        make_figures(tmp_path, echo=lambda _: None, jobs=2, which=("fig5", "fig8"))
+    failed.set()
+    futures = list(runs[0].ahead.values())
+    # the Fig. 5 curves were still queued behind the held one: cancelled, never traced
+    assert len(futures) == 4 and sum(f.cancelled() for f in futures) == 3

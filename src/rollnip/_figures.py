@@ -877,8 +877,12 @@ def make_figures(out: Path, template: Case | None = None, which: Sequence[str] |
     with threads.limited(1 if jobs > 1 else None):
         if jobs > 1:
             run.work_ahead(order, _Ahead())
-        for name in order:
-            getattr(run, name)()
+        try:
+            for name in order:
+                getattr(run, name)()
+        finally:  # a figure that failed: the curves not started are not traced after all
+            for future in run.ahead.values():
+                future.cancel()
     return run.paths
 
 
