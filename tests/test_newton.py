@@ -269,3 +269,21 @@ def test_held_unknowns_have_identity_columns_and_chord_steps_converge():
     res = newton(held_r, lambda y: held(y)[1], y0, NewtonOptions(chord=True))
     assert res.converged and res.chord_steps >= 1
     np.testing.assert_allclose(res.x, [2.0 / np.sqrt(10.0), 3.0], rtol=1e-12)
+
+
+def test_stall_gives_up_damped_steps_that_creep_towards_a_barrier():
+    # F = x + 1 with its root beyond the admissible set x > -0.01: every step from x = 1
+    # is damped to the barrier and the residual creeps from 1 towards 0.99
+    args = (lambda x: x + 1.0, lambda x: np.array([[1.0]]), np.array([1.0]))
+    patient = newton(*args, NewtonOptions(min_damping=2.0**-40),
+                     admissible=lambda x: x[0] > -0.01)
+    quick = newton(*args, NewtonOptions(min_damping=2.0**-40, stall=3),
+                   admissible=lambda x: x[0] > -0.01)
+    assert not patient.converged and patient.iterations == 14
+    assert not quick.converged and quick.iterations == 4 and quick.message.startswith("stalled")
+    # full steps reset the count: arctan from x = 3 (one damped step, then quadratic)
+    a = newton(np.arctan, lambda x: np.array([[1.0 / (1.0 + x[0] ** 2)]]), np.array([3.0]),
+               NewtonOptions(stall=3))
+    assert a.converged and a.iterations == 4
+    with pytest.raises(InputError, match="stall"):
+        NewtonOptions(stall=-1)

@@ -454,8 +454,11 @@ def _stepped(prob: DeformableFilmSplitProblem, y: np.ndarray, es: float, opts: N
              ) -> tuple[DeformableFilmSplitProblem, NewtonResult] | None:
     """:func:`_remeshed` at ``(h0, ca)`` from a solution at ``(h0_from, ca_from)``, through
     halfway points (H0 linearly, Ca geometrically) where the whole step fails, at most
-    ``depth`` halvings deep; None if that fails."""
-    got = _remeshed(prob, y, es, opts, h0=h0, ca=ca)
+    ``depth`` halvings deep; None if that fails. Where a halving is left, the whole step
+    gives up once Newton stalls (:data:`STEP_STALL`): the two halves cost less than
+    grinding on."""
+    got = _remeshed(prob, y, es, dataclasses.replace(opts, stall=STEP_STALL) if depth else opts,
+                    h0=h0, ca=ca)
     if got is not None or depth == 0:
         return got
     h_mid, c_mid = 0.5 * (h0_from + h0), math.sqrt(ca_from * ca)
@@ -491,6 +494,11 @@ def _tip_gap(h0: float, x_tip: float) -> float:
     return 2.0 * (h0 + x_tip * x_tip / (1.0 + np.sqrt(1.0 - x_tip * x_tip)))
 
 
+#: a step in H0 or Ca that can still be halved gives up after this many damped Newton
+#: steps in a row that did not halve the residual (NewtonOptions.stall): measured on the
+#: elastic cover's meniscus curve of ``rollnip figures`` (default mesh), the two steps
+#: that fail took 23 and 8 iterations of steps damped to 0.0005-0.12 before
+STEP_STALL = 3
 #: the spines are aimed anew when the meniscus tip has moved this many gaps from the
 #: tip they were aimed at
 REAIM = 0.3

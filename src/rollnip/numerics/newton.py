@@ -14,6 +14,8 @@ with a pluggable linear solver, then takes the largest step
 Convergence: ``||F|| <= atol + rtol * ||F(x0)||``, or a Newton step with
 ``||dx|| <= step_tol * (1 + ||x||)`` (the update has reached round-off; taken
 whether or not it still lowers the residual).
+With ``stall = N`` it gives up once N damped steps (t < 1) in a row have not halved
+the residual (a caller that can take a shorter step instead; off by default).
 The result records every residual and step norm and where the time went.
 
 **Chord steps** (``NewtonOptions(chord=True)``, off by default): after a step that
@@ -69,6 +71,9 @@ class NewtonOptions:
     chord_rate: float = 0.1
     #: most chord steps in a row before a fresh Jacobian
     chord_max: int = 8
+    #: give up once this many damped steps (t < 1) in a row have not halved the residual
+    #: (0: never); for a caller with a cheaper way on, e.g. a shorter continuation step
+    stall: int = 0
 
     def __post_init__(self) -> None:
         for name in ("atol", "rtol", "step_tol"):
@@ -82,6 +87,8 @@ class NewtonOptions:
             raise InputError("chord_rate", f"must be in (0, 1), got {self.chord_rate}")
         if self.chord_max < 1:
             raise InputError("chord_max", f"must be >= 1, got {self.chord_max}")
+        if self.stall < 0:
+            raise InputError("stall", f"must be >= 0, got {self.stall}")
 
 
 @dataclass(frozen=True)
@@ -231,6 +238,7 @@ def newton(
         held = reuse.solve
     use_chord = held is not None
     run = 0  # chord steps in a row
+    damped: list[float] = []  # the residual before each damped step of the current run
 
     for it in range(1, opts.max_iterations + 1):
         if use_chord and held is not None:
@@ -260,6 +268,7 @@ def newton(
                     if np.isfinite(n_try) and (n_try < rnorm or n_try <= target):
                         counts[1] += 1
                         run += 1
+                        damped = []
                         rho = n_try / rnorm
                         x, r, rnorm = x_try, r_try, n_try
                         jac_x, kept[0] = kept[0], None
@@ -333,6 +342,10 @@ def newton(
         damping.append(t)
         if rnorm <= target:
             return result(x, True, it, "converged")
+        damped = [*damped, res_norms[-2]] if t < 1.0 else []
+        if opts.stall and len(damped) >= opts.stall and rnorm > 0.5 * damped[-opts.stall]:
+            return result(x, False, it, f"stalled: {opts.stall} damped steps in a row did "
+                                        "not halve the residual")
     return result(x, False, opts.max_iterations,
                   f"no convergence in {opts.max_iterations} iterations")
 
