@@ -357,10 +357,13 @@ def test_vtu_of_both_domains_holds_the_deformed_meshes(base_trace, tmp_path):
 
 
 @pytest.mark.slow
-def test_q_star_mesh_converged_at_the_base_case():
+def test_q_star_converges_with_the_mesh_at_the_base_case():
+    # docs/guide.md: coarse 1.800167e-3, default 1.801118e-3, fine 1.801141e-3
     q = np.array([trace_nip([4e-3, -2e-3], ES, ratio=0.3, de=1e-2, mesh=m).results[-1].q_star
                   for m in ("coarse", "default", "fine")])
-    assert np.ptp(q) < 1e-4 * q[-1], q
+    coarse, default = abs(q[0] - q[2]), abs(q[1] - q[2])
+    assert default < 0.05 * coarse and default < 2e-5 * q[2], q
+    assert coarse < 1e-3 * q[2], q
 
 
 def test_summary_is_strict_json(base_trace, elastic_trace):

@@ -435,10 +435,15 @@ def trace_nip(h0_values: Any, es: float, ratio: float = 0.0, de: float | None = 
                                    f"{res0.message}", None)
         y, found = res0.x, res0
     # max_step 0.5 with the rescaled state: a step changes the state by at most ~half
-    # its norm (1.0: the landing Newton started from residual 47, damped, 8 iterations)
+    # its norm (1.0: the landing Newton started from residual 47, damped, 8 iterations).
+    # fold_threshold 0.1: a stiff cover's state moves fast with H0 (the tangent's H0 share
+    # 0.10-0.30 on the Es = 1e-5 curve of Fig. 5, no fold), and natural steps there cost
+    # less than arclength steps and their landings (measured: that curve 57 factorisations
+    # against 85 at 0.2, the viscoelastic curve of the cross-model view 27 against 39, q*
+    # the same to 2e-12)
     opts = options or ContinuationOptions(initial_step=0.1, max_step=0.5, min_step=1e-4,
                                           newton=TRACE_NEWTON, easy_iterations=5,
-                                          rescale_state=True)
+                                          rescale_state=True, fold_threshold=0.1)
     results: list[NipResult] = []
     timings: dict[str, float] = {}
 
