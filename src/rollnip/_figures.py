@@ -650,8 +650,13 @@ class _Figures:
         fig = _figure(8.0, 5.5)
         ax = fig.subplots()
         columns: dict[str, list[float]] = {"h0": list(h0)}
-        for case, name, column in self.model_cases():
-            tr = self.awaited(("models", name), partial(self.model_trace, case, name))
+        cases = self.model_cases()
+        # the curves not handed to the second thread first: it may still be on its own
+        here = {name: self.model_trace(case, name) for case, name, _ in cases
+                if ("models", name) not in self.ahead}
+        for case, name, column in cases:
+            tr = here[name] if name in here else self.awaited(
+                ("models", name), partial(self.model_trace, case, name))
             columns[column] = _padded(tr.q_star, len(h0))
             ax.plot(tr.column("h0"), tr.q_star, "o-", ms=3, label=reached_label(name, tr))
         for case, style in zip(self.rigid_models(), ("k-", "k--"), strict=False):
