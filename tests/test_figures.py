@@ -215,7 +215,9 @@ def test_the_second_thread_takes_the_last_curve_first_and_leaves_the_rest_to_the
 
     from rollnip._figures import _Ahead
 
+    before = set(threading.enumerate())
     pool = _Ahead()
+    (worker,) = set(threading.enumerate()) - before
     hold, ran = threading.Event(), []
 
     def job(name):
@@ -238,6 +240,10 @@ def test_the_second_thread_takes_the_last_curve_first_and_leaves_the_rest_to_the
     # the last submitted first; the cancelled one never ran there
     assert [name for name, _ in ran] == ["blocker", "third", "second"]
     assert {thread for _, thread in ran} == {"rollnip-figures-ahead"}
+    # closed, the thread ends once its calls are done
+    pool.close()
+    worker.join(10)
+    assert not worker.is_alive()
 
 
 def test_a_figure_that_fails_leaves_no_curve_to_trace_behind(tmp_path, monkeypatch):

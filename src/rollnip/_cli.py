@@ -174,7 +174,8 @@ def _notices(case: Any, given: set[str]) -> list[str]:
         spectrum = case.modes is not None and group in ("ratio", "de")
         if spectrum and name == "dimensional.relaxation_time":
             continue  # its times are the spectrum
-        why = ("the relaxation spectrum replaces it" if spectrum else
+        source = "" if name.startswith("dimensional.") else " (--modes)"
+        why = (f"the relaxation spectrum{source} replaces it" if spectrum else
                f"the {case.model} model's {case.cover} cover does not use it")
         out.append(f"rollnip: note: {name} has no effect here ({why})")
     return out

@@ -879,15 +879,18 @@ def make_figures(out: Path, template: Case | None = None, which: Sequence[str] |
     run = _Figures(template, out, echo)
     write_inputs(out, run.inputs(order))
     # two threads solving side by side: one core each
+    pool = _Ahead() if jobs > 1 else None
     with threads.limited(1 if jobs > 1 else None):
-        if jobs > 1:
-            run.work_ahead(order, _Ahead())
+        if pool is not None:
+            run.work_ahead(order, pool)
         try:
             for name in order:
                 getattr(run, name)()
         finally:  # a figure that failed: the curves not started are not traced after all
             for future in run.ahead.values():
                 future.cancel()
+            if pool is not None:
+                pool.close()
     return run.paths
 
 
@@ -905,7 +908,14 @@ class _Ahead:
     def __init__(self) -> None:
         self.jobs: list[tuple[Callable[[], Any], Future[Any]]] = []
         self.ready = threading.Condition()
+        self.closed = False
         threading.Thread(target=self._run, name="rollnip-figures-ahead", daemon=True).start()
+
+    def close(self) -> None:
+        """The thread ends once the calls submitted are done (or cancelled)."""
+        with self.ready:
+            self.closed = True
+            self.ready.notify()
 
     def submit(self, fn: Callable[[], Any]) -> Future[Any]:
         future: Future[Any] = Future()
@@ -917,8 +927,10 @@ class _Ahead:
     def _run(self) -> None:
         while True:
             with self.ready:
-                while not self.jobs:
+                while not self.jobs and not self.closed:
                     self.ready.wait()
+                if not self.jobs:
+                    return
                 fn, future = self.jobs.pop()
             if future.set_running_or_notify_cancel():  # False: taken by the main thread
                 try:
