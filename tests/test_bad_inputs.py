@@ -200,6 +200,11 @@ ROWS: list[tuple[str, str, Build] | Any] = [
     ("toml-sls-without-stiffness", "spring_stiffness", toml(
         "[model]\ncover = 'sls'\n[dimensional]\nviscosity = 1.0\nspeed_b = 1.0\n"
         "radius_b = 0.1\ngap = 2e-4\ncover_thickness = 0.005\nshear_modulus = 1e6\n")),
+    # several SI relaxation times are a spectrum, which only the 2D viscoelastic cover takes
+    ("toml-si-times-on-a-spring", "dimensional.relaxation_time", toml(
+        "[model]\ncover = 'spring'\n[dimensional]\nviscosity = 0.05\nspeed_b = 1.0\n"
+        "radius_b = 0.1\ngap = 2e-4\ncover_thickness = 0.005\nspring_stiffness = 5e9\n"
+        "relaxation_time = [1e-3, 1e-2]\n")),
     ("toml-n-cells-float", "numerics.n_cells", toml("[numerics]\nn_cells = 2.5\n")),
     ("toml-n-cells-beyond-memory", "n_cells", toml(f"[numerics]\nn_cells = {10**15}\n")),
     ("toml-unknown-numerics", "numerics.tolerance", toml("[numerics]\ntolerance = 1e-9\n")),

@@ -275,6 +275,12 @@ def _from_si(si: Mapping[str, Any], model: str, cover: str | None,
         if exc.parameter in groups and exc.parameter not in overrides:
             source = SI_SOURCE.get(exc.parameter, exc.parameter)
             raise InputError(f"dimensional.{source}", f"gives {exc}") from None
+        if exc.parameter == "modes" and modes is None and spectrum is not None:
+            # the spectrum is the SI relaxation times'
+            why = str(exc).split(": ", 1)[-1].replace("a relaxation spectrum needs",
+                                                      "which needs")
+            raise InputError("dimensional.relaxation_time", f"several times are a relaxation "
+                             f"spectrum, {why}; give one time for the {kind} cover") from None
         raise
 
 
