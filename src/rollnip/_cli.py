@@ -20,6 +20,7 @@ import click
 
 from ._errors import RollnipError
 from ._models import FEM_MESHES, MODELS
+from ._params import SI_SOURCE
 from ._version import __version__
 
 COVER_CHOICES = tuple(dict.fromkeys(c for m in MODELS.values() for c in m.covers))
@@ -138,12 +139,11 @@ def _resolve(case: str | None, model: str | None, cover: str | None,
     return base, values
 
 
-#: the group each SI input of a ``[dimensional]`` table sets (viscosity, speed_b and
-#: radius_b scale every group; the cover's stiffness sets Es)
-SI_GROUP = {"gap": "h0", "cover_thickness": "thickness", "speed_a": "speed_ratio",
-            "radius_a": "radius_ratio", "shear_modulus": "es", "shore_a": "es",
-            "spring_stiffness": "es", "ratio": "ratio", "relaxation_time": "de",
-            "density": "re", "extent": "extent", "surface_tension": "ca"}
+#: the group each SI input of a ``[dimensional]`` table sets: SI_SOURCE the other way
+#: round, but Es, set by the cover's stiffness (viscosity, speed_b and radius_b scale
+#: every group)
+SI_GROUP = {**{key: group for group, key in SI_SOURCE.items() if group != "es"},
+            "shear_modulus": "es", "shore_a": "es", "spring_stiffness": "es"}
 
 
 def _inlet_note(share: float, extent: float, where: str = "") -> str:

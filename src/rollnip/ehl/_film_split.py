@@ -342,10 +342,8 @@ def _result(prob: DeformableFilmSplitProblem, y: np.ndarray, es: float, res: New
 def _newton(prob: DeformableFilmSplitProblem, es: float, y: np.ndarray, opts: NewtonOptions,
             equations: tuple[Any, Any] | None = None) -> NewtonResult:
     both, resid = prob.scaled(es) if equations is None else equations
-    # chord steps: trial residuals alone; full Newton: both at once at every trial
     return newton(resid, lambda v: both(v)[1], y, opts, linear_solver=prob.linear_solver(),
-                  norm=vector_norm, residual_and_jacobian=None if opts.chord else both,
-                  admissible=prob.admissible)
+                  norm=vector_norm, residual_and_jacobian=both, admissible=prob.admissible)
 
 
 def cover_state_on(old: RollingCoverProblem, z: np.ndarray, new: RollingCoverProblem

@@ -1009,14 +1009,12 @@ def _solve_on(setup: _Setup, ca: float, counts: tuple[int, int, int, int],
     prob = FilmSplitProblem(fm, setup.speed_ratio, ca, setup.re)
     lin = prob.linear_solver()
     fixed, fixed_r = prob.with_fixed_heights(h_guess)
-    # chord steps: trial residuals alone; full Newton: both at once at every trial
-    chord = setup.options.chord
     start = newton(fixed_r, lambda y: fixed(y)[1], prob.initial_state(h_guess),
                    setup.options, linear_solver=lin, norm=vector_norm,
-                   residual_and_jacobian=None if chord else fixed)
+                   residual_and_jacobian=fixed)
     res = newton(prob.residual, prob.jacobian, start.x, setup.options, linear_solver=lin,
                  norm=vector_norm, admissible=prob.admissible,
-                 residual_and_jacobian=None if chord else prob.residual_and_jacobian)
+                 residual_and_jacobian=prob.residual_and_jacobian)
     return prob, res
 
 

@@ -189,6 +189,8 @@ def newton(
     differentiation produces them together); it is used at every trial point and
     the Jacobian of the accepted point is kept for the next iteration, so each
     accepted step costs one evaluation instead of two.
+    With ``options.chord`` it is not used: chord steps and their line-search trials need
+    the residual alone, and a fresh Jacobian comes from ``jacobian``.
     ``reuse`` (with ``options.chord``) carries the last factorisation between calls
     (module docstring); it is ignored without ``chord``.
     """
@@ -196,14 +198,15 @@ def newton(
     norm = norm or (lambda v: float(np.linalg.norm(v)))
     timings = {"residual": 0.0, "jacobian": 0.0, "solve": 0.0}
     chord = opts.chord
+    both = None if chord else residual_and_jacobian  # (see the docstring)
     counts = [0, 0]  # fresh factorisations, chord steps
 
     kept: list[Any] = [None]  # the Jacobian at the last residual evaluation, if given with r
 
     def timed_residual(x: Array) -> Array:
         t0 = time.perf_counter()
-        if residual_and_jacobian is not None:
-            r, kept[0] = residual_and_jacobian(x)
+        if both is not None:
+            r, kept[0] = both(x)
             r = np.asarray(r, dtype=float)
         else:
             r = np.asarray(residual(x), dtype=float)
