@@ -191,8 +191,8 @@ class Case:
         """Every resolved input (the ``inputs.json`` of a run)."""
         out: dict[str, Any] = {"model": self.model, "cover": self.cover,
                                "groups": self.groups(),
-                               "numerics": {**_models.get_model(self.model).numerics_defaults,
-                                            **self.numerics}}
+                               "numerics": _models.resolved_numerics(self.model,
+                                                                     self.numerics)}
         if self.modes is not None:
             out["modes"] = {"beta0": self.modes.beta0, "betas": list(self.modes.betas),
                             "times": list(self.modes.times)}

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
@@ -750,6 +750,12 @@ def get_model(name: Any) -> Model:
     if model is None:
         raise InputError("model", f"unknown model {name!r}; choose one of {', '.join(MODELS)}")
     return model
+
+
+def resolved_numerics(model: str, numerics: Mapping[str, Any]) -> dict[str, Any]:
+    """The numerics in force: the model's defaults, overridden by those given (what a
+    run's ``inputs.json`` records)."""
+    return {**get_model(model).numerics_defaults, **numerics}
 
 
 def cover_hint(cover: str, model: str) -> str:

@@ -57,7 +57,14 @@ from .._io import (
     write_inputs,
     write_netcdf_grid,
 )
-from .._models import available_memory, get_model, independent_points, resume, trace
+from .._models import (
+    available_memory,
+    get_model,
+    independent_points,
+    resolved_numerics,
+    resume,
+    trace,
+)
 from .._params import GROUP_NAMES, NipParameters
 from .._result import PROFILES, Result
 from .._version import __version__
@@ -932,8 +939,8 @@ def _run_locked(spec: StudySpec, store: StudyStore, engine: str, workers: int | 
         on_start(n_todo, len(tasks))
     # the store is readable: this run's inputs (a refused run leaves those of the last)
     try:
-        spec_inputs = spec.to_dict()  # the numerics in force, defaults included
-        spec_inputs["numerics"] = {**get_model(spec.model).numerics_defaults, **spec.numerics}
+        spec_inputs = {**spec.to_dict(),
+                       "numerics": resolved_numerics(spec.model, spec.numerics)}
         write_inputs(store.directory, {"command": "sweep", **spec_inputs, "engine": engine,
                                        "workers": workers, "scheduler": scheduler,
                                        "retry_failed": retry_failed})
